@@ -130,7 +130,7 @@ class ArmParams:
     base_positions: tuple[tuple[float, float], tuple[float, float]] = ((-0.75, 0.0), (0.75, 0.0))
     torque_limits: tuple[float, float, float] = (400.0, 250.0, 120.0)  # N m, project choice
     grasp_angle: float = math.pi / 2  # rad, beam axis to gripper axis at grasp 1 (choice)
-    elbow: tuple[int, int] = (1, -1)  # sign of phi_j2 for the IK branch of each arm
+    elbow: tuple[int, int] = (-1, 1)  # sign of phi_j2 for the IK branch of each arm
     initial_beam_pose: tuple[float, float, float] = (0.0, 2.0, 0.0)  # (m, m, rad)
     singularity_margin: float = 0.2  # smallest |sin phi_j2| accepted by the inverse kinematics
 
@@ -178,8 +178,8 @@ class PlantParams:
     segments: int = 16  # rod edges; two are clamped inside the grippers
     timestep: float = 1e-4  # s, physics step (discrete integrator; see PHYSICS.md)
     gravity: float = 9.81  # m/s^2, along -y (paper plane) = -z (MuJoCo)
-    edge_solref: tuple[float, float] = (1e-4, 1.0)  # inextensibility constraint (PHYSICS.md)
-    edge_solimp: tuple[float, float, float, float, float] = (0.99, 0.9999, 0.001, 0.5, 2.0)
+    edge_solref: tuple[float, float] = (2e-4, 1.0)  # inextensibility: 2 x timestep (refsafe limit)
+    edge_solimp: tuple[float, float, float, float, float] = (0.9999, 0.999999, 0.001, 0.5, 2.0)
     beam_damping: float = 0.0  # s, Rayleigh coefficient of the rod (0: only numerical damping)
     joint_damping: float = 0.0  # N m s/rad on every arm joint
 

@@ -1,0 +1,245 @@
+"""Desired beam-pose trajectories q_r,d(t) and their joint-space images phi_d(t) for both arms.
+
+A trajectory is any callable ``traj(t) -> Sample(q, dq, ddq)`` with arrays of shape (3,) for the
+beam pose ``q_r = (p_ox, p_oy, theta)`` (m, m, rad) and its first two time derivatives. All the
+primitives here are at least C^2 in time, which the sliding-mode law needs (it feeds forward
+``phidd_d``, paper section II, eq. 10).
+
+Joint references (paper eq. 8 for each grasp j, clamped beam so ``x_j = g_j(q_r)``):
+``phi_j = IK_j(g_j(q_r))``, ``phid_j = J_j^-1 R0j qd_r``,
+``phidd_j = J_j^-1 (R0j qdd_r + Rd0j qd_r - Jd_j phid_j)``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from functools import lru_cache
+from typing import NamedTuple
+
+import numpy as np
+
+from controllers.arm import PlanarArm, WorkspaceError
+from controllers.closed_chain import grasp_jacobian, grasp_jacobian_dot, grasp_pose
+from controllers.params import SystemParams
+
+__all__ = [
+    "JointSample",
+    "PiecewiseTrajectory",
+    "Quintic",
+    "Reachability",
+    "Sample",
+    "Sinusoid",
+    "beam_to_joint",
+    "carry",
+    "check_reachable",
+]
+
+
+class Sample(NamedTuple):
+    """Beam pose, rate and acceleration at one time, each (3,)."""
+
+    q: np.ndarray
+    dq: np.ndarray
+    ddq: np.ndarray
+
+
+class JointSample(NamedTuple):
+    """Joint angles, rates and accelerations of both arms ``(phi_1, phi_2)``, each (6,)."""
+
+    phi: np.ndarray
+    dphi: np.ndarray
+    ddphi: np.ndarray
+
+
+Trajectory = Callable[[float], Sample]
+
+
+def _min_jerk(u: float) -> tuple[float, float, float]:
+    """``s(u) = 10u^3 - 15u^4 + 6u^5`` on [0, 1] (clamped outside) and its two derivatives in u."""
+    if u <= 0.0:
+        return 0.0, 0.0, 0.0
+    if u >= 1.0:
+        return 1.0, 0.0, 0.0
+    u2 = u * u
+    return (
+        u2 * u * (10.0 - 15.0 * u + 6.0 * u2),
+        30.0 * u2 * (1.0 - u) ** 2,
+        60.0 * u * (1.0 - u) * (1.0 - 2.0 * u),
+    )
+
+
+def _vec3(name: str, v: Sequence[float] | np.ndarray) -> np.ndarray:
+    out = np.asarray(v, dtype=float)
+    if out.shape != (3,) or not np.all(np.isfinite(out)):
+        raise ValueError(f"{name} = {v!r}: expected 3 finite numbers (m, m, rad)")
+    return out
+
+
+class Quintic:
+    """Rest-to-rest minimum-jerk move ``q0 -> q1`` over ``[t0, t0 + duration]``; holds outside.
+
+    ``q(t) = q0 + (q1 - q0) s(u)``, ``u = (t - t0)/T``, ``s = 10u^3 - 15u^4 + 6u^5``: velocity and
+    acceleration vanish at both ends, so pieces join with continuous q, qd, qdd.
+    """
+
+    def __init__(self, q0: Sequence[float], q1: Sequence[float], duration: float, *, t0: float = 0.0) -> None:
+        if not (math.isfinite(duration) and duration > 0):
+            raise ValueError(f"duration = {duration!r}: expected a positive time in s")
+        self.q0, self.q1 = _vec3("q0", q0), _vec3("q1", q1)
+        self.t0, self.duration = float(t0), float(duration)
+
+    @property
+    def t_end(self) -> float:
+        return self.t0 + self.duration
+
+    def __call__(self, t: float) -> Sample:
+        T = self.duration
+        s, ds, dds = _min_jerk((t - self.t0) / T)
+        d = self.q1 - self.q0
+        return Sample(self.q0 + d * s, d * (ds / T), d * (dds / T**2))
+
+
+class Sinusoid:
+    """``q(t) = centre + r(t) amplitude sin(2 pi f (t - t0) + phase)`` per component.
+
+    ``r(t)`` is a minimum-jerk ramp from 0 at ``t0`` to 1 at ``t0 + ramp`` (``ramp = 0``: no ramp,
+    ``r = 1``), so a ramped sinusoid starts from rest and stays C^2. ``frequency`` in Hz.
+    """
+
+    def __init__(
+        self,
+        centre: Sequence[float],
+        amplitude: Sequence[float],
+        frequency: Sequence[float] | float,
+        *,
+        phase: Sequence[float] | float = 0.0,
+        t0: float = 0.0,
+        ramp: float = 0.0,
+    ) -> None:
+        self.centre, self.amplitude = _vec3("centre", centre), _vec3("amplitude", amplitude)
+        self.omega = 2.0 * math.pi * np.broadcast_to(np.asarray(frequency, dtype=float), (3,)).copy()
+        self.phase = np.broadcast_to(np.asarray(phase, dtype=float), (3,)).copy()
+        if not (math.isfinite(ramp) and ramp >= 0):
+            raise ValueError(f"ramp = {ramp!r}: expected a non-negative time in s")
+        self.t0, self.ramp = float(t0), float(ramp)
+
+    def __call__(self, t: float) -> Sample:
+        tau = t - self.t0
+        arg = self.omega * tau + self.phase
+        sn, cs = np.sin(arg), np.cos(arg)
+        a, w = self.amplitude, self.omega
+        y, dy, ddy = a * sn, a * w * cs, -a * w * w * sn
+        if self.ramp > 0:
+            r, dr, ddr = _min_jerk(tau / self.ramp)
+            dr, ddr = dr / self.ramp, ddr / self.ramp**2
+        else:
+            r, dr, ddr = 1.0, 0.0, 0.0
+        return Sample(self.centre + r * y, dr * y + r * dy, ddr * y + 2.0 * dr * dy + r * ddy)
+
+
+class PiecewiseTrajectory:
+    """Piece k is used on ``[starts[k], starts[k+1])``; the last piece from its start onward.
+
+    Checked at construction: at each switch time the neighbouring pieces agree in q, qd and qdd
+    (absolute tolerance ``tol``), so the sequence is C^2.
+    """
+
+    def __init__(self, pieces: Sequence[Trajectory], starts: Sequence[float], *, tol: float = 1e-9) -> None:
+        if len(pieces) == 0 or len(pieces) != len(starts):
+            raise ValueError(f"got {len(pieces)} pieces and {len(starts)} start times: expected equal, >= 1")
+        starts = [float(s) for s in starts]
+        if any(b <= a for a, b in zip(starts, starts[1:], strict=False)):
+            raise ValueError(f"start times {starts} must increase strictly")
+        for k in range(1, len(pieces)):
+            t = starts[k]
+            a, b = pieces[k - 1](t), pieces[k](t)
+            for name, x, y in zip(("q", "dq", "ddq"), a, b, strict=True):
+                err = float(np.max(np.abs(x - y)))
+                if err > tol:
+                    raise ValueError(
+                        f"pieces {k - 1} and {k} differ in {name} by {err:.3g} at t = {t:.6g} s, "
+                        f"expected <= {tol:g} (the sequence must be C^2)"
+                    )
+        self.pieces, self.starts = list(pieces), starts
+
+    def __call__(self, t: float) -> Sample:
+        k = int(np.searchsorted(self.starts, t, side="right")) - 1
+        return self.pieces[max(k, 0)](t)
+
+
+def carry(
+    waypoints: Sequence[Sequence[float]], durations: Sequence[float], *, t0: float = 0.0, dwell: float = 0.0
+) -> PiecewiseTrajectory:
+    """Multi-waypoint carry: rest-to-rest quintics between consecutive beam poses, each taking
+    ``durations[k]`` s, with an optional rest of ``dwell`` s at every intermediate waypoint."""
+    if len(waypoints) < 2 or len(durations) != len(waypoints) - 1:
+        raise ValueError(
+            f"got {len(waypoints)} waypoints and {len(durations)} durations: expected n >= 2 and n - 1"
+        )
+    pieces, starts, t = [], [], float(t0)
+    for k, T in enumerate(durations):
+        pieces.append(Quintic(waypoints[k], waypoints[k + 1], T, t0=t))
+        starts.append(t)
+        t += T + dwell
+    return PiecewiseTrajectory(pieces, starts)
+
+
+@lru_cache(maxsize=16)
+def _arms(params: SystemParams) -> tuple[PlanarArm, PlanarArm]:
+    a = params.arms
+    return tuple(
+        PlanarArm(
+            a.link_lengths, a.link_masses, a.link_inertias, a.base_positions[j], gravity=params.plant.gravity
+        )
+        for j in range(2)
+    )
+
+
+def beam_to_joint(sample: Sample, params: SystemParams, *, t: float | None = None) -> JointSample:
+    """Joint references of both arms for one beam-pose sample (nominal parameters, eq. 8).
+
+    Raises :class:`WorkspaceError` naming the time ``t`` (when given) and the arm when a grasp
+    pose is out of reach or ``|sin phi_j2| < params.arms.singularity_margin``.
+    """
+    q, dq, ddq = (np.asarray(x, dtype=float) for x in sample)
+    a, length = params.arms, params.beam.length
+    phi, dphi, ddphi = np.zeros(6), np.zeros(6), np.zeros(6)
+    for j in (1, 2):
+        arm = _arms(params)[j - 1]
+        try:
+            pj = arm.inverse_kinematics(
+                grasp_pose(j, q, length, a.grasp_angle), elbow=a.elbow[j - 1], margin=a.singularity_margin
+            )
+        except WorkspaceError as exc:
+            when = "" if t is None else f"at t = {t:.6g} s, "
+            raise WorkspaceError(f"{when}arm {j}: {exc}") from None
+        R, Rd = grasp_jacobian(j, q, length), grasp_jacobian_dot(j, q, dq, length)
+        J = arm.jacobian(pj)
+        dpj = np.linalg.solve(J, R @ dq)
+        ddpj = np.linalg.solve(J, R @ ddq + Rd @ dq - arm.jacobian_dot(pj, dpj) @ dpj)
+        sl = slice(3 * j - 3, 3 * j)
+        phi[sl], dphi[sl], ddphi[sl] = pj, dpj, ddpj
+    return JointSample(phi, dphi, ddphi)
+
+
+class Reachability(NamedTuple):
+    """``ok``; ``message`` (empty when ok); ``t_fail`` first failing time (s) or None;
+    ``min_abs_sin_phi2`` (2,) smallest ``|sin phi_j2|`` over the reachable samples of each arm."""
+
+    ok: bool
+    message: str
+    t_fail: float | None
+    min_abs_sin_phi2: np.ndarray
+
+
+def check_reachable(traj: Trajectory, params: SystemParams, t_grid: Sequence[float]) -> Reachability:
+    """Map every sample of ``traj`` on ``t_grid`` to joint space; report the first failure."""
+    worst = np.array([1.0, 1.0])
+    for t in t_grid:
+        try:
+            js = beam_to_joint(traj(float(t)), params, t=float(t))
+        except WorkspaceError as exc:
+            return Reachability(False, str(exc), float(t), worst)
+        worst = np.minimum(worst, np.abs(np.sin(js.phi[[1, 4]])))
+    return Reachability(True, "", None, worst)

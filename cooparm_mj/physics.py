@@ -1,0 +1,249 @@
+"""Named accessors of the plant state: the only place in the project that slices ``qpos``,
+``qvel``, ``sensordata`` or other raw ``mjData`` arrays.
+
+All outputs are in the paper's plane: a MuJoCo point (x, y, z) is the plane point (x, z), and an
+angle or angular velocity is positive when it turns +x toward +y (about MuJoCo's -y axis).
+Wrenches are (f_x, f_y, m) in the world frame, about the jaw face of the gripper.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import mujoco
+import numpy as np
+
+from controllers.params import SystemParams
+from cooparm_mj.plant import ARMS, FLEX_NAME, build_model, rod_vertex_coordinates
+
+
+class Layout(NamedTuple):
+    """Addresses into the compiled model, found once by name."""
+
+    qpos_arm: np.ndarray  # (6,) qpos addresses of the arm joints
+    dof_arm: np.ndarray  # (6,) dof addresses of the arm joints
+    sens_q: np.ndarray  # (6,) jointpos sensor addresses
+    sens_dq: np.ndarray  # (6,)
+    sens_force: np.ndarray  # (2, 3) wrist force sensor addresses
+    sens_torque: np.ndarray  # (2, 3)
+    sites: np.ndarray  # (2,) grasp site ids
+    free_vertices: np.ndarray  # flex vertex indices that are free bodies
+    sens_vpos: np.ndarray  # (nfree, 3)
+    sens_vvel: np.ndarray  # (nfree, 3)
+    vert0: int  # first vertex address of the beam flex
+    nvert: int
+    v_ref: np.ndarray  # (nvert,) undeformed coordinates of the vertices along the beam, m
+
+    @classmethod
+    def of(cls, model: mujoco.MjModel, params: SystemParams) -> "Layout":
+        def sens(name: str) -> np.ndarray:
+            s = model.sensor(name)
+            return np.arange(s.adr[0], s.adr[0] + s.dim[0])
+
+        joints = [model.joint(f"{a}/j{k}") for a in ARMS for k in (1, 2, 3)]
+        fid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_FLEX, FLEX_NAME)
+        vert0, nvert = int(model.flex_vertadr[fid]), int(model.flex_vertnum[fid])
+        free = [i for i in range(nvert) if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"beam/v{i}") >= 0]
+        return cls(
+            qpos_arm=np.array([j.qposadr[0] for j in joints]),
+            dof_arm=np.array([j.dofadr[0] for j in joints]),
+            sens_q=np.concatenate([sens(f"{a}/q{k}") for a in ARMS for k in (1, 2, 3)]),
+            sens_dq=np.concatenate([sens(f"{a}/dq{k}") for a in ARMS for k in (1, 2, 3)]),
+            sens_force=np.stack([sens(f"{a}/wrist_force") for a in ARMS]),
+            sens_torque=np.stack([sens(f"{a}/wrist_torque") for a in ARMS]),
+            sites=np.array([model.site(f"{a}/grasp").id for a in ARMS]),
+            free_vertices=np.array(free),
+            sens_vpos=np.stack([sens(f"beam/v{i}_pos") for i in free]),
+            sens_vvel=np.stack([sens(f"beam/v{i}_vel") for i in free]),
+            vert0=vert0,
+            nvert=nvert,
+            v_ref=rod_vertex_coordinates(params),
+        )
+
+
+class ChordFrame(NamedTuple):
+    """The beam's floating frame as the plant measures it: origin midway between the jaw faces, x
+    axis along the chord. ``pose = (p_ox, p_oy, theta)`` and its time derivative."""
+
+    pose: np.ndarray  # (3,) m, m, rad
+    velocity: np.ndarray  # (3,) m/s, m/s, rad/s
+
+
+class PlantView:
+    """Read access to one plant's ``MjData`` through named quantities."""
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, params: SystemParams):
+        self.model, self.data, self.params = model, data, params
+        self.layout = Layout.of(model, params)
+
+    # -- arms --------------------------------------------------------------------------------
+    def joint_angles(self) -> np.ndarray:
+        """Encoder readings phi = (phi_1, phi_2), rad, shape (6,)."""
+        return self.data.sensordata[self.layout.sens_q].copy()
+
+    def joint_velocities(self) -> np.ndarray:
+        """Encoder rates, rad/s, shape (6,)."""
+        return self.data.sensordata[self.layout.sens_dq].copy()
+
+    def set_joint_state(self, phi, dphi=None) -> None:
+        """Write arm joint angles (and rates) into qpos/qvel (no forward pass)."""
+        self.data.qpos[self.layout.qpos_arm] = phi
+        if dphi is not None:
+            self.data.qvel[self.layout.dof_arm] = dphi
+
+    def joint_torques(self) -> np.ndarray:
+        """Commanded actuator torques (after MuJoCo's ctrlrange clamp), N m, shape (6,)."""
+        return self.data.actuator_force.copy()
+
+    def set_torques(self, tau) -> None:
+        self.data.ctrl[:] = tau
+
+    # -- grasps -----------------------------------------------------------------------------
+    def grasp_poses(self) -> np.ndarray:
+        """Jaw-face poses (x, y, psi) of both grippers, shape (2, 3)."""
+        out = np.empty((2, 3))
+        for j, sid in enumerate(self.layout.sites):
+            p = self.data.site_xpos[sid]
+            xm = self.data.site_xmat[sid]  # row-major 3x3; column 0 is the site x axis
+            out[j] = (p[0], p[2], math.atan2(xm[6], xm[0]))
+        return out
+
+    def grasp_velocities(self) -> np.ndarray:
+        """Jaw-face twists (v_x, v_y, omega), shape (2, 3)."""
+        out = np.empty((2, 3))
+        vel = np.empty(6)
+        for j, sid in enumerate(self.layout.sites):
+            mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_SITE, sid, vel, 0)
+            out[j] = (vel[3], vel[5], -vel[1])
+        return out
+
+    def wrist_wrenches(self) -> np.ndarray:
+        """Wrench (f_x, f_y, m) that each arm applies to the beam at its jaw face, world frame,
+        shape (2, 3); row 1 is the paper's f2.
+
+        The wrist force/torque sensor is the wrench link 3 applies to the gripper body (which holds
+        the clamped stub of the beam). MuJoCo 4.0.1 computes it in ``mj_rnePostConstraint``, which
+        leaves out the forces of flexes: the rod's elastic (passive) forces and its edge-equality
+        forces on the clamped vertices. Both act on the gripper only through the arm's own joints,
+        so they are recovered exactly from their joint-space images ``qfrc_spring`` and
+        ``qfrc_constraint`` at that arm's dofs, through the jaw-face Jacobian: W = J^{-T} Q.
+        """
+        out = np.empty((2, 3))
+        lay, m, d = self.layout, self.model, self.data
+        jacp, jacr = np.empty((3, m.nv)), np.empty((3, m.nv))
+        for j, sid in enumerate(lay.sites):
+            R = d.site_xmat[sid].reshape(3, 3)
+            f = R @ d.sensordata[lay.sens_force[j]]
+            t = R @ d.sensordata[lay.sens_torque[j]]
+            dofs = lay.dof_arm[3 * j : 3 * j + 3]
+            mujoco.mj_jacSite(m, d, jacp, jacr, sid)
+            J = np.stack([jacp[0, dofs], jacp[2, dofs], -jacr[1, dofs]])
+            rod_on_gripper = np.linalg.solve(J.T, d.qfrc_spring[dofs] + d.qfrc_constraint[dofs])
+            out[j] = np.array([f[0], f[2], -t[1]]) - rod_on_gripper
+        return out
+
+    # -- beam -------------------------------------------------------------------------------
+    def vertex_positions(self) -> np.ndarray:
+        """All rod vertices in the plane, shape (N+1, 2), m."""
+        lay = self.layout
+        return self.data.flexvert_xpos[lay.vert0 : lay.vert0 + lay.nvert][:, [0, 2]].copy()
+
+    def free_vertex_positions(self) -> np.ndarray:
+        """Free (unclamped) vertices from the position sensors, shape (nfree, 2), m."""
+        return self.data.sensordata[self.layout.sens_vpos][:, [0, 2]].copy()
+
+    def free_vertex_velocities(self) -> np.ndarray:
+        """Free vertex velocities from the velocity sensors, shape (nfree, 2), m/s."""
+        return self.data.sensordata[self.layout.sens_vvel][:, [0, 2]].copy()
+
+    def chord_frame(self) -> ChordFrame:
+        """The beam's floating frame (p_o, theta) from the two jaw faces, and its rate."""
+        g, gd = self.grasp_poses(), self.grasp_velocities()
+        d = g[1, :2] - g[0, :2]
+        dd = gd[1, :2] - gd[0, :2]
+        pose = np.array([*(0.5 * (g[0, :2] + g[1, :2])), math.atan2(d[1], d[0])])
+        vel = np.array([*(0.5 * (gd[0, :2] + gd[1, :2])), (d[0] * dd[1] - d[1] * dd[0]) / (d @ d)])
+        return ChordFrame(pose, vel)
+
+    def chord_length(self) -> float:
+        """Distance between the two jaw faces, m (equals the beam length l when the rod does not
+        stretch)."""
+        g = self.grasp_poses()
+        return float(np.linalg.norm(g[1, :2] - g[0, :2]))
+
+    def rod_length(self) -> float:
+        """Arc length of the rod between the two jaw faces (the middles of the clamped edges), m:
+        equals l when the rod does not stretch, whatever it bends (bending shortens the chord)."""
+        e = np.linalg.norm(np.diff(self.vertex_positions(), axis=0), axis=1)
+        return float(0.5 * e[0] + e[1:-1].sum() + 0.5 * e[-1])
+
+    def deflections(self) -> tuple[np.ndarray, np.ndarray]:
+        """Free vertices in the chord frame: coordinates ``s`` along the chord from its centre and
+        deflections ``w`` normal to it (m), each shape (nfree,)."""
+        frame = self.chord_frame()
+        th = frame.pose[2]
+        t = np.array([math.cos(th), math.sin(th)])
+        n = np.array([-t[1], t[0]])
+        rel = self.free_vertex_positions() - frame.pose[:2]
+        return rel @ t, rel @ n
+
+    def deflection_rates(self) -> np.ndarray:
+        """Time derivative of the free vertices' deflections ``w`` in the rotating chord frame, m/s,
+        shape (nfree,): d/dt[(x - p_o) . n] = (xdot - pdot_o) . n - thetadot (x - p_o) . t."""
+        frame = self.chord_frame()
+        th, thd = frame.pose[2], frame.velocity[2]
+        t = np.array([math.cos(th), math.sin(th)])
+        n = np.array([-t[1], t[0]])
+        rel = self.free_vertex_positions() - frame.pose[:2]
+        vrel = self.free_vertex_velocities() - frame.velocity[:2]
+        return vrel @ n - thd * (rel @ t)
+
+    def grasp_violation(self) -> tuple[float, float]:
+        """How far each clamp is from rigid: the largest distance (m) between a jaw face and the
+        midpoint of the rod edge it clamps, and the largest angle (rad) between that edge and the
+        gripper's beam axis."""
+        x = self.vertex_positions()
+        g = self.grasp_poses()
+        a = self.params.arms.grasp_angle
+        dist = ang = 0.0
+        for j, (i0, i1) in enumerate(((0, 1), (len(x) - 2, len(x) - 1))):
+            mid = 0.5 * (x[i0] + x[i1])
+            dist = max(dist, float(np.linalg.norm(mid - g[j, :2])))
+            e = x[i1] - x[i0]
+            th_edge = math.atan2(e[1], e[0])
+            th_grip = g[j, 2] - a if j == 0 else g[j, 2] - math.pi + a
+            ang = max(ang, abs(math.remainder(th_edge - th_grip, 2 * math.pi)))
+        return dist, ang
+
+
+class Plant:
+    """A compiled plant with its data and accessors: ``Plant(params).view.joint_angles()``."""
+
+    def __init__(self, params: SystemParams, model: mujoco.MjModel | None = None):
+        self.params = params
+        self.model = model if model is not None else build_model(params)
+        self.data = mujoco.MjData(self.model)
+        self.view = PlantView(self.model, self.data, params)
+        mujoco.mj_forward(self.model, self.data)
+
+    def reset(self) -> None:
+        mujoco.mj_resetData(self.model, self.data)
+        mujoco.mj_forward(self.model, self.data)
+
+    def step(self, tau, nstep: int = 1) -> None:
+        """Apply joint torques ``tau`` (6,) for ``nstep`` physics steps (zero-order hold)."""
+        self.data.ctrl[:] = tau
+        mujoco.mj_step(self.model, self.data, nstep)
+
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    def warnings(self) -> dict[str, int]:
+        """MuJoCo warnings raised so far, by name (empty when none)."""
+        out = {}
+        for k, w in enumerate(self.data.warning):
+            if w.number:
+                out[mujoco.mjtWarning(k).name] = int(w.number)
+        return out

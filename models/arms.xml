@@ -1,0 +1,127 @@
+<!--
+  cooparm: two planar three-link arms in the vertical x-z plane, at the paper preset's initial pose.
+
+  Sources: "paper" = Al-Yahmadi & Hsia 2007, section III (links 1 m, 3 kg); "choice" = project
+  choice stated in README and controllers/params.py; "PHYSICS" = ../shared/PHYSICS.md.
+  The paper's plane (x, y) is MuJoCo's (x, z): hinge axes are 0 -1 0, so a positive angle turns
+  +x toward +z (PHYSICS). Each body is placed at its joint's reference angle (joint "ref"), so
+  qpos0 is the initial closed-chain pose computed by inverse kinematics of the beam pose
+  (0, 2.0, 0): the beam added by cooparm_mj.plant is straight and unstressed in qpos0, which is
+  also its reference shape (MuJoCo takes a rod's rest curvature from qpos0).
+  The beam itself is added by cooparm_mj.plant.build_spec from the parameters; see
+  models/cooparm_paper.xml for the complete model of the paper preset.
+-->
+<mujoco model="cooparm_arms">
+  <compiler angle="radian" autolimits="true"/>
+  <!-- discrete: the only integrator that treats rod elasticity implicitly (PHYSICS); Newton is
+       2.6x faster than CG here (PHYSICS). timestep 1e-4 s: the paper preset's plant step (choice,
+       PHYSICS: numerical damping zeta ~ omega h / 2). gravity -z = the paper's -y (paper, G_j). -->
+  <option timestep="1e-4" integrator="discrete" solver="Newton" gravity="0 0 -9.81">
+    <!-- planar arms overlap in projection: no contacts in this testbed (choice) -->
+    <flag contact="disable"/>
+  </option>
+
+  <default>
+    <default class="link">
+      <joint type="hinge" axis="0 -1 0"/>
+      <geom type="capsule" size="0.03" contype="0" conaffinity="0" rgba="0.55 0.6 0.7 1"/>
+    </default>
+    <!-- torque motors; ctrlrange = torque limits [400, 250, 120] N m (choice) -->
+    <default class="motor1"><motor ctrlrange="-400 400"/></default>
+    <default class="motor2"><motor ctrlrange="-250 250"/></default>
+    <default class="motor3"><motor ctrlrange="-120 120"/></default>
+  </default>
+
+  <worldbody>
+    <light pos="0 -4 4" dir="0 1 -1"/>
+    <geom name="floor" type="plane" size="3 1 0.1" rgba="0.9 0.9 0.9 1" contype="0" conaffinity="0"/>
+
+    <!-- arm 1; base at (-0.75, 0) (choice: keeps |sin phi2| >= 0.66 over beam moves of
+         +-0.3 m and +-30 deg, README) -->
+    <body name="arm1/base" pos="-0.75 0 0">
+      <geom type="cylinder" size="0.08 0.05" zaxis="0 1 0" contype="0" conaffinity="0"/>
+      <!-- axisangle and ref: IK of the initial beam pose (cooparm_mj.geometry.closed_chain_ik) -->
+      <body name="arm1/link1" axisangle="0 -1 0 2.084745268439" childclass="link">
+        <joint name="arm1/j1" ref="2.084745268439"/>
+        <!-- uniform link: mass 3 kg (paper), centre at L/2 = 0.5 m (paper), I_c = m L^2/12 = 0.25 kg m^2
+             about the hinge-parallel axis (choice, PHYSICS) -->
+        <inertial pos="0.5 0 0" mass="3" diaginertia="1e-4 0.25 0.25"/>
+        <geom name="arm1/link1" fromto="0 0 0 1 0 0"/>
+        <!-- link length 1 m (paper) -->
+        <body name="arm1/link2" pos="1 0 0" axisangle="0 -1 0 -1.955193101291">
+          <joint name="arm1/j2" ref="-1.955193101291"/>
+          <inertial pos="0.5 0 0" mass="3" diaginertia="1e-4 0.25 0.25"/>
+          <geom name="arm1/link2" fromto="0 0 0 1 0 0"/>
+          <body name="arm1/link3" pos="1 0 0" axisangle="0 -1 0 1.441244159646">
+            <joint name="arm1/j3" ref="1.441244159646"/>
+            <inertial pos="0.5 0 0" mass="3" diaginertia="1e-4 0.25 0.25"/>
+            <geom name="arm1/link3" fromto="0 0 0 1 0 0"/>
+            <!-- gripper at the tip of link 3; its origin is the jaw face, which holds the beam end.
+                 Welded to link 3 (no joint) so that the wrist force/torque sensor measures what the
+                 arm transmits to the beam. Its inertial is the clamped beam stub, set by the builder. -->
+            <body name="arm1/gripper" pos="1 0 0">
+              <inertial pos="0 0 0" mass="1e-6" diaginertia="1e-9 1e-9 1e-9"/>
+              <geom type="box" size="0.02 0.02 0.01" pos="-0.02 0 0" contype="0" conaffinity="0" rgba="0.3 0.3 0.35 1"/>
+              <site name="arm1/grasp" size="0.005"/>
+            </body>
+          </body>
+        </body>
+      </body>
+    </body>
+
+    <!-- arm 2; base at (0.75, 0) (choice), mirror image of arm 1 -->
+    <body name="arm2/base" pos="0.75 0 0">
+      <geom type="cylinder" size="0.08 0.05" zaxis="0 1 0" contype="0" conaffinity="0"/>
+      <body name="arm2/link1" axisangle="0 -1 0 1.056847385150" childclass="link">
+        <joint name="arm2/j1" ref="1.056847385150"/>
+        <inertial pos="0.5 0 0" mass="3" diaginertia="1e-4 0.25 0.25"/>
+        <geom name="arm2/link1" fromto="0 0 0 1 0 0"/>
+        <body name="arm2/link2" pos="1 0 0" axisangle="0 -1 0 1.955193101291">
+          <joint name="arm2/j2" ref="1.955193101291"/>
+          <inertial pos="0.5 0 0" mass="3" diaginertia="1e-4 0.25 0.25"/>
+          <geom name="arm2/link2" fromto="0 0 0 1 0 0"/>
+          <body name="arm2/link3" pos="1 0 0" axisangle="0 -1 0 -1.441244159646">
+            <joint name="arm2/j3" ref="-1.441244159646"/>
+            <inertial pos="0.5 0 0" mass="3" diaginertia="1e-4 0.25 0.25"/>
+            <geom name="arm2/link3" fromto="0 0 0 1 0 0"/>
+            <body name="arm2/gripper" pos="1 0 0">
+              <inertial pos="0 0 0" mass="1e-6" diaginertia="1e-9 1e-9 1e-9"/>
+              <geom type="box" size="0.02 0.02 0.01" pos="-0.02 0 0" contype="0" conaffinity="0" rgba="0.3 0.3 0.35 1"/>
+              <site name="arm2/grasp" size="0.005"/>
+            </body>
+          </body>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+
+  <actuator>
+    <motor name="arm1/m1" joint="arm1/j1" class="motor1"/>
+    <motor name="arm1/m2" joint="arm1/j2" class="motor2"/>
+    <motor name="arm1/m3" joint="arm1/j3" class="motor3"/>
+    <motor name="arm2/m1" joint="arm2/j1" class="motor1"/>
+    <motor name="arm2/m2" joint="arm2/j2" class="motor2"/>
+    <motor name="arm2/m3" joint="arm2/j3" class="motor3"/>
+  </actuator>
+
+  <sensor>
+    <!-- joint encoders -->
+    <jointpos name="arm1/q1" joint="arm1/j1"/>
+    <jointpos name="arm1/q2" joint="arm1/j2"/>
+    <jointpos name="arm1/q3" joint="arm1/j3"/>
+    <jointpos name="arm2/q1" joint="arm2/j1"/>
+    <jointpos name="arm2/q2" joint="arm2/j2"/>
+    <jointpos name="arm2/q3" joint="arm2/j3"/>
+    <jointvel name="arm1/dq1" joint="arm1/j1"/>
+    <jointvel name="arm1/dq2" joint="arm1/j2"/>
+    <jointvel name="arm1/dq3" joint="arm1/j3"/>
+    <jointvel name="arm2/dq1" joint="arm2/j1"/>
+    <jointvel name="arm2/dq2" joint="arm2/j2"/>
+    <jointvel name="arm2/dq3" joint="arm2/j3"/>
+    <!-- wrist force/torque sensors at the jaw face (the paper's controller needs f2) -->
+    <force name="arm1/wrist_force" site="arm1/grasp"/>
+    <torque name="arm1/wrist_torque" site="arm1/grasp"/>
+    <force name="arm2/wrist_force" site="arm2/grasp"/>
+    <torque name="arm2/wrist_torque" site="arm2/grasp"/>
+  </sensor>
+</mujoco>

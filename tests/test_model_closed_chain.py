@@ -1,0 +1,246 @@
+"""The closed-chain reduction phidd = A + B tau (controllers.closed_chain, paper eqs. 3-9) proven
+against a direct solve of the full constrained system, plus the properties of eq. (3)."""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from controllers.closed_chain import (
+    ClosedChainModel,
+    ModelScaling,
+    bench_estimate,
+    grasp_jacobian,
+    grasp_jacobian_dot,
+    grasp_pose,
+)
+from controllers.params import ConfigError, load_config, load_preset
+
+ROOT = Path(__file__).resolve().parents[1]
+PARAMS = {
+    "paper": load_preset("paper"),
+    "soft": load_preset("soft"),
+    "steel": load_config(ROOT / "configs" / "steel_beam.toml"),
+}
+
+
+def _consistent_state(model: ClosedChainModel, rng: np.random.Generator):
+    """Pick the beam state, derive the arms' state by inverse kinematics (both grasps hold)."""
+    q0 = np.asarray(model.params.arms.initial_beam_pose)
+    q_r = q0 + np.array([0.15, 0.15, 0.3]) * rng.uniform(-1, 1, 3)
+    dq_r = np.array([0.5, 0.5, 1.0]) * rng.standard_normal(3)
+    sag = model.beam.static_deflection()
+    q_f = sag * (1 + rng.standard_normal(model.n_flex)) + 1e-3 * np.max(np.abs(sag)) * rng.standard_normal(
+        model.n_flex
+    )
+    dq_f = 20 * np.max(np.abs(sag)) * rng.standard_normal(model.n_flex)
+    phi, dphi = model.joint_state(q_r, dq_r)
+    return q_r, dq_r, q_f, dq_f, phi, dphi
+
+
+def _solve_full_constrained(model, q_r, dq_r, q_f, dq_f, phi, dphi, tau):
+    """Unknowns z = (phidd_1, phidd_2, qdd_r, qdd_f, f_1, f_2), 15 + n of them, from
+    arm j:  M_j phidd_j + J_j^T f_j = tau_j - N_j phid_j - G_j                  (eq. 2)
+    beam:   M_b (qdd_r, qdd_f) - (R01^T f_1 + R02^T f_2, 0) = -h - c - (0, K q_f)  (eq. 1)
+    grasp:  J_j phidd_j - R0j qdd_r = Rd0j qd_r - Jd_j phid_j                  (d/dt of x_j = g_j(q_r))
+    built from the readable per-subsystem matrices, not from the reduction under test."""
+    n = model.n_flex
+    N = 15 + n
+    K = np.zeros((N, N))
+    r = np.zeros(N)
+    beam, L = model.beam, model.length
+    x = np.concatenate([q_r, q_f])
+    dx = np.concatenate([dq_r, dq_f])
+    i_b, i_f = 6, 9 + n  # column offsets of (qdd_r, qdd_f) and of (f_1, f_2)
+    for j in (0, 1):
+        arm = model.arms[j]
+        pj, dpj = phi[3 * j : 3 * j + 3], dphi[3 * j : 3 * j + 3]
+        J = arm.jacobian(pj)
+        R, Rd = grasp_jacobian(j + 1, q_r, L), grasp_jacobian_dot(j + 1, q_r, dq_r, L)
+        rows = slice(3 * j, 3 * j + 3)
+        K[rows, rows] = arm.mass_matrix(pj)
+        K[rows, i_f + 3 * j : i_f + 3 * j + 3] = J.T
+        r[rows] = tau[3 * j : 3 * j + 3] - arm.coriolis_matrix(pj, dpj) @ dpj - arm.gravity_torque(pj)
+        K[i_b : i_b + 3, i_f + 3 * j : i_f + 3 * j + 3] = -R.T
+        crow = slice(9 + n + 3 * j, 12 + n + 3 * j)
+        K[crow, rows] = J
+        K[crow, i_b : i_b + 3] = -R
+        r[crow] = Rd @ dq_r - arm.jacobian_dot(pj, dpj) @ dpj
+    K[i_b : i_b + 3 + n, i_b : i_b + 3 + n] = beam.mass_matrix(x)
+    r[i_b : i_b + 3 + n] = -beam.quadratic_velocity(x, dx) - beam.gravity_force(x) - beam.elastic_force(x)
+    z = np.linalg.solve(K, r)
+    return z[:6], z[i_f : i_f + 3], z[i_f + 3 : i_f + 6]
+
+
+@pytest.mark.parametrize("name", ["paper", "soft", "steel"])
+@pytest.mark.parametrize("scaling", [ModelScaling(), ModelScaling(payload_mass=0.3, n_knot_intervals=6)])
+def test_reduction_matches_full_constrained_solve(name, scaling):
+    """A + B tau from estimate() equals phidd of the full constrained system (f_2 taken from that
+    solve) to 1e-9 relative; both are exact linear algebra, so only round-off (~1e-13) separates them."""
+    model = ClosedChainModel(PARAMS[name], scaling)
+    rng = np.random.default_rng(10)
+    for _ in range(8):
+        q_r, dq_r, q_f, dq_f, phi, dphi = _consistent_state(model, rng)
+        tau = rng.uniform(-1, 1, 6) * np.tile(PARAMS[name].arms.torque_limits, 2)
+        phidd, f1, f2 = _solve_full_constrained(model, q_r, dq_r, q_f, dq_f, phi, dphi, tau)
+        A, B = model.estimate(phi, dphi, q_f, dq_f, f2)
+        assert A.shape == (6,) and B.shape == (6, 6)
+        assert np.linalg.norm(A + B @ tau - phidd) <= 1e-9 * np.linalg.norm(phidd)
+        # the readable eq. (9) matrices give the same answer as the expanded hot path
+        js = model.joint_space(phi, dphi, q_f, dq_f)
+        assert np.allclose(js.M_hat @ B, np.eye(6), atol=1e-10)
+        assert np.linalg.norm(
+            js.M_hat @ (A + B @ tau) + js.N_hat - tau - js.R_hat_T @ f2
+        ) <= 1e-9 * np.linalg.norm(tau)
+
+
+def test_B_is_symmetric_positive_definite():
+    model = ClosedChainModel(PARAMS["paper"])
+    rng = np.random.default_rng(11)
+    for _ in range(10):
+        _, _, q_f, dq_f, phi, dphi = _consistent_state(model, rng)
+        _, B = model.estimate(phi, dphi, q_f, dq_f, np.zeros(3))
+        assert np.allclose(B, B.T, rtol=0, atol=1e-12 * np.max(np.abs(B)))
+        assert np.linalg.eigvalsh(B).min() > 0
+
+
+def test_beam_state_round_trip():
+    model = ClosedChainModel(PARAMS["paper"])
+    rng = np.random.default_rng(12)
+    for _ in range(10):
+        q_r, dq_r, _, _, phi, dphi = _consistent_state(model, rng)
+        bs = model.beam_state(phi, dphi)
+        assert np.allclose(bs.q_r, q_r, atol=1e-12)
+        assert np.allclose(bs.dq_r, dq_r, atol=1e-12)
+        for j in (1, 2):
+            pose = model.arms[j - 1].forward_kinematics(phi[3 * j - 3 : 3 * j])
+            assert np.allclose(pose[:2], grasp_pose(j, q_r, model.length, model.grasp_angle)[:2], atol=1e-12)
+
+
+def test_grasp_jacobians_match_finite_differences():
+    rng = np.random.default_rng(13)
+    L, ga, h = 0.5, 1.2, 1e-6
+    for j in (1, 2):
+        q, dq = rng.standard_normal(3), rng.standard_normal(3)
+        R_fd = np.column_stack(
+            [(grasp_pose(j, q + h * e, L, ga) - grasp_pose(j, q - h * e, L, ga)) / (2 * h) for e in np.eye(3)]
+        )
+        assert np.allclose(grasp_jacobian(j, q, L), R_fd, atol=1e-9)
+        Rd_fd = (grasp_jacobian(j, q + h * dq, L) - grasp_jacobian(j, q - h * dq, L)) / (2 * h)
+        assert np.allclose(grasp_jacobian_dot(j, q, dq, L), Rd_fd, atol=1e-9)
+    assert grasp_pose(2, np.zeros(3), L, ga)[2] == pytest.approx(math.pi - ga)
+
+
+def test_full_system_properties():
+    """Property 1 (M SPD) and Property 2 (Mdot - 2N skew, Mdot by central differences) for eq. (3)."""
+    model = ClosedChainModel(PARAMS["paper"])
+    rng = np.random.default_rng(14)
+    nx = 9 + model.n_flex
+    h = 1e-6
+    for _ in range(10):
+        x = np.concatenate(
+            [
+                rng.uniform(-math.pi, math.pi, 6),
+                rng.uniform(-1, 1, 3),
+                1e-2 * rng.standard_normal(model.n_flex),
+            ]
+        )
+        dx = rng.standard_normal(nx)
+        M = model.full_mass_matrix(x)
+        assert np.allclose(M, M.T, rtol=0, atol=1e-14 * np.max(np.abs(M)))  # round-off of T^T H T
+        assert np.linalg.eigvalsh(M).min() > 0
+        Md = (model.full_mass_matrix(x + h * dx) - model.full_mass_matrix(x - h * dx)) / (2 * h)
+        N = model.full_coriolis_matrix(x, dx)
+        S = Md - 2 * N
+        tol = 1e-7 * (np.max(np.abs(N)) + 1)  # see test_model_arm: FD round-off ~ eps |M| / h
+        assert np.max(np.abs(S + S.T)) < tol and abs(dx @ S @ dx) < tol * (dx @ dx)
+
+
+def test_free_system_conserves_energy():
+    """Ungrasped arms and beam (eq. 3 with f = 0, tau = 0), soft beam on 6 knot spans; DOP853 at
+    rtol 1e-11: relative energy drift < 1e-6 over 1 s, normalised by the largest kinetic energy."""
+    model = ClosedChainModel(PARAMS["soft"], ModelScaling(n_knot_intervals=6))
+    rng = np.random.default_rng(15)
+    nx = 9 + model.n_flex
+    x0 = np.concatenate([rng.uniform(-1, 1, 6), [0.0, 2.0, 0.2], 1e-3 * rng.standard_normal(model.n_flex)])
+    dx0 = np.concatenate([rng.standard_normal(6), [0.1, 0.3, 3.0], 1e-2 * rng.standard_normal(model.n_flex)])
+    sol = solve_ivp(
+        lambda _t, y: np.concatenate([y[nx:], model.free_acceleration(y[:nx], y[nx:])]),
+        (0, 1),
+        np.concatenate([x0, dx0]),
+        method="DOP853",
+        rtol=1e-11,
+        atol=1e-13,
+        t_eval=np.linspace(0, 1, 21),
+    )
+    assert sol.success
+    E = np.array([model.energy(y[:nx], y[nx:]) for y in sol.y.T])
+    T = np.array([0.5 * y[nx:] @ model.full_mass_matrix(y[:nx]) @ y[nx:] for y in sol.y.T])
+    assert np.max(np.abs(E - E[0])) / T.max() < 1e-6
+
+
+def test_scaling_changes_the_model():
+    base = ClosedChainModel(PARAMS["paper"])
+    phi = np.array([1.0, -1.5, 0.4, 2.0, 1.4, -0.3])
+    heavy = base.replace(link_mass=2.0, link_inertia=2.0)
+    assert np.allclose(heavy.arms[0].mass_matrix(phi[:3]), 2 * base.arms[0].mass_matrix(phi[:3]))
+    light_g = base.replace(gravity=0.5)
+    assert np.allclose(light_g.arms[1].gravity_torque(phi[3:]), 0.5 * base.arms[1].gravity_torque(phi[3:]))
+    stiff = base.replace(beam_EI=4.0)
+    assert np.allclose(stiff.beam.natural_frequencies(3), 2 * base.beam.natural_frequencies(3))
+    assert base.replace(n_knot_intervals=8).n_flex == 7
+    assert base.replace(payload_mass=0.1).beam.integrals.mass == pytest.approx(base.beam.integrals.mass + 0.1)
+    assert base.replace(beam_length=1.2).length == pytest.approx(0.6)
+
+
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("link_mass", 0.0),
+        ("link_inertia", -1.0),
+        ("link_length", float("nan")),
+        ("beam_EI", -2.0),
+        ("beam_rhoA", 0),
+        ("beam_length", float("inf")),
+        ("gravity", -1.0),
+        ("payload_mass", -0.1),
+        ("n_knot_intervals", 1),
+        ("n_knot_intervals", 6.0),
+        ("degree", 1),
+    ],
+)
+def test_scaling_errors_name_the_field(field, value):
+    with pytest.raises(ConfigError, match=rf"ModelScaling\.{field} = .*expected") as info:
+        ModelScaling(**{field: value})
+    assert isinstance(info.value, ValueError) and "\n" not in str(info.value)
+
+
+def test_estimate_shape_errors():
+    model = ClosedChainModel(PARAMS["paper"])
+    good = dict(phi=np.zeros(6), dphi=np.zeros(6), q_f=np.zeros(11), dq_f=np.zeros(11), f2=np.zeros(3))
+    for name, bad in [
+        ("phi", np.zeros(5)),
+        ("dphi", np.zeros((6, 1))),
+        ("q_f", np.zeros(10)),
+        ("dq_f", np.zeros(12)),
+        ("f2", np.zeros(6)),
+    ]:
+        with pytest.raises(ValueError, match="^" + re.escape(f"{name} has shape {bad.shape}, expected")):
+            model.estimate(**{**good, name: bad})
+
+
+def test_estimate_is_deterministic_and_fast_enough():
+    """Same state, same answer; the median time is a sanity bound here (the target, 100 us, is
+    reported by bench_estimate, not asserted: CI machines vary)."""
+    model = ClosedChainModel(PARAMS["paper"])
+    rng = np.random.default_rng(16)
+    _, _, q_f, dq_f, phi, dphi = _consistent_state(model, rng)
+    a = model.estimate(phi, dphi, q_f, dq_f, np.ones(3))
+    b = model.estimate(phi, dphi, q_f, dq_f, np.ones(3))
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+    assert bench_estimate(PARAMS["paper"], n=200) < 1e-3
