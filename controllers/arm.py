@@ -81,6 +81,8 @@ class PlanarArm:
         self._C = np.einsum("k,ki,kj->ij", m, d, d) + np.diag(self.I)
         self._w = m @ d  # w_i = sum_k m_k d_ki
         self._T = np.tril(np.ones((3, 3)))
+        self._Cl, self._Ll, self._wl = self._C.tolist(), self.L.tolist(), self._w.tolist()
+        self._bx, self._by = float(self.base[0]), float(self.base[1])
 
     # ------------------------------------------------------------------ kinematics
     def forward_kinematics(self, phi: np.ndarray) -> np.ndarray:
@@ -96,7 +98,11 @@ class PlanarArm:
 
     def jacobian(self, phi: np.ndarray) -> np.ndarray:
         """``J = d(x, y, psi)/d phi``, shape (3, 3): column j sums the links i >= j."""
-        return self.terms(phi, np.zeros(3)).J
+        a = np.cumsum(_vec("phi", phi, 3))
+        J = np.ones((3, 3))
+        J[0] = -np.cumsum((self.L * np.sin(a))[::-1])[::-1]
+        J[1] = np.cumsum((self.L * np.cos(a))[::-1])[::-1]
+        return J
 
     def jacobian_dot(self, phi: np.ndarray, dphi: np.ndarray) -> np.ndarray:
         """``dJ/dt`` along ``dphi``, shape (3, 3)."""
@@ -143,22 +149,53 @@ class PlanarArm:
 
     # ------------------------------------------------------------------ dynamics, eq. (2)
     def terms(self, phi: np.ndarray, dphi: np.ndarray) -> ArmTerms:
-        """All state-dependent terms of eq. (2) and the gripper kinematics at ``(phi, dphi)``."""
-        a = np.cumsum(_vec("phi", phi, 3))
-        ad = np.cumsum(_vec("dphi", dphi, 3))
-        ca, sa = np.cos(a), np.sin(a)
-        Lc, Ls = self.L * ca, self.L * sa
-        D = a[:, None] - a[None, :]
-        CcD, CsD = self._C * np.cos(D), self._C * np.sin(D)
-        T = self._T
-        M = T.T @ CcD @ T
-        n = T.T @ (CsD @ (ad * ad))
-        G = T.T @ (self.gravity * self._w * ca)
-        J = np.ones((3, 3))
-        J[0] = -np.cumsum(Ls[::-1])[::-1]
-        J[1] = np.cumsum(Lc[::-1])[::-1]
-        pose = np.array([self.base[0] + Lc.sum(), self.base[1] + Ls.sum(), a[2]])
-        Jd = np.array([-(Lc @ (ad * ad)), -(Ls @ (ad * ad)), 0.0])
+        """All state-dependent terms of eq. (2) and the gripper kinematics at ``(phi, dphi)``.
+
+        Scalar arithmetic (a 3-link arm is too small for numpy to pay off); the same formulas as
+        :meth:`mass_matrix`, :meth:`coriolis_matrix`, :meth:`gravity_torque`, :meth:`jacobian`,
+        :meth:`jacobian_dot`, which the tests compare against this method.
+        """
+        p1, p2, p3 = _vec("phi", phi, 3).tolist()
+        d1, d2, d3 = _vec("dphi", dphi, 3).tolist()
+        a1, a2, a3 = p1, p1 + p2, p1 + p2 + p3
+        w1, w2, w3 = d1, d1 + d2, d1 + d2 + d3  # absolute rates
+        c1, c2, c3 = math.cos(a1), math.cos(a2), math.cos(a3)
+        s1, s2, s3 = math.sin(a1), math.sin(a2), math.sin(a3)
+        C, L, g, w = self._Cl, self._Ll, self.gravity, self._wl
+        # cos / sin of (a_i - a_j), i < j
+        k12, k13, k23 = c1 * c2 + s1 * s2, c1 * c3 + s1 * s3, c2 * c3 + s2 * s3
+        z12, z13, z23 = s1 * c2 - c1 * s2, s1 * c3 - c1 * s3, s2 * c3 - c2 * s3
+        H11, H22, H33 = C[0][0], C[1][1], C[2][2]
+        H12, H13, H23 = C[0][1] * k12, C[0][2] * k13, C[1][2] * k23
+        # M = T^T H T: M_ij = sum_{k >= i, l >= j} H_kl
+        M33 = H33
+        M23 = H23 + H33
+        M22 = H22 + 2.0 * H23 + H33
+        M13 = H13 + H23 + H33
+        M12 = H12 + H13 + H22 + 2.0 * H23 + H33
+        M11 = H11 + 2.0 * (H12 + H13 + H23) + H22 + H33
+        # velocity products in absolute coordinates: v_i = sum_j C_ij sin(a_i - a_j) w_j^2
+        q1, q2, q3 = w1 * w1, w2 * w2, w3 * w3
+        v1 = C[0][1] * z12 * q2 + C[0][2] * z13 * q3
+        v2 = -C[0][1] * z12 * q1 + C[1][2] * z23 * q3
+        v3 = -C[0][2] * z13 * q1 - C[1][2] * z23 * q2
+        G3 = g * w[2] * c3
+        G2 = G3 + g * w[1] * c2
+        G1 = G2 + g * w[0] * c1
+        Lc1, Lc2, Lc3 = L[0] * c1, L[1] * c2, L[2] * c3
+        Ls1, Ls2, Ls3 = L[0] * s1, L[1] * s2, L[2] * s3
+        M = np.array([[M11, M12, M13], [M12, M22, M23], [M13, M23, M33]])
+        n = np.array([v1 + v2 + v3, v2 + v3, v3])
+        G = np.array([G1, G2, G3])
+        pose = np.array([self._bx + Lc1 + Lc2 + Lc3, self._by + Ls1 + Ls2 + Ls3, a3])
+        J = np.array(
+            [
+                [-(Ls1 + Ls2 + Ls3), -(Ls2 + Ls3), -Ls3],
+                [Lc1 + Lc2 + Lc3, Lc2 + Lc3, Lc3],
+                [1.0, 1.0, 1.0],
+            ]
+        )
+        Jd = np.array([-(Lc1 * q1 + Lc2 * q2 + Lc3 * q3), -(Ls1 * q1 + Ls2 * q2 + Ls3 * q3), 0.0])
         return ArmTerms(M, n, G, pose, J, Jd)
 
     def mass_matrix(self, phi: np.ndarray) -> np.ndarray:

@@ -129,8 +129,7 @@ class BSplineBeam:
             )
         if nu not in (0, 1, 2):
             raise ValueError(f"nu = {nu!r}: expected a derivative order 0, 1 or 2")
-        out = self._splines[nu](np.clip(v, -half, half))
-        return np.nan_to_num(out)
+        return self._splines[nu](np.clip(v, -half, half))  # clipped: never NaN
 
     def deflection(self, v: np.ndarray | float, q_f: np.ndarray, nu: int = 0) -> np.ndarray:
         """``d^nu eps / dv^nu (v) = B^(nu)(v) q_f`` in the floating frame, shape ``(len(v),)``."""

@@ -25,10 +25,11 @@ from __future__ import annotations
 import dataclasses
 import math
 import tomllib
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 __all__ = [
     "ArmParams",
@@ -210,7 +211,7 @@ class SystemParams:
     plant: PlantParams = field(default_factory=PlantParams)
     name: str = "paper"
 
-    def replace(self, **sections: Mapping[str, Any]) -> "SystemParams":
+    def replace(self, **sections: Mapping[str, Any]) -> SystemParams:
         """A copy with fields of the named sections replaced: ``p.replace(beam={"young": 2e11})``."""
         return _apply(self, dict(sections), source="override")
 

@@ -22,31 +22,44 @@ def _add_config_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--preset", choices=PRESETS, help="named preset (default: paper, or the file's own)")
 
 
-def cmd_verify(args: argparse.Namespace) -> int:
+def _verification(params: SystemParams, convergence: bool) -> dict:
     from cooparm_mj import verify
 
-    params = _params(args)
-    rows = [r.as_dict() for r in verify.extra_rows(params, verify.verification_rows(params))]
-    conv = verify.convergence_rows(params) if args.convergence else None
-    if args.json:
-        out = {"config": params.name, "method": verify.METHOD, "rows": rows}
-        if conv is not None:
-            out["convergence"] = conv
-        print(json.dumps(out, indent=1))
-        return 0
+    out = {
+        "config": params.name,
+        "method": verify.METHOD,
+        "rows": [r.as_dict() for r in verify.extra_rows(params, verify.verification_rows(params))],
+    }
+    if convergence:
+        out["convergence"] = verify.convergence_rows(params)
+    return out
+
+
+def _print_verification(params: SystemParams, result: dict) -> None:
+    rows = result["rows"]
     print(f"Beam verification, config {params.name!r} (segments {params.plant.segments}, "
           f"time step {params.plant.timestep:g} s)")
-    print(verify.METHOD)
+    print(result["method"])
     cols = [k for k in rows[0] if k not in ("case", "quantity")]
     print(f"{'case':<16} {'quantity':<30}" + "".join(f"{c:>15}" for c in cols))
     for r in rows:
         print(f"{r['case']:<16} {r['quantity']:<30}" + "".join(f"{_fmt(r[c]):>15}" for c in cols))
-    if conv is not None:
+    conv = result.get("convergence")
+    if conv:
         print("\nConvergence (clamped-clamped, time step 1e-5 s): error in %")
         keys = list(conv[0])
         print("".join(f"{k:>14}" for k in keys))
         for r in conv:
             print("".join(f"{_fmt(r[k]):>14}" for k in keys))
+
+
+def cmd_verify(args: argparse.Namespace) -> int:
+    params = _params(args)
+    result = _verification(params, args.convergence)
+    if args.json:
+        print(json.dumps(result, indent=1))
+    else:
+        _print_verification(params, result)
     return 0
 
 
@@ -79,6 +92,24 @@ def cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_main(args: argparse.Namespace) -> int:
+    """The main job: the verification table with convergence, printed and saved in --out."""
+    params = _params(args)
+    out_dir = Path(args.out)
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        probe = out_dir / ".write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise ConfigError(f"--out {str(out_dir)!r} cannot be written: {exc.strerror}") from None
+    result = _verification(params, convergence=True)
+    _print_verification(params, result)
+    (out_dir / "verification.json").write_text(json.dumps(result, indent=1))
+    print(f"wrote {out_dir / 'verification.json'}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="cooparm", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -88,6 +119,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="one JSON object with a list 'rows'")
     p.add_argument("--convergence", action="store_true", help="also the error over segment counts 8, 16, 32")
     p.set_defaults(func=cmd_verify)
+
+    p = sub.add_parser("main", help="the main job (README quick start)")
+    _add_config_args(p)
+    p.add_argument("--out", type=Path, default=Path("runs/paper"))
+    p.set_defaults(func=cmd_main)
 
     p = sub.add_parser("bench", help="benchmarks: medians after warm-up")
     p.add_argument("--json", action="store_true")

@@ -36,7 +36,7 @@ class Layout(NamedTuple):
     v_ref: np.ndarray  # (nvert,) undeformed coordinates of the vertices along the beam, m
 
     @classmethod
-    def of(cls, model: mujoco.MjModel, params: SystemParams) -> "Layout":
+    def of(cls, model: mujoco.MjModel, params: SystemParams) -> Layout:
         def sens(name: str) -> np.ndarray:
             s = model.sensor(name)
             return np.arange(s.adr[0], s.adr[0] + s.dim[0])

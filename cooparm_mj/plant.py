@@ -150,7 +150,11 @@ def add_rod(
         body = spec.body(clamp.body)
         body.mass = stub_mass
         body.ipos = local(clamp, vc)
-        body.inertia = [stub_mass * half_w**2 / 3, stub_mass * h * h / 12, stub_mass * h * h / 12]
+        # in-plane (about MuJoCo y): a bar of length h and thickness t; the other two axes do not
+        # move in this planar system and take the larger out-of-plane value, a valid inertia
+        i_plane = stub_mass * (h * h + 4 * half_t**2) / 12
+        i_other = stub_mass * (h * h + 4 * half_w**2) / 12
+        body.inertia = [i_other, i_plane, i_other]
         body.explicitinertial = True
 
     flex = spec.add_flex(name=FLEX_NAME)

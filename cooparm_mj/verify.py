@@ -66,7 +66,7 @@ def exact_static(params: SystemParams, case: str) -> float:
 def _deflection_profile(model: mujoco.MjModel, data: mujoco.MjData, params: SystemParams, cantilever: bool):
     """Vertex coordinates along the chord and deflections normal to it (paper plane), per vertex."""
     x = data.flexvert_xpos[:, [0, 2]]
-    g1 = data.site(f"fixed1/grasp").xpos[[0, 2]]
+    g1 = data.site("fixed1/grasp").xpos[[0, 2]]
     th = params.arms.initial_beam_pose[2]
     t = np.array([math.cos(th), math.sin(th)])
     nrm = np.array([-t[1], t[0]])
@@ -173,9 +173,11 @@ def verification_rows(params: SystemParams) -> list[Row]:
     for cantilever in (False, True):
         case = "cantilever" if cantilever else "clamped-clamped"
         what = "tip" if cantilever else "midspan"
-        rows.append(
-            Row(case, f"static {what} sag [m]", exact_static(params, case), static_deflection(params, cantilever=cantilever))
-        )
+        if params.plant.gravity > 0:
+            rows.append(
+                Row(case, f"static {what} sag [m]", exact_static(params, case),
+                    static_deflection(params, cantilever=cantilever))
+            )
         exact = exact_frequencies(params, case)
         modes = modal_analysis(params, cantilever=cantilever)
         for n, (f, zeta) in enumerate(modes, start=1):

@@ -116,7 +116,10 @@ def test_kinematics_match_finite_differences(arm):
         Jd_fd = (arm.jacobian(phi + h * dphi) - arm.jacobian(phi - h * dphi)) / (2 * h)
         Jd = arm.jacobian_dot(phi, dphi)
         assert np.allclose(Jd, Jd_fd, atol=1e-8)
-        assert np.allclose(arm.terms(phi, dphi).Jd_phid, Jd @ dphi, atol=1e-12)
+        t = arm.terms(phi, dphi)  # the scalar hot-path form agrees with the array forms
+        assert np.allclose(t.Jd_phid, Jd @ dphi, atol=1e-12)
+        assert np.allclose(t.J, J, atol=1e-14) and np.allclose(t.pose, pose, atol=1e-14)
+        assert np.allclose(t.G, arm.gravity_torque(phi), atol=1e-12)
         links = np.diff(arm.joint_positions(phi), axis=0)
         assert np.allclose(np.hypot(*links.T), arm.L)
 

@@ -16,9 +16,12 @@ ROOT = Path(__file__).resolve().parents[1]
 BETA_L = np.array([4.73004, 7.85320, 10.99561])  # clamped-clamped Euler-Bernoulli roots
 
 
-def _beam(name: str, **kw) -> BSplineBeam:
+def _beam(name: str, *, gravity: float | None = None, **kw) -> BSplineBeam:
+    """The beam of a preset or of configs/steel_beam.toml; ``gravity`` overrides the preset's (the
+    soft preset moves in a horizontal plane, g = 0, but the model's gravity terms need testing)."""
     p = load_config(ROOT / "configs" / "steel_beam.toml") if name == "steel" else load_preset(name)
-    return BSplineBeam(p.beam.length, p.beam.EI, p.beam.rho_A, gravity=p.plant.gravity, **kw)
+    g = p.plant.gravity if gravity is None else gravity
+    return BSplineBeam(p.beam.length, p.beam.EI, p.beam.rho_A, gravity=g, **kw)
 
 
 def _euler_bernoulli(beam: BSplineBeam) -> np.ndarray:
@@ -75,7 +78,7 @@ def test_frequencies_within_0p1_percent_and_converge(name):
 
 @pytest.mark.parametrize("name", ["paper", "steel", "soft"])
 def test_static_sag_matches_euler_bernoulli(name):
-    beam = _beam(name)
+    beam = _beam(name, gravity=9.81)
     exact = beam.rho_A * beam.gravity * beam.length**4 / (384 * beam.EI)
     assert abs(beam.static_sag() / exact - 1) < 5e-3
     if name == "paper":
@@ -88,7 +91,8 @@ def test_payload_adds_point_load_sag():
     beam = _beam("paper", payload_mass=mp)
     l, EI = beam.length, beam.EI
     exact = beam.rho_A * beam.gravity * l**4 / (384 * EI) + mp * beam.gravity * l**3 / (192 * EI)
-    # the point load puts a slope kink at v = 0, which the C^2 cubics only approximate: 0.5 %
+    # the point load makes eps''' jump at v = 0; with a knot there (even spans) the C^2 cubics are
+    # exact, otherwise close: 0.5 % covers both
     assert abs(beam.static_sag() / exact - 1) < 5e-3
     assert beam.integrals.mass == pytest.approx(beam.rho_A * l + mp)
 
@@ -165,7 +169,7 @@ def test_free_beam_conserves_energy():
 
     Soft beam (f1 = 8 Hz) with 6 knot spans keeps the highest mode slow enough for an explicit
     8th-order integrator at rtol 1e-11; the drift is normalised by the largest kinetic energy."""
-    beam = _beam("soft", n_intervals=6)
+    beam = _beam("soft", n_intervals=6, gravity=9.81)
     rng = np.random.default_rng(5)
     x0 = np.concatenate([[0.0, 2.0, 0.3], 2e-3 * rng.standard_normal(beam.n)])
     dx0 = np.concatenate([[0.3, 0.5, 4.0], 2e-2 * rng.standard_normal(beam.n)])

@@ -14,7 +14,6 @@ from scipy.integrate import solve_ivp
 from controllers.closed_chain import (
     ClosedChainModel,
     ModelScaling,
-    bench_estimate,
     grasp_jacobian,
     grasp_jacobian_dot,
     grasp_pose,
@@ -164,7 +163,8 @@ def test_full_system_properties():
 def test_free_system_conserves_energy():
     """Ungrasped arms and beam (eq. 3 with f = 0, tau = 0), soft beam on 6 knot spans; DOP853 at
     rtol 1e-11: relative energy drift < 1e-6 over 1 s, normalised by the largest kinetic energy."""
-    model = ClosedChainModel(PARAMS["soft"], ModelScaling(n_knot_intervals=6))
+    params = PARAMS["soft"].replace(plant={"gravity": 9.81})  # soft preset has g = 0 in-plane
+    model = ClosedChainModel(params, ModelScaling(n_knot_intervals=6))
     rng = np.random.default_rng(15)
     nx = 9 + model.n_flex
     x0 = np.concatenate([rng.uniform(-1, 1, 6), [0.0, 2.0, 0.2], 1e-3 * rng.standard_normal(model.n_flex)])
@@ -234,13 +234,11 @@ def test_estimate_shape_errors():
             model.estimate(**{**good, name: bad})
 
 
-def test_estimate_is_deterministic_and_fast_enough():
-    """Same state, same answer; the median time is a sanity bound here (the target, 100 us, is
-    reported by bench_estimate, not asserted: CI machines vary)."""
+def test_estimate_is_deterministic():
+    """Same state, same answer (its speed is a `cooparm bench` row, never a test assertion)."""
     model = ClosedChainModel(PARAMS["paper"])
     rng = np.random.default_rng(16)
     _, _, q_f, dq_f, phi, dphi = _consistent_state(model, rng)
     a = model.estimate(phi, dphi, q_f, dq_f, np.ones(3))
     b = model.estimate(phi, dphi, q_f, dq_f, np.ones(3))
     assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
-    assert bench_estimate(PARAMS["paper"], n=200) < 1e-3

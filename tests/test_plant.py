@@ -1,0 +1,150 @@
+"""The MuJoCo plant: models compile and step cleanly, accessors, IK closure, determinism."""
+
+import math
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from controllers.params import PRESETS, load_preset
+from cooparm_mj.geometry import arm_fk, closed_chain_ik, grasp_poses
+from cooparm_mj.physics import Plant
+
+MODELS = sorted((Path(__file__).resolve().parent.parent / "models").glob("*.xml"))
+
+
+def _hold_step(model: mujoco.MjModel, data: mujoco.MjData, nstep: int) -> None:
+    """Step while every actuated joint is held at qpos0 by a stiff PD plus MuJoCo's bias force."""
+    joints = model.actuator_trnid[:, 0]
+    qadr, dadr = model.jnt_qposadr[joints], model.jnt_dofadr[joints]
+    for _ in range(nstep):
+        data.ctrl[:] = (
+            4000.0 * (model.qpos0[qadr] - data.qpos[qadr]) - 400.0 * data.qvel[dadr] + data.qfrc_bias[dadr]
+        )
+        mujoco.mj_step(model, data)
+
+
+def _no_warnings(data: mujoco.MjData) -> dict:
+    return {mujoco.mjtWarning(k).name: w.number for k, w in enumerate(data.warning) if w.number}
+
+
+@pytest.mark.parametrize("path", MODELS, ids=lambda p: p.name)
+def test_mjcf_file_steps_one_second_without_warnings(path):
+    model = mujoco.MjModel.from_xml_path(str(path))
+    data = mujoco.MjData(model)
+    _hold_step(model, data, int(round(1.0 / model.opt.timestep)))
+    assert _no_warnings(data) == {}
+    assert np.all(np.isfinite(data.qpos))
+
+
+@pytest.mark.parametrize("preset", PRESETS)
+def test_preset_steps_one_second_without_warnings(preset):
+    plant = Plant(load_preset(preset))
+    _hold_step(plant.model, plant.data, int(round(1.0 / plant.model.opt.timestep)))
+    assert plant.warnings() == {}
+    # held still, the beam stays clamped and its deflection stays at the static sag scale
+    _, w = plant.view.deflections()
+    assert np.max(np.abs(w)) < 1e-3
+
+
+def test_exported_paper_mjcf_is_the_builder_output(paper):
+    """models/cooparm_paper.xml must not drift from what the builder makes for the paper preset."""
+    from cooparm_mj.plant import build_model
+
+    built = build_model(paper)
+    filed = mujoco.MjModel.from_xml_path(str(Path(MODELS[0]).parent / "cooparm_paper.xml"))
+    assert (built.nq, built.nv, built.nbody, built.nsensordata) == (filed.nq, filed.nv, filed.nbody, filed.nsensordata)
+    np.testing.assert_allclose(built.body_mass, filed.body_mass, rtol=1e-6)
+    # MjSpec.to_xml writes 6 significant digits: the filed model agrees to that precision
+    np.testing.assert_allclose(built.qpos0, filed.qpos0, atol=1e-5)
+
+
+def test_grasp_accessors_match_hand_computed_pose(paper):
+    """All joints at zero: every link lies along +x, so gripper j sits at base_j + (3 m, 0), psi = 0.
+    At qpos0 the grasps are the beam ends of the initial pose and the chord frame is that pose."""
+    plant = Plant(paper)
+    view = plant.view
+    np.testing.assert_allclose(view.grasp_poses(), grasp_poses(paper, paper.arms.initial_beam_pose), atol=1e-12)
+    np.testing.assert_allclose(view.chord_frame().pose, paper.arms.initial_beam_pose, atol=1e-12)
+    _, w = view.deflections()
+    np.testing.assert_allclose(w, 0.0, atol=1e-12)
+
+    view.set_joint_state(np.zeros(6))
+    mujoco.mj_kinematics(plant.model, plant.data)
+    for j, (bx, by) in enumerate(paper.arms.base_positions):
+        np.testing.assert_allclose(view.grasp_poses()[j], [bx + 3.0, by, 0.0], atol=1e-12)
+
+
+def test_grasp_velocity_matches_finite_difference_of_pose(paper, rng):
+    plant = Plant(paper)
+    view = plant.view
+    phi = view.joint_angles() + rng.uniform(-0.05, 0.05, 6)
+    dphi = rng.uniform(-1, 1, 6)
+    h = 1e-7
+    view.set_joint_state(phi, dphi)
+    mujoco.mj_forward(plant.model, plant.data)
+    vel = view.grasp_velocities()
+    poses = []
+    for sgn in (1, -1):
+        view.set_joint_state(phi + sgn * h * dphi)
+        mujoco.mj_kinematics(plant.model, plant.data)
+        poses.append(view.grasp_poses())
+    np.testing.assert_allclose(vel, (poses[0] - poses[1]) / (2 * h), atol=1e-6)
+
+
+def test_forward_kinematics_agrees_with_mujoco(paper, rng):
+    plant = Plant(paper)
+    for _ in range(5):
+        phi = rng.uniform(-math.pi, math.pi, 6)
+        plant.view.set_joint_state(phi)
+        mujoco.mj_kinematics(plant.model, plant.data)
+        for j in range(2):
+            fk = arm_fk(paper, j, phi[3 * j : 3 * j + 3])
+            got = plant.view.grasp_poses()[j]
+            np.testing.assert_allclose(got[:2], fk[:2], atol=1e-12)
+            assert abs(math.remainder(got[2] - fk[2], 2 * math.pi)) < 1e-12
+
+
+@pytest.mark.parametrize("dx,dy,dth", [(0.3, 0.3, 30), (-0.3, -0.3, -30), (0.3, -0.3, 30), (-0.3, 0.3, -30), (0, 0, 0)])
+def test_ik_closes_the_chain_below_a_micrometre(paper, dx, dy, dth):
+    """Across the workspace the later scenarios use (centre +-0.3 m, rotation +-30 deg), MuJoCo's
+    jaw faces land on the beam ends computed from the beam pose."""
+    q0 = np.array(paper.arms.initial_beam_pose)
+    pose = q0 + [dx, dy, math.radians(dth)]
+    plant = Plant(paper)
+    plant.view.set_joint_state(closed_chain_ik(paper, pose))
+    mujoco.mj_kinematics(plant.model, plant.data)
+    got = plant.view.grasp_poses()
+    want = grasp_poses(paper, pose)
+    assert np.max(np.linalg.norm(got[:, :2] - want[:, :2], axis=1)) < 1e-6
+
+
+def test_wrist_wrenches_carry_the_beam_weight(paper):
+    """Held still, the two arms' vertical forces on the beam sum to its weight and the horizontal
+    ones cancel (Newton's second law for the beam at rest)."""
+    plant = Plant(paper)
+    _hold_step(plant.model, plant.data, 3000)
+    w = plant.view.wrist_wrenches()
+    weight = paper.beam.mass * paper.plant.gravity
+    assert abs(w[:, 1].sum() - weight) < 0.01 * weight
+    assert abs(w[:, 0].sum()) < 0.01 * weight
+
+
+def _random_rollout(params, seed: int, nstep: int = 1500) -> np.ndarray:
+    plant = Plant(params)
+    rng = np.random.default_rng(seed)
+    tau = rng.uniform(-20, 20, 6)
+    joints = plant.model.actuator_trnid[:, 0]
+    dadr = plant.model.jnt_dofadr[joints]
+    for k in range(nstep):
+        if k % 100 == 0:
+            tau = rng.uniform(-20, 20, 6)
+        plant.step(tau + plant.data.qfrc_bias[dadr])
+    return plant.data.qpos.copy()
+
+
+def test_same_seed_gives_the_same_trajectory(paper):
+    a, b, c = (_random_rollout(paper, s) for s in (7, 7, 8))
+    np.testing.assert_array_equal(a, b)
+    assert np.max(np.abs(a - c)) > 1e-6
