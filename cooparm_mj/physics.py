@@ -34,6 +34,7 @@ class Layout(NamedTuple):
     vert0: int  # first vertex address of the beam flex
     nvert: int
     v_ref: np.ndarray  # (nvert,) undeformed coordinates of the vertices along the beam, m
+    arm_bodies: np.ndarray  # (2, 4) body ids: link1, link2, link3, gripper of each arm
 
     @classmethod
     def of(cls, model: mujoco.MjModel, params: SystemParams) -> Layout:
@@ -59,6 +60,9 @@ class Layout(NamedTuple):
             vert0=vert0,
             nvert=nvert,
             v_ref=rod_vertex_coordinates(params),
+            arm_bodies=np.array(
+                [[model.body(f"{a}/{b}").id for b in ("link1", "link2", "link3", "gripper")] for a in ARMS]
+            ),
         )
 
 
@@ -98,6 +102,14 @@ class PlantView:
 
     def set_torques(self, tau) -> None:
         self.data.ctrl[:] = tau
+
+    def arm_points(self) -> np.ndarray:
+        """Joint and jaw positions of both arms for drawing: (2, 4, 2) = arm, (shoulder, elbow,
+        wrist, jaw face), plane coordinates in m."""
+        out = np.empty((2, 4, 2))
+        for j, ids in enumerate(self.layout.arm_bodies):
+            out[j] = self.data.xpos[ids][:, [0, 2]]
+        return out
 
     # -- grasps -----------------------------------------------------------------------------
     def grasp_poses(self) -> np.ndarray:
@@ -178,20 +190,21 @@ class PlantView:
         e = np.linalg.norm(np.diff(self.vertex_positions(), axis=0), axis=1)
         return float(0.5 * e[0] + e[1:-1].sum() + 0.5 * e[-1])
 
-    def deflections(self) -> tuple[np.ndarray, np.ndarray]:
+    def deflections(self, frame: ChordFrame | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Free vertices in the chord frame: coordinates ``s`` along the chord from its centre and
-        deflections ``w`` normal to it (m), each shape (nfree,)."""
-        frame = self.chord_frame()
+        deflections ``w`` normal to it (m), each shape (nfree,). ``frame``: a chord frame already
+        computed for the current state (saves recomputing it)."""
+        frame = frame or self.chord_frame()
         th = frame.pose[2]
         t = np.array([math.cos(th), math.sin(th)])
         n = np.array([-t[1], t[0]])
         rel = self.free_vertex_positions() - frame.pose[:2]
         return rel @ t, rel @ n
 
-    def deflection_rates(self) -> np.ndarray:
+    def deflection_rates(self, frame: ChordFrame | None = None) -> np.ndarray:
         """Time derivative of the free vertices' deflections ``w`` in the rotating chord frame, m/s,
         shape (nfree,): d/dt[(x - p_o) . n] = (xdot - pdot_o) . n - thetadot (x - p_o) . t."""
-        frame = self.chord_frame()
+        frame = frame or self.chord_frame()
         th, thd = frame.pose[2], frame.velocity[2]
         t = np.array([math.cos(th), math.sin(th)])
         n = np.array([-t[1], t[0]])
@@ -199,12 +212,12 @@ class PlantView:
         vrel = self.free_vertex_velocities() - frame.velocity[:2]
         return vrel @ n - thd * (rel @ t)
 
-    def grasp_violation(self) -> tuple[float, float]:
+    def grasp_violation(self, poses: np.ndarray | None = None) -> tuple[float, float]:
         """How far each clamp is from rigid: the largest distance (m) between a jaw face and the
         midpoint of the rod edge it clamps, and the largest angle (rad) between that edge and the
         gripper's beam axis."""
         x = self.vertex_positions()
-        g = self.grasp_poses()
+        g = self.grasp_poses() if poses is None else poses
         a = self.params.arms.grasp_angle
         dist = ang = 0.0
         for j, (i0, i1) in enumerate(((0, 1), (len(x) - 2, len(x) - 1))):
@@ -239,6 +252,10 @@ class Plant:
     @property
     def time(self) -> float:
         return float(self.data.time)
+
+    def has_warnings(self) -> bool:
+        """Whether MuJoCo raised any warning so far (cheap: one array test)."""
+        return bool(self.data.warning.number.any())
 
     def warnings(self) -> dict[str, int]:
         """MuJoCo warnings raised so far, by name (empty when none)."""

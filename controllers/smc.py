@@ -1,0 +1,281 @@
+"""Sliding-mode control of the closed chain and its baselines (Al-Yahmadi & Hsia 2007, section II).
+
+Plant in joint space (paper eq. 9): ``phidd = A + B tau`` with ``(A, B)`` of
+:meth:`controllers.closed_chain.ClosedChainModel.estimate`; the controller only knows the estimates
+``(A_hat, B_hat)`` of its own (nominal) model. All vectors are the six joints ``(phi_1, phi_2)``:
+angles in rad, rates rad/s, accelerations rad/s^2, torques N m.
+
+Shared by every law (the base class :class:`Controller`)::
+
+    e = phi_d - phi,   r = Lambda e + ed          (paper eq. 10), shape (6,)
+
+Laws (``make_controller(name, model, gains=...)``):
+
+* ``smc``     ``tau = B_hat^-1 (tau_eq + Gamma sign(r))``, ``tau_eq = phidd_d + Lambda ed - A_hat``
+  (paper section II).
+* ``smc-sat`` the same with the boundary layer ``sat(r_i / Phi_i)`` in place of ``sign(r_i)``
+  (elementwise): inside the layer the switching term is the linear feedback ``Gamma_i r_i / Phi_i``.
+* ``ct``      computed torque on the same model, no switching:
+  ``tau = B_hat^-1 (phidd_d + K_d ed + K_p e - A_hat)``.
+* ``pd``      ``tau = K_p e + K_d ed + G_arm(phi) + J^T f_share``: PD plus the gravity torque of the
+  arms' own links (no beam model) and, with ``beam_share=True`` (default), a static share of the beam
+  weight: each grasp carries the vertical force ``m_beam g / 2`` and no moment,
+  ``f_share = (0, m_beam g / 2, 0)``. That is the symmetric solution of the beam's static balance at
+  any pose (the moments of the two end forces about the beam centre cancel), it needs only the beam
+  mass, and it leaves the beam's statically indeterminate internal wrench at zero.
+
+Every law saturates the torque elementwise to ``params.arms.torque_limits`` (both arms) and reports it in
+:class:`ControlOutput`. ``meas`` is any object with fields ``phi, dphi`` (6,), ``q_f, dq_f`` (n,) and
+``f2`` (3,) (the wrench arm 2 applies to the beam, world frame), e.g. the plant observer's
+``Measurement``; ``ref`` is a :class:`controllers.trajectory.JointSample`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, ClassVar, NamedTuple
+
+import numpy as np
+
+from controllers.closed_chain import ClosedChainModel
+from controllers.params import ConfigError
+
+__all__ = [
+    "CONTROLLERS",
+    "ComputedTorque",
+    "ControlOutput",
+    "Controller",
+    "Gains",
+    "PDGravity",
+    "SlidingMode",
+    "SlidingModeSat",
+    "make_controller",
+    "min_norm_wrench",
+    "sliding_condition_held",
+]
+
+N_JOINTS = 6
+
+
+def _joint_vector(name: str, value: Any, *, strict: bool) -> tuple[float, ...]:
+    """A scalar or 6 numbers, finite and positive (``strict``) or non-negative, as a 6-tuple."""
+    arr = np.asarray(value, dtype=float) if not isinstance(value, str) else None
+    if arr is None or arr.ndim > 1 or arr.size not in (1, N_JOINTS) or (arr.ndim == 1 and arr.size == 1):
+        raise ConfigError(f"Gains.{name} = {value!r}: expected a scalar or {N_JOINTS} numbers")
+    arr = np.broadcast_to(arr, (N_JOINTS,))
+    if not np.all(np.isfinite(arr)):
+        raise ConfigError(f"Gains.{name} = {value!r}: expected finite numbers")
+    if (strict and np.any(arr <= 0)) or np.any(arr < 0):
+        kind = "positive" if strict else "non-negative"
+        raise ConfigError(f"Gains.{name} = {value!r}: expected {kind} numbers")
+    return tuple(float(x) for x in arr)
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Controller gains, each a scalar or one value per joint (stored as 6-tuples).
+
+    ``lam`` Lambda of ``r = Lambda e + ed`` (1/s, > 0); ``gamma`` Gamma, switching gain (rad/s^2,
+    >= 0); ``phi`` Phi, boundary-layer width on ``r`` (rad/s, > 0); ``kp`` (1/s^2 for ``ct``,
+    N m/rad for ``pd``, >= 0) and ``kd`` (1/s for ``ct``, N m s/rad for ``pd``, >= 0).
+    With a boundary layer, ``|r_i| <= Phi_i`` for good implies ``|e_i| <= Phi_i / Lambda_i``.
+    """
+
+    lam: Any = 20.0
+    gamma: Any = 10.0
+    phi: Any = 0.1
+    kp: Any = 400.0
+    kd: Any = 40.0
+
+    def __post_init__(self) -> None:
+        for name, strict in (("lam", True), ("gamma", False), ("phi", True), ("kp", False), ("kd", False)):
+            object.__setattr__(self, name, _joint_vector(name, getattr(self, name), strict=strict))
+
+    def vector(self, name: str) -> np.ndarray:
+        """The named gain as an array of shape (6,)."""
+        return np.array(getattr(self, name))
+
+    def error_bound(self) -> np.ndarray:
+        """``Phi_i / Lambda_i`` (rad): the bound on ``|e_i|`` once ``|r_i| <= Phi_i`` holds."""
+        return self.vector("phi") / self.vector("lam")
+
+
+class ControlOutput(NamedTuple):
+    """One control tick. ``tau`` (6,) applied (saturated) torque, N m; ``tau_unsat`` (6,) before the
+    limits; ``r`` (6,) sliding variable, rad/s; ``saturated`` True when any joint hit its limit;
+    ``e``, ``de`` (6,) tracking error and its rate; ``switching`` (6,) sign(r), sat(r/Phi) or zeros."""
+
+    tau: np.ndarray
+    tau_unsat: np.ndarray
+    r: np.ndarray
+    saturated: bool
+    e: np.ndarray
+    de: np.ndarray
+    switching: np.ndarray
+
+
+class Controller:
+    """Base class: the sliding surface, the boundary layer and the torque limits.
+
+    Subclasses implement :meth:`torque` (the unsaturated torque of the law). ``f2_source``:
+    ``"measured"`` (the paper: ``A_hat`` uses the sensed wrench ``meas.f2``) or ``"min-norm"`` (``A_hat``
+    uses the ``f_2`` that minimises ``|tau|`` for the commanded acceleration, see :meth:`model_terms`).
+    """
+
+    name: ClassVar[str] = "base"
+
+    def __init__(
+        self,
+        model: ClosedChainModel,
+        *,
+        gains: Gains,
+        torque_limits: Any | None = None,
+        f2_source: str = "measured",
+    ) -> None:
+        if not isinstance(gains, Gains):
+            raise ConfigError(f"gains = {gains!r}: expected a controllers.smc.Gains")
+        if f2_source not in ("measured", "min-norm"):
+            raise ConfigError(f"f2_source = {f2_source!r}: expected 'measured' or 'min-norm'")
+        self.model, self.gains, self.f2_source = model, gains, f2_source
+        lim = np.tile(model.params.arms.torque_limits, 2) if torque_limits is None else torque_limits
+        self.torque_limits = np.asarray(_joint_vector("torque_limits", lim, strict=True))
+        self.lam, self.gamma, self.phi_b = gains.vector("lam"), gains.vector("gamma"), gains.vector("phi")
+
+    # ---------------------------------------------------------------- shared math
+    def surface(self, meas: Any, ref: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``e = phi_d - phi``, ``ed = phid_d - phid``, ``r = Lambda e + ed`` (paper eq. 10)."""
+        e = np.asarray(ref.phi, dtype=float) - np.asarray(meas.phi, dtype=float)
+        de = np.asarray(ref.dphi, dtype=float) - np.asarray(meas.dphi, dtype=float)
+        return e, de, self.lam * e + de
+
+    def boundary_layer(self, r: np.ndarray) -> np.ndarray:
+        """``sat(r_i / Phi_i)`` elementwise, in [-1, 1]."""
+        return np.clip(r / self.phi_b, -1.0, 1.0)
+
+    def model_terms(self, meas: Any, accel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(A_hat, B_hat)`` at the measured state. With ``f2_source="min-norm"`` the wrench is
+        ``f_2 = argmin |M_hat accel + N_hat - R_hat^T f_2|`` (the least-norm torque that produces the
+        commanded ``accel``); ``A_hat`` is linear in ``f_2``, so this is one 6x3 least-squares solve."""
+        m = self.model
+        if self.f2_source == "measured":
+            return m.estimate(meas.phi, meas.dphi, meas.q_f, meas.dq_f, meas.f2)
+        f2 = min_norm_wrench(m, meas.phi, meas.dphi, meas.q_f, meas.dq_f, accel)
+        return m.estimate(meas.phi, meas.dphi, meas.q_f, meas.dq_f, f2)
+
+    def limit(self, tau: np.ndarray) -> tuple[np.ndarray, bool]:
+        """Elementwise saturation to ``+-torque_limits``; returns the torque and whether it clipped."""
+        out = np.clip(tau, -self.torque_limits, self.torque_limits)
+        return out, bool(np.any(out != tau))
+
+    def compute(self, t: float, meas: Any, ref: Any) -> ControlOutput:
+        """One control tick at time ``t`` (s): the law's torque, saturated."""
+        e, de, r = self.surface(meas, ref)
+        tau_unsat, switching = self.torque(meas, ref, e, de, r)
+        tau, sat = self.limit(tau_unsat)
+        return ControlOutput(tau, tau_unsat, r, sat, e, de, switching)
+
+    def torque(
+        self, meas: Any, ref: Any, e: np.ndarray, de: np.ndarray, r: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Unsaturated torque (6,) and the switching term (6,); implemented by each law."""
+        raise NotImplementedError
+
+
+class SlidingMode(Controller):
+    """Paper section II: ``tau = B_hat^-1 (phidd_d + Lambda ed - A_hat + Gamma s(r))``, ``s = sign``."""
+
+    name = "smc"
+
+    def switch(self, r: np.ndarray) -> np.ndarray:
+        return np.sign(r)
+
+    def torque(self, meas, ref, e, de, r):
+        s = self.switch(r)
+        accel = np.asarray(ref.ddphi, dtype=float) + self.lam * de + self.gamma * s
+        A, B = self.model_terms(meas, accel)
+        return np.linalg.solve(B, accel - A), s
+
+
+class SlidingModeSat(SlidingMode):
+    """:class:`SlidingMode` with the boundary layer ``s(r) = sat(r / Phi)`` elementwise."""
+
+    name = "smc-sat"
+
+    def switch(self, r: np.ndarray) -> np.ndarray:
+        return self.boundary_layer(r)
+
+
+class ComputedTorque(Controller):
+    """``tau = B_hat^-1 (phidd_d + K_d ed + K_p e - A_hat)`` on the same model, no switching."""
+
+    name = "ct"
+
+    def torque(self, meas, ref, e, de, r):
+        g = self.gains
+        accel = np.asarray(ref.ddphi, dtype=float) + g.vector("kd") * de + g.vector("kp") * e
+        A, B = self.model_terms(meas, accel)
+        return np.linalg.solve(B, accel - A), np.zeros(N_JOINTS)
+
+
+class PDGravity(Controller):
+    """``tau = K_p e + K_d ed + G_arm(phi) + J^T (0, m_beam g / 2, 0)`` per arm (module docstring)."""
+
+    name = "pd"
+
+    def __init__(self, model: ClosedChainModel, *, gains: Gains, beam_share: bool = True, **kw: Any) -> None:
+        super().__init__(model, gains=gains, **kw)
+        self.beam_share = bool(beam_share)
+        self._f_share = np.array([0.0, 0.5 * model.beam.integrals.mass * model.beam.gravity, 0.0])
+
+    def torque(self, meas, ref, e, de, r):
+        g = self.gains
+        phi = np.asarray(meas.phi, dtype=float)
+        tau = g.vector("kp") * e + g.vector("kd") * de
+        for j, arm in enumerate(self.model.arms):
+            pj = phi[3 * j : 3 * j + 3]
+            tau[3 * j : 3 * j + 3] += arm.gravity_torque(pj)
+            if self.beam_share:
+                tau[3 * j : 3 * j + 3] += arm.jacobian(pj).T @ self._f_share
+        return tau, np.zeros(N_JOINTS)
+
+
+CONTROLLERS: dict[str, type[Controller]] = {
+    c.name: c for c in (SlidingMode, SlidingModeSat, ComputedTorque, PDGravity)
+}
+
+
+def make_controller(name: str, model: ClosedChainModel, *, gains: Gains, **options: Any) -> Controller:
+    """The controller registered under ``name`` (one of :data:`CONTROLLERS`), built on ``model``."""
+    if name not in CONTROLLERS:
+        raise ValueError(f"controller {name!r} is unknown; expected one of {sorted(CONTROLLERS)}")
+    return CONTROLLERS[name](model, gains=gains, **options)
+
+
+def sliding_condition_held(r: np.ndarray, r_dot: np.ndarray, phi_boundary: Any) -> bool:
+    """Per tick: ``r_i rd_i < 0`` for every joint outside its boundary layer (``|r_i| > Phi_i``).
+
+    This per-component condition is what :func:`controllers.gains.design_gamma` guarantees; it
+    implies ``d/dt (|r_i| - Phi_i) < 0`` outside the layer for each joint and hence ``r^T rd < 0``
+    whenever every component lies outside. True when no component is outside (nothing to check).
+    """
+    r, r_dot = np.asarray(r, dtype=float), np.asarray(r_dot, dtype=float)
+    out = np.abs(r) > np.broadcast_to(np.asarray(phi_boundary, dtype=float), r.shape)
+    return bool(np.all(r[out] * r_dot[out] < 0.0))
+
+
+def min_norm_wrench(
+    model: ClosedChainModel,
+    phi: np.ndarray,
+    dphi: np.ndarray,
+    q_f: np.ndarray,
+    dq_f: np.ndarray,
+    accel: np.ndarray,
+) -> np.ndarray:
+    """The wrench ``f_2`` (3,) (N, N, N m) for which the torque producing ``phidd = accel`` is least:
+    ``tau = M_hat (accel - A(f_2))`` with ``A(f_2) = A_0 + M_hat^-1 R_hat^T f_2`` (paper eq. 9), so
+    ``f_2 = argmin |M_hat accel + N_hat - R_hat^T f_2|``, a 6x3 least-squares problem.
+    The closed chain leaves the internal wrench free (6 torques, 3 rigid-body accelerations); this is
+    the least-norm load distribution between the two arms."""
+    js = model.joint_space(phi, dphi, q_f, dq_f)
+    f2, *_ = np.linalg.lstsq(js.R_hat_T, js.M_hat @ np.asarray(accel, dtype=float) + js.N_hat, rcond=None)
+    return f2

@@ -1,0 +1,188 @@
+"""The closed loop: MuJoCo plant at its physics step, observer and controller at the control rate,
+zero-order hold between ticks.
+
+At each tick k (t = k * control_dt) the observer samples the sensors, the controller computes the
+torque from the measurement and the reference (inverse kinematics of q_r,d(t)), and the plant steps
+``substeps`` times with that torque held. The loop stops within one tick when the run diverges:
+non-finite state, a MuJoCo warning, a grasp violation above ``GRASP_BOUND`` or a beam-pose error
+above ``ERROR_BOUND``. Every tick's signals are kept (``Signals``) whatever happens.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+from controllers.closed_chain import ClosedChainModel, ModelScaling
+from controllers.params import ConfigError
+from controllers.smc import Gains, make_controller, sliding_condition_held
+from controllers.trajectory import beam_to_joint
+from cooparm_mj.observer import NoiseSpec, Observer
+from cooparm_mj.physics import Plant
+from cooparm_mj.scenario import Scenario
+
+GRASP_BOUND = 1e-4  # m: a clamp this far off is no longer a rigid grasp
+ERROR_BOUND = 0.5  # m or rad: a beam this far from its reference has been lost
+
+
+@dataclass
+class Signals:
+    """Per-tick signals of a run, each an array with the tick along axis 0 (SI units)."""
+
+    names: dict[str, tuple[int, ...]]
+    n: int
+    data: dict[str, np.ndarray] = field(default_factory=dict)
+    count: int = 0
+
+    def __post_init__(self) -> None:
+        for name, shape in self.names.items():
+            self.data[name] = np.full((self.n, *shape), np.nan)
+
+    def append(self, **values: Any) -> None:
+        k = self.count
+        for name, v in values.items():
+            self.data[name][k] = v
+        self.count += 1
+
+    def trimmed(self) -> dict[str, np.ndarray]:
+        """The ticks recorded so far."""
+        return {k: v[: self.count] for k, v in self.data.items()}
+
+
+@dataclass
+class RunResult:
+    status: str  # "ok", "torque_saturated", "diverged"
+    reason: str
+    diverged_at_s: float | None
+    signals: dict[str, np.ndarray]
+    wall_time_s: float
+    sim_time_s: float
+    controller: str
+    gains: Gains
+
+
+def build_loop(scenario: Scenario, *, controller: str | None = None, seed: int = 0):
+    """Plant, observer, controller, model and reference of ``scenario`` (not yet run)."""
+    scenario.check_reachable()
+    plant = Plant(scenario.plant_params())
+    try:
+        scaling = ModelScaling(**scenario.model)
+    except TypeError as exc:
+        raise ConfigError(f"scenario [model]: {exc}") from None
+    model = ClosedChainModel(scenario.params, scaling)
+    obs_cfg = dict(scenario.observer)
+    delay = obs_cfg.pop("delay_ticks", 0)
+    try:
+        noise = NoiseSpec(**obs_cfg) if obs_cfg else None
+        observer = Observer(plant.view, model, noise=noise, delay_ticks=delay, seed=seed)
+        gains = Gains(**scenario.gains)
+    except TypeError as exc:
+        raise ConfigError(f"scenario [observer] or [gains]: {exc}") from None
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
+    name = controller or scenario.controller
+    try:
+        law = make_controller(name, model, gains=gains)
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
+    return plant, observer, law, model, scenario.trajectory()
+
+
+def run_closed_loop(
+    scenario: Scenario,
+    *,
+    controller: str | None = None,
+    seed: int = 0,
+    on_tick: Callable[[float, Plant, Any, Any, Any], None] | None = None,
+    progress: bool | None = None,
+) -> RunResult:
+    """Run ``scenario`` to its end (or to divergence). ``on_tick(t, plant, meas, ref, out)`` is
+    called after each control tick (for logging)."""
+    plant, observer, law, model, reference = build_loop(scenario, controller=controller, seed=seed)
+    nsub = scenario.substeps
+    dt = scenario.control_dt
+    nticks = int(math.floor(scenario.duration / dt + 1e-9)) + 1
+    n = model.n_flex
+    sig = Signals(
+        {
+            "t": (), "q_r": (3,), "dq_r": (3,), "q_r_d": (3,), "dq_r_d": (3,), "phi": (6,), "phi_d": (6,),
+            "e": (6,), "r": (6,), "tau": (6,), "tau_unsat": (6,), "saturated": (), "q_f": (n,),
+            "dq_f": (n,), "f2": (3,), "sliding_ok": (), "outside_layer": (), "max_deflection": (),
+            "grasp_violation": (), "rod_stretch": (),
+        },
+        nticks,
+    )
+    view = plant.view
+    # The reference is known in advance (as a planner's output would be): its samples and their
+    # inverse kinematics are computed once, before the loop.
+    times = np.arange(nticks) * dt
+    ref_samples = [reference(t) for t in times]
+    ref_joint = [beam_to_joint(q, scenario.params, t=t) for q, t in zip(ref_samples, times, strict=True)]
+    phi_b = law.gains.vector("phi") if law.name in ("smc-sat",) else np.zeros(6)
+    if progress is None:
+        progress = sys.stderr.isatty()
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=nticks, desc=f"{scenario.name}/{law.name}", unit="tick", leave=False)
+    status, reason, t_div = "ok", "", None
+    r_prev = None
+    view_has_warnings = plant.has_warnings
+    length = scenario.params.beam.length
+    t0 = time.perf_counter()
+    for k in range(nticks):
+        t = times[k]
+        meas = observer.measure()
+        ref = ref_joint[k]
+        out = law.compute(t, meas, ref)
+        frame = view.chord_frame()
+        _, w = view.deflections(frame)
+        viol, _ = view.grasp_violation()
+        sample = ref_samples[k]
+        if r_prev is None:
+            ok, outside = np.nan, 0.0
+        else:
+            r_dot = (out.r - r_prev) / dt
+            outside = float(np.any(np.abs(out.r) > phi_b))
+            ok = float(sliding_condition_held(out.r, r_dot, phi_b)) if outside else np.nan
+        r_prev = out.r
+        sig.append(
+            t=t, q_r=frame.pose, dq_r=frame.velocity, q_r_d=sample.q, dq_r_d=sample.dq, phi=meas.phi,
+            phi_d=ref.phi, e=out.e, r=out.r, tau=out.tau, tau_unsat=out.tau_unsat,
+            saturated=float(out.saturated), q_f=meas.q_f, dq_f=meas.dq_f, f2=meas.f2, sliding_ok=ok,
+            outside_layer=outside, max_deflection=float(np.max(np.abs(w))), grasp_violation=viol,
+            rod_stretch=view.rod_length() - length,
+        )
+        if on_tick is not None:
+            on_tick(t, plant, meas, ref, out)
+        pose_err = np.abs(frame.pose - sample.q)
+        if not np.all(np.isfinite(plant.data.qpos)) or not np.all(np.isfinite(out.tau)):
+            status, reason, t_div = "diverged", "non-finite state or torque", t
+        elif view_has_warnings():
+            status, reason, t_div = "diverged", f"MuJoCo warnings {plant.warnings()}", t
+        elif viol > GRASP_BOUND:
+            status, reason, t_div = "diverged", f"grasp violation {viol:.3g} m > {GRASP_BOUND:g} m", t
+        elif np.max(pose_err) > ERROR_BOUND:
+            status, reason, t_div = "diverged", f"beam-pose error {np.max(pose_err):.3g} > {ERROR_BOUND:g}", t
+        if status == "diverged":
+            break
+        if k < nticks - 1:
+            plant.step(out.tau, nsub)
+        if bar is not None:
+            bar.update(1)
+    wall = time.perf_counter() - t0
+    if bar is not None:
+        bar.close()
+    signals = sig.trimmed()
+    if status == "ok" and np.nanmax(signals["saturated"], initial=0.0) > 0:
+        status, reason = "torque_saturated", "the torque limits were reached (torques saturated and recorded)"
+    return RunResult(
+        status=status, reason=reason, diverged_at_s=t_div, signals=signals, wall_time_s=wall,
+        sim_time_s=float(signals["t"][-1]) if len(signals["t"]) else 0.0, controller=law.name, gains=law.gains,
+    )

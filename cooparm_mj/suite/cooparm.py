@@ -1,0 +1,256 @@
+"""The cooparm domain: two planar three-link arms rigidly grasping a flexible beam, as dm_control tasks.
+
+Reads top to bottom like a dm_control suite domain: constants with units, the model loader, the task
+factories, the ``Physics`` subclass with one-line named accessors (all of them delegate to the plant's
+own :class:`cooparm_mj.physics.PlantView` over the raw ``mujoco`` structs), and, in
+:mod:`cooparm_mj.suite.tasks`, the ``Task`` subclasses.
+
+The model is the compiled ``cooparm_mj.plant.build_model(params)`` handed to dm_control as it is
+(``wrapper.MjModel(mujoco.MjModel)`` then ``Physics.from_model``): no MJCF round trip, which would keep
+only 6 significant digits (``MjSpec.to_xml``).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import mujoco
+import numpy as np
+from dm_control.mujoco import Physics as _MjPhysics
+from dm_control.mujoco import wrapper
+from dm_control.rl import control
+from dm_control.utils import containers
+
+from controllers.params import PRESETS, ConfigError, SystemParams, load_preset
+from cooparm_mj.physics import ChordFrame, PlantView
+from cooparm_mj.plant import build_model
+from cooparm_mj.suite import tasks as _tasks
+
+CONTROL_TIMESTEP = 1e-3  # s: the project's control rate, 1 kHz (scenarios' control_rate)
+DEFAULT_TIME_LIMIT = {"track": 2.0, "carry": 2.0, "hold": 2.0}  # s of simulated time per episode
+
+SUITE = containers.TaggedTasks()
+
+
+# ------------------------------------------------------------------------------------- model
+def get_params(preset: str) -> SystemParams:
+    """The named preset's parameters; an unknown name is a ``ValueError`` naming the known ones."""
+    if not isinstance(preset, str) or preset not in PRESETS:
+        raise ValueError(f"preset {preset!r} is unknown; expected one of {list(PRESETS)}")
+    return load_preset(preset)
+
+
+def get_model(params: SystemParams) -> wrapper.MjModel:
+    """The compiled plant for ``params`` wrapped for dm_control (``Physics.from_model``)."""
+    return wrapper.MjModel(build_model(params))
+
+
+def n_sub_steps(params: SystemParams, control_timestep: float) -> int:
+    """Physics steps per control step; ``ValueError`` unless ``control_timestep`` is a positive
+    integer multiple of the preset's physics step (relative tolerance 1e-9)."""
+    dt = params.plant.timestep
+    if not (isinstance(control_timestep, (int, float)) and math.isfinite(control_timestep)):
+        raise ValueError(f"control timestep {control_timestep!r}: expected a finite time in s")
+    ratio = control_timestep / dt
+    n = round(ratio)
+    if n < 1 or abs(ratio - n) > 1e-9 * max(1.0, ratio):
+        raise ValueError(
+            f"control timestep {control_timestep:g} s is not a multiple of the physics timestep "
+            f"{dt:g} s (preset {params.name!r})"
+        )
+    return n
+
+
+def _environment(
+    task_cls: type[_tasks.CoopArmTask],
+    name: str,
+    *,
+    preset: str,
+    time_limit: float | None,
+    control_timestep: float,
+    task_kwargs: dict[str, Any],
+    environment_kwargs: dict[str, Any],
+) -> control.Environment:
+    params = get_params(preset)
+    nsub = n_sub_steps(params, control_timestep)
+    limit = DEFAULT_TIME_LIMIT[name] if time_limit is None else time_limit
+    physics = Physics.from_params(params)
+    task = task_cls(
+        control_timestep=nsub * params.plant.timestep, time_limit=limit, **task_kwargs
+    )
+    # The task ends the episode after an exact number of control steps (get_termination), so the
+    # Environment's float time limit is not used. legacy_step=False: plain mj_step, so that every
+    # sensor and accessor after a step describes one and the same state (the project loop's stepping).
+    kwargs = {"legacy_step": False, **environment_kwargs}
+    return control.Environment(physics, task, n_sub_steps=nsub, **kwargs)
+
+
+@SUITE.add("benchmarking")
+def track(
+    *, preset: str = "paper", time_limit: float | None = None, control_timestep: float = CONTROL_TIMESTEP,
+    random: Any = None, environment_kwargs: dict[str, Any] | None = None, **task_kwargs: Any,
+) -> control.Environment:
+    """Follow a reference beam trajectory drawn per episode (:class:`~cooparm_mj.suite.tasks.Track`)."""
+    return _environment(
+        _tasks.Track, "track", preset=preset, time_limit=time_limit, control_timestep=control_timestep,
+        task_kwargs={"random": random, **task_kwargs}, environment_kwargs=environment_kwargs or {},
+    )
+
+
+@SUITE.add("benchmarking")
+def carry(
+    *, preset: str = "paper", time_limit: float | None = None, control_timestep: float = CONTROL_TIMESTEP,
+    random: Any = None, environment_kwargs: dict[str, Any] | None = None, **task_kwargs: Any,
+) -> control.Environment:
+    """Move the beam to a random goal pose and stop it there (:class:`~cooparm_mj.suite.tasks.Carry`)."""
+    return _environment(
+        _tasks.Carry, "carry", preset=preset, time_limit=time_limit, control_timestep=control_timestep,
+        task_kwargs={"random": random, **task_kwargs}, environment_kwargs=environment_kwargs or {},
+    )
+
+
+@SUITE.add("benchmarking")
+def hold(
+    *, preset: str = "paper", time_limit: float | None = None, control_timestep: float = CONTROL_TIMESTEP,
+    random: Any = None, environment_kwargs: dict[str, Any] | None = None, **task_kwargs: Any,
+) -> control.Environment:
+    """Keep the beam still against random pushes (:class:`~cooparm_mj.suite.tasks.Hold`)."""
+    return _environment(
+        _tasks.Hold, "hold", preset=preset, time_limit=time_limit, control_timestep=control_timestep,
+        task_kwargs={"random": random, **task_kwargs}, environment_kwargs=environment_kwargs or {},
+    )
+
+
+# ----------------------------------------------------------------------------------- physics
+class _SnapshotView(PlantView):
+    """A :class:`PlantView` that computes the chord frame and the wrist wrenches once per physics
+    state (``stamp``), however many readers ask (the observer asks for the chord frame twice per
+    sample, the task once more). The owning :class:`Physics` bumps ``stamp`` whenever the state can
+    have changed (step, forward, reset)."""
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, params: SystemParams) -> None:
+        super().__init__(model, data, params)
+        self.stamp = 0
+        self._frame: tuple[int, ChordFrame] | None = None
+        self._wrench: tuple[int, np.ndarray] | None = None
+
+    def chord_frame(self) -> ChordFrame:
+        if self._frame is None or self._frame[0] != self.stamp:
+            self._frame = (self.stamp, super().chord_frame())
+        f = self._frame[1]
+        return ChordFrame(f.pose.copy(), f.velocity.copy())
+
+    def wrist_wrenches(self) -> np.ndarray:
+        if self._wrench is None or self._wrench[0] != self.stamp:
+            self._wrench = (self.stamp, super().wrist_wrenches())
+        return self._wrench[1].copy()
+
+
+class Physics(_MjPhysics):
+    """dm_control physics of the cooparm plant. Every accessor delegates to ``self.view``, a
+    :class:`cooparm_mj.physics.PlantView` over ``self.model.ptr`` / ``self.data.ptr``; nothing here
+    re-slices ``qpos``. Units SI, the paper's plane (see :mod:`cooparm_mj.physics`)."""
+
+    params: SystemParams
+
+    @classmethod
+    def from_params(cls, params: SystemParams) -> Physics:
+        """A new physics of the plant built from ``params``."""
+        model = get_model(params)
+        physics = cls.__new__(cls)
+        physics.params = params
+        physics._warnings_cause_exception = True
+        physics._reload_from_data(wrapper.MjData(model))
+        return physics
+
+    def _reload_from_data(self, data: wrapper.MjData) -> None:
+        if not hasattr(self, "params"):
+            raise ConfigError("cooparm Physics needs its SystemParams: build it with Physics.from_params")
+        self._view = _SnapshotView(data.model.ptr, data.ptr, self.params)
+        super()._reload_from_data(data)
+
+    def copy(self, share_model: bool = False) -> Physics:
+        """A copy with its own ``mjData`` (and ``mjModel`` unless ``share_model``)."""
+        out = type(self).__new__(type(self))
+        out.params = self.params
+        out._warnings_cause_exception = True
+        out._reload_from_data(self.data._make_copy(share_model=share_model))
+        return out
+
+    def __getstate__(self) -> tuple[SystemParams, wrapper.MjData]:
+        return self.params, self.data
+
+    def __setstate__(self, state: tuple[SystemParams, wrapper.MjData]) -> None:
+        self.params = state[0]
+        super().__setstate__(state[1])
+
+    # -- state changes: invalidate the view's per-state cache ---------------------------------
+    def step(self, nstep: int = 1) -> None:
+        super().step(nstep)
+        self._view.stamp += 1
+
+    def forward(self) -> None:
+        super().forward()
+        self._view.stamp += 1
+
+    def reset(self, keyframe_id: int | None = None) -> None:
+        super().reset(keyframe_id)
+        self._view.stamp += 1
+
+    # -- named accessors ----------------------------------------------------------------------
+    @property
+    def view(self) -> PlantView:
+        """The plant's accessor layer over this physics' ``mjModel``/``mjData``."""
+        return self._view
+
+    def joint_angles(self) -> np.ndarray:
+        """Encoder angles phi (6,), rad."""
+        return self._view.joint_angles()
+
+    def joint_velocities(self) -> np.ndarray:
+        """Encoder rates (6,), rad/s."""
+        return self._view.joint_velocities()
+
+    def beam_pose(self) -> np.ndarray:
+        """Chord pose (p_ox, p_oy, theta), (m, m, rad)."""
+        return self._view.chord_frame().pose
+
+    def beam_velocity(self) -> np.ndarray:
+        """Chord pose rate (m/s, m/s, rad/s)."""
+        return self._view.chord_frame().velocity
+
+    def chord_frame(self) -> ChordFrame:
+        """Chord pose and its rate together (one computation)."""
+        return self._view.chord_frame()
+
+    def wrist_wrenches(self) -> np.ndarray:
+        """Wrench (f_x, f_y, m) each arm applies to the beam at its jaw face, (2, 3), N and N m."""
+        return self._view.wrist_wrenches()
+
+    def deflection_rates(self) -> np.ndarray:
+        """Rates of the free vertices' deflections normal to the chord, (nfree,), m/s."""
+        return self._view.deflection_rates()
+
+    def torque_limits(self) -> np.ndarray:
+        """Torque limit of each of the six motors (arm 1 then arm 2), N m."""
+        return np.tile(self.params.arms.torque_limits, 2)
+
+    def set_torques(self, tau: np.ndarray) -> None:
+        """Motor torques (6,), N m (MuJoCo clamps them to the limits)."""
+        self._view.set_torques(tau)
+
+    def free_vertices(self) -> np.ndarray:
+        """Indices of the rod's free (unclamped) vertices, the bodies ``beam/v{i}``."""
+        return self._view.layout.free_vertices
+
+    def push_vertex(self, vertex: int, force: np.ndarray) -> None:
+        """Apply the in-plane force ``(f_x, f_y)`` (N, world frame) to free vertex ``vertex`` until
+        changed (``xfrc_applied`` of body ``beam/v{vertex}``; zero clears it)."""
+        body = self.model.ptr.body(f"beam/v{int(vertex)}").id
+        self.data.ptr.xfrc_applied[body, :] = 0.0
+        self.data.ptr.xfrc_applied[body, [0, 2]] = force
+
+    def clear_pushes(self) -> None:
+        """Remove every applied external force."""
+        self.data.ptr.xfrc_applied[:] = 0.0
