@@ -95,6 +95,16 @@ def grasp_jacobian_dot(j: int, q_r: np.ndarray, dq_r: np.ndarray, length: float)
 
 
 # ---------------------------------------------------------------------- model errors on purpose
+class AffineEstimate(NamedTuple):
+    """``A = A0 + G f2`` (6,), ``B`` (6, 6), ``M_hat`` (6, 6), ``R_hat_T`` (6, 3): paper eq. (9)."""
+
+    A0: np.ndarray
+    G: np.ndarray
+    B: np.ndarray
+    M_hat: np.ndarray
+    R_hat_T: np.ndarray
+
+
 @dataclass(frozen=True)
 class ModelScaling:
     """Factors that make the model differ from the plant on purpose (all 1: nominal model).
@@ -303,7 +313,18 @@ class ClosedChainModel:
         self, phi: np.ndarray, dphi: np.ndarray, q_f: np.ndarray, dq_f: np.ndarray, f2: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
         """``(A, B)`` with ``phidd = A + B tau`` (paper eq. 9): ``B = M_hat^-1`` (6, 6) and
-        ``A = M_hat^-1 (R_hat^T f_2 - N_hat)`` (6,).
+        ``A = M_hat^-1 (R_hat^T f_2 - N_hat)`` (6,), where ``f_2`` (3,) is the wrench that arm 2
+        applies to the beam (N, N, N m, world frame). See :meth:`estimate_affine`."""
+        f2 = _check("f2", f2, 3)
+        est = self.estimate_affine(phi, dphi, q_f, dq_f)
+        return est.A0 + est.G @ f2, est.B
+
+    def estimate_affine(
+        self, phi: np.ndarray, dphi: np.ndarray, q_f: np.ndarray, dq_f: np.ndarray
+    ) -> "AffineEstimate":
+        """The model at a state with the wrench left free: ``A(f_2) = A0 + G f_2`` (paper eq. 9;
+        ``A0 = -M_hat^-1 N_hat`` (6,), ``G = M_hat^-1 R_hat^T`` (6, 3)), ``B = M_hat^-1``, and
+        ``M_hat``, ``R_hat^T`` themselves (for load distribution).
 
         Inputs are the measured state: ``phi``, ``dphi`` (6,), ``q_f``, ``dq_f`` (n,), the wrench
         ``f_2`` (3,) that arm 2 applies to the beam (N, N, N m, world frame). Same equations as
@@ -312,7 +333,6 @@ class ClosedChainModel:
         phi, dphi = _check("phi", phi, 6), _check("dphi", dphi, 6)
         n = self.n_flex
         q_f, dq_f = _check("q_f", q_f, n), _check("dq_f", dq_f, n)
-        f2 = _check("f2", f2, 3)
         t1: ArmTerms = self.arms[0].terms(phi[:3], dphi[:3])
         t2: ArmTerms = self.arms[1].terms(phi[3:], dphi[3:])
         I = self.beam.integrals
@@ -367,14 +387,20 @@ class ClosedChainModel:
         WT = W.T
         Mh1 = t1.M + WT @ M0 @ W
         Nh1 = t1.n + t1.G + WT @ (M0 @ k + h0)
-        R02Tf2 = np.array([f2[0], f2[1], hl * (-s * f2[0] + c * f2[1]) + f2[2]])
+        # R_hat^T (6, 3): rows of arm 1 W^T R02^T, rows of arm 2 -J_2^T
+        R02T = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-hl * s, hl * c, 1.0]])
+        RhT = np.vstack([WT @ R02T, -t2.J.T])
         B1 = _inv3_sym(Mh1)
         B2 = _inv3_sym(t2.M)
         B = np.zeros((6, 6))
         B[:3, :3] = B1
         B[3:, 3:] = B2
-        A = np.concatenate([B1 @ (WT @ R02Tf2 - Nh1), B2 @ (-(t2.J.T @ f2) - t2.n - t2.G)])
-        return A, B
+        A0 = np.concatenate([-(B1 @ Nh1), -(B2 @ (t2.n + t2.G))])
+        G = np.vstack([B1 @ RhT[:3], B2 @ RhT[3:]])
+        M_hat = np.zeros((6, 6))
+        M_hat[:3, :3] = Mh1
+        M_hat[3:, 3:] = t2.M
+        return AffineEstimate(A0, G, B, M_hat, RhT)
 
     # ------------------------------------------------------------------ full system, eq. (3)
     def full_mass_matrix(self, x: np.ndarray) -> np.ndarray:

@@ -57,17 +57,25 @@ __all__ = [
 N_JOINTS = 6
 
 
-def _joint_vector(name: str, value: Any, *, strict: bool) -> tuple[float, ...]:
+def _show(value: Any) -> str:
+    """``repr`` on one line (numpy arrays print over several)."""
+    return " ".join(repr(value).split())
+
+
+def _joint_vector(name: str, value: Any, *, strict: bool, owner: str = "Gains") -> tuple[float, ...]:
     """A scalar or 6 numbers, finite and positive (``strict``) or non-negative, as a 6-tuple."""
-    arr = np.asarray(value, dtype=float) if not isinstance(value, str) else None
+    try:
+        arr = np.asarray(value, dtype=float) if not isinstance(value, str) else None
+    except (TypeError, ValueError):
+        arr = None
     if arr is None or arr.ndim > 1 or arr.size not in (1, N_JOINTS) or (arr.ndim == 1 and arr.size == 1):
-        raise ConfigError(f"Gains.{name} = {value!r}: expected a scalar or {N_JOINTS} numbers")
+        raise ConfigError(f"{owner}.{name} = {_show(value)}: expected a scalar or {N_JOINTS} numbers")
     arr = np.broadcast_to(arr, (N_JOINTS,))
     if not np.all(np.isfinite(arr)):
-        raise ConfigError(f"Gains.{name} = {value!r}: expected finite numbers")
+        raise ConfigError(f"{owner}.{name} = {_show(value)}: expected finite numbers")
     if (strict and np.any(arr <= 0)) or np.any(arr < 0):
         kind = "positive" if strict else "non-negative"
-        raise ConfigError(f"Gains.{name} = {value!r}: expected {kind} numbers")
+        raise ConfigError(f"{owner}.{name} = {_show(value)}: expected {kind} numbers")
     return tuple(float(x) for x in arr)
 
 
@@ -117,7 +125,14 @@ class ControlOutput(NamedTuple):
 class Controller:
     """Base class: the sliding surface, the boundary layer and the torque limits.
 
-    Subclasses implement :meth:`torque` (the unsaturated torque of the law). ``f2_source``:
+    Subclasses implement :meth:`torque` (the unsaturated torque of the law). ``f2_blend`` in [0, 1]
+    (with ``f2_source="measured"``): the wrench used in ``A_hat`` is ``f2_meas + f2_blend (f2_ln -
+    f2_meas)`` with ``f2_ln`` the least-norm wrench. The closed chain leaves the internal (squeeze)
+    wrench uncontrolled: six torques move three rigid-body coordinates, and with the sensed wrench
+    fed back any model error in the squeeze directions accumulates tick by tick (measured on the
+    MuJoCo plant: 120 N of squeeze and saturated torques within 3 s of the paper scenario). A small
+    blend (0.1) makes that drift decay toward the least-norm distribution; 0 is the paper's law.
+    ``f2_source``:
     ``"measured"`` (the paper: ``A_hat`` uses the sensed wrench ``meas.f2``) or ``"min-norm"`` (``A_hat``
     uses the ``f_2`` that minimises ``|tau|`` for the commanded acceleration, see :meth:`model_terms`).
     """
@@ -131,14 +146,17 @@ class Controller:
         gains: Gains,
         torque_limits: Any | None = None,
         f2_source: str = "measured",
+        f2_blend: float = 0.0,
     ) -> None:
         if not isinstance(gains, Gains):
             raise ConfigError(f"gains = {gains!r}: expected a controllers.smc.Gains")
         if f2_source not in ("measured", "min-norm"):
             raise ConfigError(f"f2_source = {f2_source!r}: expected 'measured' or 'min-norm'")
-        self.model, self.gains, self.f2_source = model, gains, f2_source
+        if not (isinstance(f2_blend, (int, float)) and 0.0 <= f2_blend <= 1.0):
+            raise ConfigError(f"f2_blend = {f2_blend!r}: expected a fraction in [0, 1]")
+        self.model, self.gains, self.f2_source, self.f2_blend = model, gains, f2_source, float(f2_blend)
         lim = np.tile(model.params.arms.torque_limits, 2) if torque_limits is None else torque_limits
-        self.torque_limits = np.asarray(_joint_vector("torque_limits", lim, strict=True))
+        self.torque_limits = np.asarray(_joint_vector("torque_limits", lim, strict=True, owner="controller"))
         self.lam, self.gamma, self.phi_b = gains.vector("lam"), gains.vector("gamma"), gains.vector("phi")
 
     # ---------------------------------------------------------------- shared math
@@ -157,10 +175,15 @@ class Controller:
         ``f_2 = argmin |M_hat accel + N_hat - R_hat^T f_2|`` (the least-norm torque that produces the
         commanded ``accel``); ``A_hat`` is linear in ``f_2``, so this is one 6x3 least-squares solve."""
         m = self.model
-        if self.f2_source == "measured":
+        if self.f2_source == "measured" and self.f2_blend == 0.0:
             return m.estimate(meas.phi, meas.dphi, meas.q_f, meas.dq_f, meas.f2)
-        f2 = min_norm_wrench(m, meas.phi, meas.dphi, meas.q_f, meas.dq_f, accel)
-        return m.estimate(meas.phi, meas.dphi, meas.q_f, meas.dq_f, f2)
+        est = m.estimate_affine(meas.phi, meas.dphi, meas.q_f, meas.dq_f)
+        f2 = least_norm_wrench(est, accel)
+        if self.f2_source == "measured":
+            # internal-force regulation: move the wrench used in A_hat a fraction f2_blend of the
+            # way from the sensed one toward the least-norm load distribution
+            f2 = meas.f2 + self.f2_blend * (f2 - np.asarray(meas.f2, dtype=float))
+        return est.A0 + est.G @ f2, est.B
 
     def limit(self, tau: np.ndarray) -> tuple[np.ndarray, bool]:
         """Elementwise saturation to ``+-torque_limits``; returns the torque and whether it clipped."""
@@ -261,6 +284,15 @@ def sliding_condition_held(r: np.ndarray, r_dot: np.ndarray, phi_boundary: Any) 
     r, r_dot = np.asarray(r, dtype=float), np.asarray(r_dot, dtype=float)
     out = np.abs(r) > np.broadcast_to(np.asarray(phi_boundary, dtype=float), r.shape)
     return bool(np.all(r[out] * r_dot[out] < 0.0))
+
+
+def least_norm_wrench(est, accel: np.ndarray) -> np.ndarray:
+    """``f_2 = argmin |M_hat accel + N_hat - R_hat^T f_2|`` from an ``AffineEstimate`` (see
+    :func:`min_norm_wrench`): with ``N_hat = -M_hat A0`` this is ``R_hat^T f_2 ~ M_hat (accel - A0)``,
+    solved by the 3x3 normal equations."""
+    RT = est.R_hat_T
+    rhs = est.M_hat @ (np.asarray(accel, dtype=float) - est.A0)
+    return np.linalg.solve(RT.T @ RT, RT.T @ rhs)
 
 
 def min_norm_wrench(

@@ -60,7 +60,16 @@ def plant_rows(quick: bool = False) -> list[BenchRow]:
     return rows
 
 
-BENCHMARKS: dict[str, Callable[[bool], list[BenchRow]]] = {"plant": plant_rows}
+def model_rows(quick: bool = False) -> list[BenchRow]:
+    """``model/estimate``: median wall time of one ``ClosedChainModel.estimate`` (paper preset) at a new
+    random state, via ``controllers.closed_chain.bench_estimate``."""
+    from controllers.closed_chain import bench_estimate
+
+    cost = bench_estimate(load_preset("paper"), n=300 if quick else 2000)
+    return [BenchRow("model/estimate", cost * 1e6, "us")]
+
+
+BENCHMARKS: dict[str, Callable[[bool], list[BenchRow]]] = {"plant": plant_rows, "model": model_rows}
 
 
 def run_benchmarks(names: list[str] | None = None, *, quick: bool = False) -> list[BenchRow]:

@@ -66,6 +66,25 @@ class RunResult:
     gains: Gains
 
 
+def resolve_gains(scenario: Scenario, model: ClosedChainModel) -> Gains:
+    """The scenario's gains, with ``gamma = "design"`` and ``layer_bandwidth`` resolved (see
+    ``cooparm_mj.scenario``). The design samples the trajectory every 0.25 s."""
+    cfg = dict(scenario.gains)
+    bandwidth = cfg.pop("layer_bandwidth", None)
+    if isinstance(cfg.get("gamma"), str):
+        if cfg["gamma"] != "design":
+            raise ConfigError(f"gains.gamma = {cfg['gamma']!r}: expected numbers or \"design\"")
+        from controllers.gains import design_gamma
+
+        grid = np.arange(0.0, scenario.duration, 0.25)
+        cfg["gamma"] = design_gamma(model, scenario.trajectory(), grid, lam=cfg.get("lam", 20.0)).gamma
+    if bandwidth is not None:
+        if not (isinstance(bandwidth, (int, float)) and bandwidth > 0):
+            raise ConfigError(f"gains.layer_bandwidth = {bandwidth!r}: expected a positive rate in 1/s")
+        cfg["phi"] = np.broadcast_to(np.asarray(cfg.get("gamma", 10.0), dtype=float), (6,)) / bandwidth
+    return Gains(**{k: (tuple(np.atleast_1d(v).tolist()) if not np.isscalar(v) else v) for k, v in cfg.items()})
+
+
 def build_loop(scenario: Scenario, *, controller: str | None = None, seed: int = 0):
     """Plant, observer, controller, model and reference of ``scenario`` (not yet run)."""
     scenario.check_reachable()
@@ -80,14 +99,14 @@ def build_loop(scenario: Scenario, *, controller: str | None = None, seed: int =
     try:
         noise = NoiseSpec(**obs_cfg) if obs_cfg else None
         observer = Observer(plant.view, model, noise=noise, delay_ticks=delay, seed=seed)
-        gains = Gains(**scenario.gains)
+        gains = resolve_gains(scenario, model)
     except TypeError as exc:
         raise ConfigError(f"scenario [observer] or [gains]: {exc}") from None
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
     name = controller or scenario.controller
     try:
-        law = make_controller(name, model, gains=gains)
+        law = make_controller(name, model, gains=gains, **scenario.controller_options)
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
     return plant, observer, law, model, scenario.trajectory()
@@ -138,12 +157,12 @@ def run_closed_loop(
     t0 = time.perf_counter()
     for k in range(nticks):
         t = times[k]
-        meas = observer.measure()
+        snap = view.beam_snapshot()
+        meas = observer.measure(snap)
         ref = ref_joint[k]
         out = law.compute(t, meas, ref)
-        frame = view.chord_frame()
-        _, w = view.deflections(frame)
-        viol, _ = view.grasp_violation()
+        frame, w = snap.frame, snap.w
+        viol, _ = view.grasp_violation(snap.grasp_poses)
         sample = ref_samples[k]
         if r_prev is None:
             ok, outside = np.nan, 0.0

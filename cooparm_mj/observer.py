@@ -55,7 +55,7 @@ import numpy as np
 
 from controllers.bspline_beam import BSplineBeam, DeflectionProjector
 from controllers.closed_chain import ClosedChainModel
-from cooparm_mj.physics import PlantView
+from cooparm_mj.physics import BeamSnapshot, PlantView
 
 __all__ = ["Measurement", "NoiseSpec", "Observer"]
 
@@ -138,7 +138,9 @@ class Observer:
                 f"model_beam_or_model = {model_beam_or_model!r}: expected a BSplineBeam or a ClosedChainModel"
             )
         if not isinstance(delay_ticks, int) or isinstance(delay_ticks, bool) or delay_ticks < 0:
-            raise ValueError(f"delay_ticks = {delay_ticks!r}: expected a non-negative integer number of ticks")
+            raise ValueError(
+                f"delay_ticks = {delay_ticks!r}: expected a non-negative integer number of ticks"
+            )
         if noise is not None and not isinstance(noise, NoiseSpec):
             raise TypeError(f"noise = {noise!r}: expected a NoiseSpec or None")
         length = plant_view.params.beam.length
@@ -167,19 +169,20 @@ class Observer:
     def n_flex(self) -> int:
         return self.beam.n
 
-    def sample(self) -> Measurement:
+    def sample(self, snapshot: BeamSnapshot | None = None) -> Measurement:
         """The sensors now (noise added, no delay). Reads the current ``mjData`` sensors, which
-        ``mj_forward``/``mj_step`` computed at the state they started from."""
+        ``mj_forward``/``mj_step`` computed at the state they started from. ``snapshot``: the
+        plant's :meth:`PlantView.beam_snapshot` for this state, when already computed."""
         view = self.view
+        snap = snapshot if snapshot is not None else view.beam_snapshot()
         phi, dphi = view.joint_angles(), view.joint_velocities()
-        f2 = view.wrist_wrenches()[1]
-        _, w = view.deflections()
-        dw = view.deflection_rates()
+        f2 = view.wrist_wrench(1)
+        w, dw = snap.w, snap.dw
         if self.end_slopes:
-            frame = view.chord_frame()
-            delta = view.grasp_poses()[:, 2] - self._gamma - frame.pose[2]
+            frame = snap.frame
+            delta = snap.grasp_poses[:, 2] - self._gamma - frame.pose[2]
             delta = np.remainder(delta + math.pi, 2.0 * math.pi) - math.pi
-            ddelta = view.grasp_velocities()[:, 2] - frame.velocity[2]
+            ddelta = snap.grasp_velocities[:, 2] - frame.velocity[2]
             w = w - delta @ self._hermite
             dw = dw - ddelta @ self._hermite
         nz = self.noise
@@ -192,10 +195,10 @@ class Observer:
             dw = dw + nz.vertex_velocity * r.standard_normal(dw.shape)
         return Measurement(float(view.data.time), phi, dphi, self.projector(w), self.projector(dw), f2)
 
-    def measure(self) -> Measurement:
+    def measure(self, snapshot: BeamSnapshot | None = None) -> Measurement:
         """One tick: take a sample and return the one taken ``delay_ticks`` ticks ago (the oldest
         available before the buffer has filled)."""
-        self._buffer.append(self.sample())
+        self._buffer.append(self.sample(snapshot))
         return self._buffer[0]
 
     def reset(self, seed: int | None = None) -> None:

@@ -74,12 +74,24 @@ class ChordFrame(NamedTuple):
     velocity: np.ndarray  # (3,) m/s, m/s, rad/s
 
 
+class BeamSnapshot(NamedTuple):
+    """See :meth:`PlantView.beam_snapshot`. Shapes (2, 3), (2, 3), -, (nfree,) x 3."""
+
+    grasp_poses: np.ndarray
+    grasp_velocities: np.ndarray
+    frame: ChordFrame
+    s: np.ndarray
+    w: np.ndarray
+    dw: np.ndarray
+
+
 class PlantView:
     """Read access to one plant's ``MjData`` through named quantities."""
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, params: SystemParams):
         self.model, self.data, self.params = model, data, params
         self.layout = Layout.of(model, params)
+        self._jacp, self._jacr = np.empty((3, model.nv)), np.empty((3, model.nv))
 
     # -- arms --------------------------------------------------------------------------------
     def joint_angles(self) -> np.ndarray:
@@ -141,19 +153,20 @@ class PlantView:
         so they are recovered exactly from their joint-space images ``qfrc_spring`` and
         ``qfrc_constraint`` at that arm's dofs, through the jaw-face Jacobian: W = J^{-T} Q.
         """
-        out = np.empty((2, 3))
+        return np.stack([self.wrist_wrench(0), self.wrist_wrench(1)])
+
+    def wrist_wrench(self, arm: int) -> np.ndarray:
+        """Row ``arm`` (0 or 1) of :meth:`wrist_wrenches`, shape (3,)."""
         lay, m, d = self.layout, self.model, self.data
-        jacp, jacr = np.empty((3, m.nv)), np.empty((3, m.nv))
-        for j, sid in enumerate(lay.sites):
-            R = d.site_xmat[sid].reshape(3, 3)
-            f = R @ d.sensordata[lay.sens_force[j]]
-            t = R @ d.sensordata[lay.sens_torque[j]]
-            dofs = lay.dof_arm[3 * j : 3 * j + 3]
-            mujoco.mj_jacSite(m, d, jacp, jacr, sid)
-            J = np.stack([jacp[0, dofs], jacp[2, dofs], -jacr[1, dofs]])
-            rod_on_gripper = np.linalg.solve(J.T, d.qfrc_spring[dofs] + d.qfrc_constraint[dofs])
-            out[j] = np.array([f[0], f[2], -t[1]]) - rod_on_gripper
-        return out
+        sid = lay.sites[arm]
+        R = d.site_xmat[sid].reshape(3, 3)
+        f = R @ d.sensordata[lay.sens_force[arm]]
+        t = R @ d.sensordata[lay.sens_torque[arm]]
+        dofs = lay.dof_arm[3 * arm : 3 * arm + 3]
+        mujoco.mj_jacSite(m, d, self._jacp, self._jacr, sid)
+        J = np.stack([self._jacp[0, dofs], self._jacp[2, dofs], -self._jacr[1, dofs]])
+        rod_on_gripper = np.linalg.solve(J.T, d.qfrc_spring[dofs] + d.qfrc_constraint[dofs])
+        return np.array([f[0], f[2], -t[1]]) - rod_on_gripper
 
     # -- beam -------------------------------------------------------------------------------
     def vertex_positions(self) -> np.ndarray:
@@ -169,9 +182,11 @@ class PlantView:
         """Free vertex velocities from the velocity sensors, shape (nfree, 2), m/s."""
         return self.data.sensordata[self.layout.sens_vvel][:, [0, 2]].copy()
 
-    def chord_frame(self) -> ChordFrame:
-        """The beam's floating frame (p_o, theta) from the two jaw faces, and its rate."""
-        g, gd = self.grasp_poses(), self.grasp_velocities()
+    def chord_frame(self, poses: np.ndarray | None = None, velocities: np.ndarray | None = None) -> ChordFrame:
+        """The beam's floating frame (p_o, theta) from the two jaw faces, and its rate (from
+        ``poses``/``velocities`` of the grasps when given)."""
+        g = self.grasp_poses() if poses is None else poses
+        gd = self.grasp_velocities() if velocities is None else velocities
         d = g[1, :2] - g[0, :2]
         dd = gd[1, :2] - gd[0, :2]
         pose = np.array([*(0.5 * (g[0, :2] + g[1, :2])), math.atan2(d[1], d[0])])
@@ -183,6 +198,14 @@ class PlantView:
         stretch)."""
         g = self.grasp_poses()
         return float(np.linalg.norm(g[1, :2] - g[0, :2]))
+
+    def beam_snapshot(self) -> "BeamSnapshot":
+        """Grasp poses and twists, chord frame, and the free vertices' deflections and their rates
+        in that frame, computed once for the current state."""
+        g, gd = self.grasp_poses(), self.grasp_velocities()
+        frame = self.chord_frame(g, gd)
+        s, w = self.deflections(frame)
+        return BeamSnapshot(g, gd, frame, s, w, self.deflection_rates(frame))
 
     def rod_length(self) -> float:
         """Arc length of the rod between the two jaw faces (the middles of the clamped edges), m:

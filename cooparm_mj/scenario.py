@@ -8,7 +8,11 @@ reference), and tables:
 * ``[trajectory]``: ``kind = "carry"`` (``waypoints``, ``durations``, ``dwell``), ``"quintic"``
   (``start``, ``goal``, ``duration``, ``t0``) or ``"sinusoid"`` (``centre``, ``amplitude``,
   ``frequency``, ``phase``, ``ramp``); beam poses are absolute (m, m, rad);
-* ``[gains]``: the controller's gains (see ``controllers.control_laws.Gains``);
+* ``[gains]``: the controller's gains (``controllers.smc.Gains``: ``lam``, ``gamma``, ``phi``, ``kp``,
+  ``kd``); ``gamma = "design"`` designs the switching gain for the scenario's trajectory over the
+  uncertainty box of ``controllers.gains.ScalingBox`` (+-30 % on link masses, inertias, EI, rho A
+  and a payload up to 0.5 kg), and ``layer_bandwidth`` (1/s) sets ``phi = gamma / layer_bandwidth``;
+* ``f2_source``, ``f2_blend``: how the controller uses the wrist wrench (``controllers.smc.Controller``);
 * ``[observer]``: ``delay_ticks`` and per-channel noise standard deviations;
 * ``[model]``: ``ModelScaling`` factors, to make the controller's model wrong on purpose;
 * ``[beam]``, ``[arms]``, ``[plant]``: overrides of the preset's system parameters.
@@ -34,7 +38,7 @@ from controllers.params import ConfigError, SystemParams, load_preset
 SCENARIOS = ("paper", "point-to-point", "sinusoid", "soft-carry")
 _TOP_KEYS = {
     "preset", "duration", "control_rate", "controller", "initial_error",
-    "trajectory", "gains", "observer", "model", "beam", "arms", "plant",
+    "trajectory", "gains", "observer", "model", "beam", "arms", "plant", "f2_source", "f2_blend",
 }
 _TRAJ_KEYS = {
     "carry": {"kind", "waypoints", "durations", "dwell"},
@@ -57,6 +61,7 @@ class Scenario:
     gains: dict[str, Any] = field(default_factory=dict)
     observer: dict[str, Any] = field(default_factory=dict)
     model: dict[str, Any] = field(default_factory=dict)
+    controller_options: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not (isinstance(self.duration, (int, float)) and math.isfinite(self.duration) and self.duration > 0):
@@ -133,6 +138,7 @@ class Scenario:
             "gains": self.gains,
             "observer": self.observer,
             "model": self.model,
+            **self.controller_options,
             "system": self.params.to_dict(),
         }
 
@@ -162,6 +168,7 @@ def _from_mapping(data: dict[str, Any], *, name: str, source: str) -> Scenario:
         gains=dict(data.get("gains", {})),
         observer=dict(data.get("observer", {})),
         model=dict(data.get("model", {})),
+        controller_options={k: data[k] for k in ("f2_source", "f2_blend") if k in data},
     )
 
 

@@ -37,18 +37,45 @@ STATIC_COEFF = {"clamped-clamped": 1.0 / 384.0, "cantilever": 1.0 / 8.0}
 PULL_FORCE = 10.0  # N
 
 
+MODEL_KNOT_INTERVALS = 12  # the controller's default basis (ModelScaling.n_knot_intervals)
+
+
 class Row(NamedTuple):
+    """One verification figure: Euler-Bernoulli ``exact``, the MuJoCo ``plant`` and, for the
+    clamped-clamped static sag and f1..f3, the analytic B-spline ``model`` (None elsewhere)."""
+
     case: str
     quantity: str
     exact: float
     plant: float
+    model: float | None = None
 
     @property
     def plant_err_pct(self) -> float:
         return 100.0 * (self.plant - self.exact) / self.exact if self.exact else float("nan")
 
+    @property
+    def model_err_pct(self) -> float | None:
+        if self.model is None:
+            return None
+        return 100.0 * (self.model - self.exact) / self.exact if self.exact else float("nan")
+
     def as_dict(self) -> dict:
-        return {**self._asdict(), "plant_err_pct": self.plant_err_pct}
+        return {**self._asdict(), "plant_err_pct": self.plant_err_pct, "model_err_pct": self.model_err_pct}
+
+
+def model_figures(params: SystemParams, n_intervals: int = MODEL_KNOT_INTERVALS) -> dict[str, float]:
+    """The analytic model's clamped-clamped figures for the same beam (``controllers.bspline_beam``):
+    static midspan sag (m, downward positive; only when gravity > 0) and f1..f3 (Hz), keyed by the
+    verification row's quantity."""
+    from controllers.bspline_beam import BSplineBeam
+
+    b = params.beam
+    beam = BSplineBeam(b.length, b.EI, b.rho_A, gravity=params.plant.gravity, n_intervals=n_intervals)
+    out = {f"f{n} [Hz]": float(f) for n, f in enumerate(beam.natural_frequencies(3), start=1)}
+    if params.plant.gravity > 0:
+        out["static midspan sag [m]"] = beam.static_sag()
+    return out
 
 
 def exact_frequencies(params: SystemParams, case: str) -> np.ndarray:
@@ -100,7 +127,9 @@ def static_deflection(params: SystemParams, *, cantilever: bool = False) -> floa
     return -float(np.interp(target, s, w))
 
 
-def modal_analysis(params: SystemParams, *, cantilever: bool = False, nmodes: int = 3) -> list[tuple[float, float]]:
+def modal_analysis(
+    params: SystemParams, *, cantilever: bool = False, nmodes: int = 3
+) -> list[tuple[float, float]]:
     """(natural frequency Hz, damping ratio) of the first ``nmodes`` in-plane bending modes of the
     plant's beam, by central-difference linearisation of ``mj_step`` around static equilibrium."""
     case = "cantilever" if cantilever else "clamped-clamped"
@@ -168,20 +197,25 @@ def axial_stretch(params: SystemParams, force: float = PULL_FORCE) -> float:
 
 def verification_rows(params: SystemParams) -> list[Row]:
     """The verification table for ``params``: static deflection and f1..f3 for the clamped–clamped
-    and the cantilever beam, the damping ratio of each mode, and the axial stretch under 10 N."""
+    and the cantilever beam, the damping ratio of each mode, and the axial stretch under 10 N. The
+    clamped-clamped sag and frequency rows also carry the analytic model's value (``model``, 12 knot
+    intervals); every other row has ``model = None``."""
     rows: list[Row] = []
+    model = model_figures(params)
     for cantilever in (False, True):
         case = "cantilever" if cantilever else "clamped-clamped"
         what = "tip" if cantilever else "midspan"
         if params.plant.gravity > 0:
             rows.append(
                 Row(case, f"static {what} sag [m]", exact_static(params, case),
-                    static_deflection(params, cantilever=cantilever))
+                    static_deflection(params, cantilever=cantilever),
+                    None if cantilever else model.get(f"static {what} sag [m]"))
             )
         exact = exact_frequencies(params, case)
         modes = modal_analysis(params, cantilever=cantilever)
         for n, (f, zeta) in enumerate(modes, start=1):
-            rows.append(Row(case, f"f{n} [Hz]", float(exact[n - 1]), f))
+            f_model = None if cantilever else model[f"f{n} [Hz]"]
+            rows.append(Row(case, f"f{n} [Hz]", float(exact[n - 1]), f, f_model))
             rows.append(Row(case, f"zeta{n} [-]", 0.0, zeta))
     rows.append(Row("clamped-clamped", f"axial stretch at {PULL_FORCE:g} N [m]", 0.0, axial_stretch(params)))
     return rows
@@ -192,7 +226,8 @@ def convergence_rows(params: SystemParams, segments=(8, 16, 32), timestep: float
     step, so that the spatial discretisation error shows alone."""
     out = []
     for n in segments:
-        p = dataclasses.replace(params, plant=dataclasses.replace(params.plant, segments=n, timestep=timestep))
+        plant = dataclasses.replace(params.plant, segments=n, timestep=timestep)
+        p = dataclasses.replace(params, plant=plant)
         sag = static_deflection(p)
         modes = modal_analysis(p)
         ex = exact_frequencies(p, "clamped-clamped")
@@ -208,11 +243,14 @@ METHOD = (
     "frequency |s|/2pi and damping ratio -Re(s)/|s| from s = log(eig)/h of a central-difference "
     "linearisation of one mj_step around that equilibrium (in-plane bending modes only); stretch "
     "under a 10 N axial pull on a sliding second gripper; two-arm rows: PD-held plant (still, then a "
-    "1 s quintic carry of 0.2 m and 10 deg)."
+    "1 s quintic carry of 0.2 m and 10 deg); model: the analytic cubic B-spline beam of controllers/ "
+    "(12 knot intervals), clamped-clamped static sag K_q q_f = -c_f and f1..f3 from K_q phi = w^2 M_ff phi."
 )
 
 
-def _hold_and_carry(params: SystemParams, *, carry: bool, duration: float = 1.0) -> tuple[float, float, float, float]:
+def _hold_and_carry(
+    params: SystemParams, *, carry: bool, duration: float = 1.0
+) -> tuple[float, float, float, float]:
     """Drive the two-arm plant along the IK of a beam-pose path with a stiff joint PD plus MuJoCo's
     own bias forces (a privileged tracker used only for verification). Returns the largest grasp
     violation (m), clamp angle error (rad), |rod arc length - l| (m), and the largest axial force in

@@ -82,8 +82,13 @@ def _environment(
     # The task ends the episode after an exact number of control steps (get_termination), so the
     # Environment's float time limit is not used. legacy_step=False: plain mj_step, so that every
     # sensor and accessor after a step describes one and the same state (the project loop's stepping).
-    kwargs = {"legacy_step": False, **environment_kwargs}
-    return control.Environment(physics, task, n_sub_steps=nsub, **kwargs)
+    for key in ("legacy_step", "n_sub_steps", "control_timestep", "time_limit"):
+        if key in environment_kwargs:
+            raise ValueError(
+                f"environment_kwargs[{key!r}] is set by the task (pass time_limit and control_timestep "
+                "in task_kwargs; legacy_step is always False)"
+            )
+    return control.Environment(physics, task, n_sub_steps=nsub, legacy_step=False, **environment_kwargs)
 
 
 @SUITE.add("benchmarking")
@@ -168,6 +173,7 @@ class Physics(_MjPhysics):
         if not hasattr(self, "params"):
             raise ConfigError("cooparm Physics needs its SystemParams: build it with Physics.from_params")
         self._view = _SnapshotView(data.model.ptr, data.ptr, self.params)
+        self._sensed_time = float(data.time)
         super()._reload_from_data(data)
 
     def copy(self, share_model: bool = False) -> Physics:
@@ -189,14 +195,22 @@ class Physics(_MjPhysics):
     def step(self, nstep: int = 1) -> None:
         super().step(nstep)
         self._view.stamp += 1
+        self._sensed_time = float(self.data.time) - float(self.model.opt.timestep)
 
     def forward(self) -> None:
         super().forward()
         self._view.stamp += 1
+        self._sensed_time = float(self.data.time)
 
     def reset(self, keyframe_id: int | None = None) -> None:
         super().reset(keyframe_id)
         self._view.stamp += 1
+        self._sensed_time = float(self.data.time)
+
+    def sensed_time(self) -> float:
+        """Time (s) of the state that the sensors and accessors describe: after ``mj_step`` they were
+        computed at the start of the last physics step, one ``timestep`` before ``time()``."""
+        return self._sensed_time
 
     # -- named accessors ----------------------------------------------------------------------
     @property

@@ -1,0 +1,201 @@
+"""Running a scenario under a mismatch case and judging it against the sliding-mode bound.
+
+Gains. :func:`designed_gains` designs the switching gain for the uncertainty box
+:class:`controllers.gains.ScalingBox` (default: +-30 % link masses, inertias, EI, rho A; an unmodelled
+payload of 0 to 0.5 kg) with :func:`controllers.gains.design_gamma` along the scenario's reference,
+``Gamma = 1.5 C~^-1 d+``, and sizes the boundary layer to the control rate:
+``Phi_i = 4 Gamma_i dt`` (the linear gain inside the layer, ``Gamma_i / Phi_i = 1 / (4 dt)``, is a quarter
+of the sampling rate), ``Lambda = 20 1/s``.
+
+Bound (Slotine & Li, section 7.2, and ``controllers.smc.Gains.error_bound``): once every sliding
+variable stays in its layer, ``|r_i| <= Phi_i``, the joint error obeys ``|e_i| <= Phi_i / Lambda_i``.
+The beam pose follows from arm 1 through the grasp map (paper eq. 8, ``qd_r = W phid_1``,
+``W = R01^-1 J_1``), so to first order ``|dq_r,k| <= sum_i |W_ki| Phi_i / Lambda_i``; the maximum over
+the reference gives ``bound_position_m`` (the norm of the x and y rows) and ``bound_theta_rad``.
+A run *meets its bound* when its status is ``ok`` or ``torque_saturated`` and the RMS position and
+theta errors (``cooparm_mj.report``) are at most these bounds; :func:`judge` adds that verdict and
+its reason to the metrics, and the joint-space check ``max |e_i| <= Phi_i / Lambda_i`` after reaching.
+
+Plant-side effects (friction, payload, push) need the loop to call a :class:`~cooparm_mj.mismatch.PlantHook`.
+Until ``cooparm_mj.loop`` takes one (``build_loop(..., plant_hook=)``; see the report in
+``docs``/PR), :func:`plant_effects` installs them by swapping the ``Plant`` class that ``loop.build_loop``
+instantiates for :class:`MismatchPlant` for the duration of a ``with`` block (one process at a time:
+not thread-safe, which the sweep's process workers never need). When ``run_scenario`` gains a
+``plant_hook`` keyword, :func:`run_case` passes the hook there instead.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import inspect
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from controllers.closed_chain import ClosedChainModel, grasp_jacobian
+from controllers.gains import ScalingBox, design_gamma
+from controllers.smc import Gains
+from controllers.trajectory import beam_to_joint
+from cooparm_mj.mismatch import MismatchCase, PlantHook, apply, plant_hook
+from cooparm_mj.physics import Plant
+from cooparm_mj.plant import build_spec
+from cooparm_mj.scenario import Scenario, with_overrides
+
+__all__ = [
+    "MismatchPlant",
+    "designed_gains",
+    "inside_box",
+    "judge",
+    "plant_effects",
+    "run_case",
+    "tracking_bounds",
+]
+
+LAMBDA = 20.0  # 1/s
+
+
+def designed_gains(
+    scenario: Scenario, *, box: ScalingBox | None = None, n_models: int = 8, seed: int = 1
+) -> dict:
+    """The ``[gains]`` table designed for ``box`` along ``scenario``'s reference (module docstring)."""
+    model = ClosedChainModel(scenario.params)
+    grid = np.linspace(0.0, scenario.duration, max(2, int(math.ceil(scenario.duration / 0.1)) + 1))
+    design = design_gamma(
+        model, scenario.trajectory(), grid, box=box, lam=LAMBDA, n_models=n_models, seed=seed
+    )
+    gamma = [float(g) for g in design.gamma]
+    return {
+        "lam": LAMBDA,
+        "gamma": gamma,
+        "phi": [4.0 * g * scenario.control_dt for g in gamma],
+        "kp": LAMBDA**2,
+        "kd": 2.0 * LAMBDA,
+    }
+
+
+def tracking_bounds(scenario: Scenario) -> dict[str, Any]:
+    """Joint bound ``Phi / Lambda`` (6,) rad and the beam-pose bounds it implies (module docstring)."""
+    gains = Gains(**scenario.gains)
+    e_bound = gains.error_bound()
+    arm1 = ClosedChainModel(scenario.params).arms[0]
+    reference = scenario.trajectory()
+    length = scenario.params.beam.length
+    worst = np.zeros(3)
+    for t in np.linspace(0.0, scenario.duration, max(2, int(scenario.duration / 0.05) + 1)):
+        s = reference(float(t))
+        phi1 = beam_to_joint(s, scenario.params, t=float(t)).phi[:3]
+        W = np.linalg.solve(grasp_jacobian(1, s.q, length), arm1.jacobian(phi1))
+        worst = np.maximum(worst, np.abs(W) @ e_bound[:3])
+    return {
+        "bound_joint_rad": [float(x) for x in e_bound],
+        "bound_position_m": float(np.hypot(worst[0], worst[1])),
+        "bound_theta_rad": float(worst[2]),
+    }
+
+
+def judge(
+    metrics: dict[str, Any], bounds: dict[str, Any], *, timeseries: Path | None = None
+) -> dict[str, Any]:
+    """``metrics`` plus the bounds, ``meets_bound`` (bool) and ``bound_reason`` (why not, or "")."""
+    out = {**metrics, **bounds}
+    status = metrics.get("status")
+    why = []
+    if status not in ("ok", "torque_saturated"):
+        why.append(f"status {status}: {metrics.get('reason', '')}")
+    for key, bkey in (
+        ("rms_position_error_m", "bound_position_m"),
+        ("rms_theta_error_rad", "bound_theta_rad"),
+    ):
+        v = metrics.get(key)
+        if v is None or not v <= bounds[bkey]:
+            why.append(f"{key} {v if v is None else f'{v:.3g}'} > {bkey} {bounds[bkey]:.3g}")
+    out["meets_bound"] = not why
+    out["bound_reason"] = "; ".join(why)
+    if timeseries is not None and Path(timeseries).exists() and metrics.get("reached"):
+        ts = np.load(timeseries)
+        k0 = int(np.searchsorted(ts["t"], metrics["reaching_time_s"] - 1e-9))
+        e_max = np.max(np.abs(ts["e"][k0:]), axis=0)
+        out["max_joint_error_after_reaching_rad"] = [float(x) for x in e_max]
+        out["joint_bound_held"] = bool(np.all(e_max <= np.asarray(bounds["bound_joint_rad"]) * (1 + 1e-9)))
+    else:
+        out["joint_bound_held"] = False
+    return out
+
+
+class MismatchPlant(Plant):
+    """A :class:`Plant` built through ``hook.edit_spec`` that calls ``hook.on_step`` at every tick."""
+
+    hook: PlantHook
+
+    def __init__(self, params, model=None):
+        if model is None:
+            spec = build_spec(params)
+            self.hook.edit_spec(spec, params)
+            model = spec.compile()
+        super().__init__(params, model)
+
+    def step(self, tau, nstep: int = 1) -> None:
+        self.hook.on_step(self, self.time)
+        super().step(tau, nstep)
+
+
+@contextlib.contextmanager
+def plant_effects(hook: PlantHook):
+    """Within the block, ``cooparm_mj.loop`` builds its plant as a :class:`MismatchPlant` of ``hook``."""
+    import cooparm_mj.loop as loop
+
+    if not hook.active:
+        yield
+        return
+    saved = loop.Plant
+    loop.Plant = type("MismatchPlant", (MismatchPlant,), {"hook": hook})
+    try:
+        yield
+    finally:
+        loop.Plant = saved
+
+
+def run_case(
+    scenario: Scenario,
+    case: MismatchCase,
+    out_dir: Path,
+    *,
+    controller: str,
+    seed: int = 0,
+    duration: float | None = None,
+) -> dict[str, Any]:
+    """Run ``scenario`` under ``case`` (logging and figures off) and judge it: the metrics of
+    :func:`cooparm_mj.run.run_scenario` plus the case's name, ``expect`` and the verdict of :func:`judge`."""
+    from cooparm_mj.run import run_scenario
+
+    if duration is not None:
+        scenario = with_overrides(scenario, duration=duration)
+    mismatched = apply(scenario, case)
+    hook = plant_hook(case)
+    kwargs: dict[str, Any] = dict(controller=controller, seed=seed, log=False, figures=False, progress=False)
+    if "plant_hook" in inspect.signature(run_scenario).parameters:  # once the loop owner wires it
+        metrics = run_scenario(mismatched, out_dir, plant_hook=hook, **kwargs)
+    else:
+        with plant_effects(hook):
+            metrics = run_scenario(mismatched, out_dir, **kwargs)
+    out = judge(metrics, tracking_bounds(scenario), timeseries=Path(out_dir) / "timeseries.npz")
+    out.update(case=case.name, expect=case.expect)
+    return out
+
+
+def inside_box(case: MismatchCase, box: ScalingBox | None = None) -> bool:
+    """Whether ``case`` lies in the design box: only the box's factors and the unmodelled payload are
+    set, each within its range. (The box samples true plants ``s * nominal`` against the nominal
+    model; a case sets the model to ``f * nominal`` against the nominal plant: the same relative
+    error to first order in ``f - 1``.)"""
+    box = ScalingBox() if box is None else box
+    ranges = {**box.ranges(), "payload": box.payload_mass}
+    ranges.pop("payload_mass")
+    for name, value in case.values.items():
+        if name == "n_knot_intervals" or name == "degree":
+            continue  # the basis is the model's own resolution, not an uncertain parameter
+        if name not in ranges or not ranges[name][0] <= value <= ranges[name][1]:
+            return False
+    return True

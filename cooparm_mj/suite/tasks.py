@@ -1,0 +1,411 @@
+"""Tasks of the cooparm domain: ``Track``, ``Carry`` and ``Hold`` over a shared :class:`CoopArmTask`.
+
+Shared by every task (:class:`CoopArmTask`):
+
+* Action: the six motor torques (arm 1 shoulder, elbow, wrist, then arm 2) divided by their limits
+  ``params.arms.torque_limits``, a ``BoundedArray`` of shape (6,) in [-1, 1]. An action of another
+  shape, outside the bounds or not finite is a ``ValueError`` (never a silent clip).
+* Observation (``OrderedDict`` of float64 arrays): ``joint_angles`` (6,) rad and ``joint_velocities``
+  (6,) rad/s, ``q_f`` and ``dq_f`` (n,) m and m/s (the beam's flexible coordinates on the model's
+  B-spline basis) — these four from the :class:`cooparm_mj.observer.Observer`, the same one a project
+  controller uses (with its noise and delay, ticked once per control step); ``beam_pose`` (3,)
+  (p_ox, p_oy, theta) in (m, m, rad) and ``beam_velocity`` (3,) (m/s, m/s, rad/s) of the chord frame;
+  ``wrist_wrenches`` (2, 3) (f_x, f_y, m) in (N, N, N m) that each arm applies to the beam; the task's
+  target (``reference`` and ``reference_velocity`` for ``track``, ``goal`` otherwise), and
+  ``time_remaining`` (1,) s. Plant quantities describe the state at the start of the last physics
+  step (``mj_step`` semantics, as in the project loop): ``physics.sensed_time()``.
+* Episode: the plant starts in its ``qpos0`` (the closed-chain pose of ``arms.initial_beam_pose``, at
+  rest) and ends after ``ceil(time_limit / control_timestep)`` control steps (discount 1). The arms
+  need torque to hold against gravity: a zero-torque policy lets the beam fall.
+* Rewards are in [0, 1] per step (``dm_control.utils.rewards.tolerance``); the pose error used by all
+  three is the jaw-face error ``e = max_j |x_j - x_j,target|`` (m), where ``x_{1,2} = p_o -+ R(theta)
+  (l/2, 0)`` are the beam ends: it turns the angle error into the distance the ends are off.
+"""
+
+from __future__ import annotations
+
+import collections
+import dataclasses
+import math
+from typing import Any
+
+import numpy as np
+from dm_control.suite import base
+from dm_control.utils import rewards
+from dm_env import specs
+
+from controllers.closed_chain import ClosedChainModel, ModelScaling
+from controllers.trajectory import Quintic, Sample, Sinusoid, carry, check_reachable
+from cooparm_mj.observer import Measurement, NoiseSpec, Observer
+
+# Reward shapes: (bound, margin) of the tolerance; inside the bound the term is 1.
+TRACK_ERROR = (0.005, 0.05)  # m jaw-face error; gaussian, 0.1 at 5 cm beyond the bound
+CARRY_ERROR = (0.005, 0.1)  # m to the goal; long tail, 0.1 at 10 cm beyond the bound
+HOLD_ERROR = (0.002, 0.02)  # m from the initial pose; gaussian, 0.1 at 2 cm beyond the bound
+REST_SPEED = (0.01, 0.1)  # m/s of the faster beam end; gaussian, 0.5 at the margin
+VIBRATION = (0.005, 0.05)  # m/s RMS deflection rate of the free vertices; gaussian, 0.5 at the margin
+# Episode distributions: the reachable box around the initial pose (README: +-0.3 m, +-30 deg all
+# reachable with |sin phi2| >= 0.67).
+BOX = (0.2, 0.2, math.radians(20.0))  # m, m, rad
+
+
+def jaw_error(pose: np.ndarray, target: np.ndarray, length: float) -> float:
+    """``max_j |x_j(pose) - x_j(target)|`` over the two beam ends ``x = p_o -+ R(theta) (l/2, 0)``, m."""
+    half = 0.5 * length
+    dx = pose[0] - target[0]
+    dy = pose[1] - target[1]
+    ux = half * (math.cos(pose[2]) - math.cos(target[2]))
+    uy = half * (math.sin(pose[2]) - math.sin(target[2]))
+    return math.sqrt(max((dx - ux) ** 2 + (dy - uy) ** 2, (dx + ux) ** 2 + (dy + uy) ** 2))
+
+
+def end_speed(pose: np.ndarray, velocity: np.ndarray, length: float) -> float:
+    """Speed of the faster beam end, ``max_j |pd_o -+ thetad R(theta) (0, l/2)|``, m/s."""
+    half = 0.5 * length * velocity[2]
+    ux, uy = -half * math.sin(pose[2]), half * math.cos(pose[2])
+    vx, vy = velocity[0], velocity[1]
+    return math.sqrt(max((vx - ux) ** 2 + (vy - uy) ** 2, (vx + ux) ** 2 + (vy + uy) ** 2))
+
+
+def default_model_scaling(n_free_vertices: int) -> ModelScaling:
+    """The nominal model with a basis the plant's free vertices can determine: the project default
+    of 12 knot spans (n = 11 cubic coordinates) or fewer, ``n <= n_free_vertices`` (the fast preset's
+    8-segment rod has 5 free vertices, hence n = 5)."""
+    degree = ModelScaling.degree
+    k = min(ModelScaling.n_knot_intervals, n_free_vertices + 4 - degree)
+    return ModelScaling(n_knot_intervals=k)
+
+
+def _box(value: Any) -> np.ndarray:
+    box = np.asarray(value, dtype=float)
+    if box.shape != (3,) or not np.all(np.isfinite(box)) or np.any(box < 0):
+        raise ValueError(f"box = {value!r}: expected 3 non-negative half-widths (m, m, rad)")
+    return box
+
+
+class CoopArmTask(base.Task):
+    """Shared action, observation, episode length and observer (module docstring).
+
+    ``control_timestep`` s (set by the loader); ``time_limit`` s of simulated time; ``random`` a seed
+    or ``numpy.random.RandomState`` (episodes, observer noise); ``noise`` a
+    :class:`~cooparm_mj.observer.NoiseSpec` (or its fields as a dict) and ``delay_ticks`` of the
+    observer; ``model_scaling`` the controller model's :class:`ModelScaling` (default:
+    :func:`default_model_scaling`).
+    """
+
+    target_keys: tuple[str, ...] = ("goal",)
+
+    def __init__(
+        self,
+        *,
+        control_timestep: float,
+        time_limit: float,
+        random: Any = None,
+        noise: NoiseSpec | dict[str, float] | None = None,
+        delay_ticks: int = 0,
+        model_scaling: ModelScaling | dict[str, Any] | None = None,
+    ) -> None:
+        super().__init__(random=random)
+        if not (isinstance(time_limit, (int, float)) and math.isfinite(time_limit) and time_limit > 0):
+            raise ValueError(f"time_limit = {time_limit!r}: expected a positive time in s")
+        self.control_timestep = float(control_timestep)
+        self.time_limit = float(time_limit)
+        self.n_steps = max(1, math.ceil(time_limit / control_timestep - 1e-9))
+        self.noise = NoiseSpec(**noise) if isinstance(noise, dict) else noise
+        self.delay_ticks = delay_ticks
+        self.model_scaling = ModelScaling(**model_scaling) if isinstance(model_scaling, dict) else model_scaling
+        self.model: ClosedChainModel | None = None
+        self.observer: Observer | None = None
+        self._spec = specs.BoundedArray((6,), np.float64, -1.0, 1.0, name="torque")
+        self._limits = np.ones(6)
+        self._steps = 0
+        self._meas: tuple[int, Measurement] | None = None
+
+    # -- what a subclass provides ---------------------------------------------------------------
+    def draw_episode(self, physics) -> None:
+        """Draw this episode's random quantities from ``self.random``."""
+
+    def reference(self, t: float) -> Sample:
+        """The beam-pose reference ``q_r,d(t)`` a tracking controller should follow (m, m, rad)."""
+        raise NotImplementedError
+
+    def targets(self, physics) -> dict[str, np.ndarray]:
+        """The task's target observations."""
+        raise NotImplementedError
+
+    # -- episode --------------------------------------------------------------------------------
+    def initialize_episode(self, physics) -> None:
+        """Start from ``qpos0`` at rest (the physics was just reset), draw the episode, reset the
+        observer with a seed drawn from ``self.random``."""
+        params = physics.params
+        if self.model is None or self.model.params != params:
+            scaling = self.model_scaling or default_model_scaling(len(physics.free_vertices()))
+            self.model = ClosedChainModel(params, scaling)
+            self.observer = None
+        if self.observer is None or self.observer.view is not physics.view:
+            self.observer = Observer(
+                physics.view, self.model, noise=self.noise, delay_ticks=self.delay_ticks, seed=0
+            )
+        self._limits = physics.torque_limits()
+        self.initial_pose = np.asarray(params.arms.initial_beam_pose, dtype=float)
+        self.length = params.beam.length
+        physics.clear_pushes()
+        self._steps = 0
+        self._meas = None
+        self.draw_episode(physics)
+        self.observer.reset(seed=int(self.random.randint(2**31 - 1)))
+        super().initialize_episode(physics)
+
+    def action_spec(self, physics) -> specs.BoundedArray:
+        """Torques over limits, shape (6,), in [-1, 1]."""
+        return self._spec
+
+    def before_step(self, action, physics) -> None:
+        """Check ``action`` against the spec and set the torques ``action * limits`` (N m)."""
+        try:
+            a = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError):
+            a = None
+        if a is None or a.shape != (6,) or not (a.min() >= -1.0 and a.max() <= 1.0):
+            if a is None:
+                what = f"action {action!r} is not numeric"
+            elif a.shape != (6,):
+                what = f"action has shape {a.shape}"
+            elif not np.all(np.isfinite(a)):
+                what = f"action {a.tolist()} is not finite"
+            else:
+                what = f"action {a.tolist()} is outside the bounds"
+            raise ValueError(
+                f"{what}: expected shape (6,) with finite values in [-1.0, 1.0] (torque / limit, limits "
+                f"{self._limits.tolist()} N m)"
+            )
+        physics.set_torques(a * self._limits)
+        self._steps += 1
+
+    def get_termination(self, physics) -> float | None:
+        """1.0 (end, not a failure) after ``n_steps`` control steps; otherwise None."""
+        return 1.0 if self._steps >= self.n_steps else None
+
+    # -- observation ----------------------------------------------------------------------------
+    @property
+    def measurement(self) -> Measurement | None:
+        """The observer's latest output (what a project controller would receive), or None before
+        the first observation of the episode."""
+        return None if self._meas is None else self._meas[1]
+
+    def measure(self, physics) -> Measurement:
+        """The observer's output for the current physics state: ticks it once per state."""
+        stamp = physics.view.stamp
+        if self._meas is None or self._meas[0] != stamp:
+            self._meas = (stamp, self.observer.measure())
+        return self._meas[1]
+
+    def get_observation(self, physics) -> collections.OrderedDict:
+        m = self.measure(physics)
+        frame = physics.chord_frame()
+        obs = collections.OrderedDict(
+            joint_angles=m.phi,
+            joint_velocities=m.dphi,
+            beam_pose=frame.pose,
+            beam_velocity=frame.velocity,
+            q_f=m.q_f,
+            dq_f=m.dq_f,
+            wrist_wrenches=physics.wrist_wrenches(),
+        )
+        obs.update(self.targets(physics))
+        obs["time_remaining"] = np.array([(self.n_steps - self._steps) * self.control_timestep])
+        return obs
+
+    def tracking_error(self, physics) -> float:
+        """Jaw-face error (m) of the beam to ``reference`` at the sensed time."""
+        return jaw_error(physics.beam_pose(), self.reference(physics.sensed_time()).q, self.length)
+
+
+class Track(CoopArmTask):
+    """Follow a reference beam trajectory drawn per episode.
+
+    ``trajectory``: ``"sinusoid"`` (a ramped sinusoid along a random direction: position amplitude
+    U(0.25, 0.75) x box, angle amplitude U(-0.75, 0.75) x box, frequency U(0.25, 0.75) Hz, ramp
+    0.5 s), ``"quintic"`` (minimum-jerk carry through ``n_waypoints`` random poses uniform in
+    0.75 x box, U(0.6, 1.0) s per move) or ``"mixed"`` (either, with equal probability). ``box``
+    (m, m, rad) bounds every excursion from the initial pose. Both start at the initial pose at rest.
+
+    Reward ``tolerance(e, bounds=(0, 5 mm), margin=5 cm, sigmoid="gaussian", value_at_margin=0.1)``
+    with ``e`` the jaw-face error (m) to the reference at the sensed time.
+    """
+
+    target_keys = ("reference", "reference_velocity")
+    KINDS = ("sinusoid", "quintic", "mixed")
+
+    def __init__(
+        self, *, trajectory: str = "mixed", box: Any = BOX, n_waypoints: int = 2, **kwargs: Any
+    ) -> None:
+        if trajectory not in self.KINDS:
+            raise ValueError(f"trajectory {trajectory!r} is unknown; expected one of {list(self.KINDS)}")
+        if not (isinstance(n_waypoints, int) and n_waypoints >= 1):
+            raise ValueError(f"n_waypoints = {n_waypoints!r}: expected a positive integer")
+        super().__init__(**kwargs)
+        self.kind, self.box, self.n_waypoints = trajectory, _box(box), n_waypoints
+        self.trajectory = None
+
+    def draw_episode(self, physics) -> None:
+        rnd, q0, box = self.random, self.initial_pose, self.box
+        kind = self.kind if self.kind != "mixed" else ("sinusoid", "quintic")[rnd.randint(2)]
+        if kind == "sinusoid":
+            direction = rnd.uniform(0.0, 2.0 * math.pi)
+            a = rnd.uniform(0.25, 0.75)
+            amplitude = [a * box[0] * math.cos(direction), a * box[1] * math.sin(direction),
+                         rnd.uniform(-0.75, 0.75) * box[2]]
+            self.trajectory = Sinusoid(q0, amplitude, rnd.uniform(0.25, 0.75), ramp=0.5)
+        else:
+            points = [q0] + [q0 + rnd.uniform(-0.75, 0.75, 3) * box for _ in range(self.n_waypoints)]
+            self.trajectory = carry(points, rnd.uniform(0.6, 1.0, self.n_waypoints).tolist())
+        grid = np.arange(0.0, self.time_limit + 1e-9, 0.01)
+        reach = check_reachable(self.trajectory, physics.params, grid)
+        if not reach.ok:
+            raise ValueError(f"track: the drawn {kind} leaves the workspace ({reach.message}); box = "
+                             f"{self.box.tolist()} (m, m, rad) is too large")
+
+    def reference(self, t: float) -> Sample:
+        return self.trajectory(t)
+
+    def targets(self, physics) -> dict[str, np.ndarray]:
+        s = self.trajectory(physics.time())
+        return {"reference": s.q, "reference_velocity": s.dq}
+
+    def get_reward(self, physics) -> float:
+        """In [0, 1]: 1 while the jaw-face error is within 5 mm (class docstring)."""
+        e = self.tracking_error(physics)
+        return rewards.tolerance(e, bounds=(0.0, TRACK_ERROR[0]), margin=TRACK_ERROR[1], value_at_margin=0.1)
+
+
+def _calm(physics, length: float) -> float:
+    """Product of the rest and vibration terms: the faster beam end's speed (m/s) within 1 cm/s and
+    the RMS deflection rate of the free vertices (m/s) within 5 mm/s give 1; each term is 0.5 at 10x
+    its bound."""
+    frame = physics.chord_frame()
+    v = end_speed(frame.pose, frame.velocity, length)
+    w = math.sqrt(float(np.mean(physics.deflection_rates() ** 2)))
+    rest = rewards.tolerance(v, bounds=(0.0, REST_SPEED[0]), margin=REST_SPEED[1], value_at_margin=0.5)
+    vib = rewards.tolerance(w, bounds=(0.0, VIBRATION[0]), margin=VIBRATION[1], value_at_margin=0.5)
+    return rest * vib
+
+
+class Carry(CoopArmTask):
+    """Move the beam to a goal pose and stop it there.
+
+    The goal is the initial pose plus U(-box, box) per component (m, m, rad); ``move_time`` (s) is
+    the duration of the minimum-jerk plan ``reference(t)`` offered to tracking controllers (the
+    observation holds only the goal).
+
+    Reward ``r_goal * r_rest * r_vib``: ``r_goal = tolerance(e, (0, 5 mm), margin=10 cm,
+    sigmoid="long_tail", value_at_margin=0.1)`` of the jaw-face error to the goal (m), times the
+    calm terms of :func:`_calm` (end speed within 1 cm/s, RMS deflection rate within 5 mm/s).
+    """
+
+    def __init__(self, *, box: Any = BOX, move_time: float = 1.0, **kwargs: Any) -> None:
+        if not (isinstance(move_time, (int, float)) and math.isfinite(move_time) and move_time > 0):
+            raise ValueError(f"move_time = {move_time!r}: expected a positive time in s")
+        super().__init__(**kwargs)
+        self.box, self.move_time = _box(box), float(move_time)
+
+    def draw_episode(self, physics) -> None:
+        self.goal = self.initial_pose + self.random.uniform(-1.0, 1.0, 3) * self.box
+        self.plan = Quintic(self.initial_pose, self.goal, self.move_time)
+        reach = check_reachable(self.plan, physics.params, np.linspace(0.0, self.move_time, 21))
+        if not reach.ok:
+            raise ValueError(f"carry: the drawn goal leaves the workspace ({reach.message}); box = "
+                             f"{self.box.tolist()} (m, m, rad) is too large")
+
+    def reference(self, t: float) -> Sample:
+        return self.plan(t)
+
+    def targets(self, physics) -> dict[str, np.ndarray]:
+        return {"goal": self.goal.copy()}
+
+    def get_reward(self, physics) -> float:
+        """In [0, 1]: 1 at rest within 5 mm of the goal, without vibration (class docstring)."""
+        e = jaw_error(physics.beam_pose(), self.goal, self.length)
+        r = rewards.tolerance(e, bounds=(0.0, CARRY_ERROR[0]), margin=CARRY_ERROR[1],
+                              sigmoid="long_tail", value_at_margin=0.1)
+        return r * _calm(physics, self.length)
+
+
+@dataclasses.dataclass(frozen=True)
+class Push:
+    """An external force on free vertex ``vertex``: ``force`` (f_x, f_y) N, world frame, held from
+    ``start`` for ``duration`` s."""
+
+    vertex: int
+    force: tuple[float, float]
+    start: float
+    duration: float
+
+
+class Hold(CoopArmTask):
+    """Keep the beam still at its initial pose against random pushes.
+
+    ``n_pushes`` pushes per episode, each on a random free vertex of the rod (``xfrc_applied``), of
+    magnitude U(``push_force``) N in a random in-plane direction, held for ``push_duration`` s,
+    starting at times U(0.1, 0.8) x time_limit (applied at control-step resolution).
+
+    Reward ``r_pose * r_rest * r_vib``: ``r_pose = tolerance(e, (0, 2 mm), margin=2 cm,
+    sigmoid="gaussian", value_at_margin=0.1)`` of the jaw-face error to the initial pose (m), times
+    the calm terms of :func:`_calm`.
+    """
+
+    def __init__(
+        self,
+        *,
+        n_pushes: int = 2,
+        push_force: tuple[float, float] = (5.0, 20.0),
+        push_duration: float = 0.05,
+        **kwargs: Any,
+    ) -> None:
+        if not (isinstance(n_pushes, int) and n_pushes >= 0):
+            raise ValueError(f"n_pushes = {n_pushes!r}: expected a non-negative integer")
+        lo, hi = (float(f) for f in push_force)
+        if not (0.0 <= lo <= hi and math.isfinite(hi)):
+            raise ValueError(f"push_force = {push_force!r}: expected (low, high) N with 0 <= low <= high")
+        if not (math.isfinite(push_duration) and push_duration > 0):
+            raise ValueError(f"push_duration = {push_duration!r}: expected a positive time in s")
+        super().__init__(**kwargs)
+        self.n_pushes, self.push_force, self.push_duration = n_pushes, (lo, hi), float(push_duration)
+        self.pushes: list[Push] = []
+
+    def draw_episode(self, physics) -> None:
+        rnd, free = self.random, physics.free_vertices()
+        self.goal = self.initial_pose.copy()
+        starts = np.sort(rnd.uniform(0.1, 0.8, self.n_pushes) * self.time_limit)
+        self.pushes = []
+        for t in starts:
+            mag, ang = rnd.uniform(*self.push_force), rnd.uniform(0.0, 2.0 * math.pi)
+            self.pushes.append(Push(int(free[rnd.randint(len(free))]),
+                                    (mag * math.cos(ang), mag * math.sin(ang)), float(t), self.push_duration))
+        self._active: frozenset[int] = frozenset()
+
+    def before_step(self, action, physics) -> None:
+        super().before_step(action, physics)
+        t = physics.time()
+        active = frozenset(k for k, p in enumerate(self.pushes) if p.start <= t + 1e-12 < p.start + p.duration)
+        if active != self._active:
+            physics.clear_pushes()
+            total: dict[int, np.ndarray] = {}
+            for k in active:
+                p = self.pushes[k]
+                total[p.vertex] = total.get(p.vertex, np.zeros(2)) + p.force
+            for vertex, force in total.items():
+                physics.push_vertex(vertex, force)
+            self._active = active
+
+    def reference(self, t: float) -> Sample:
+        return Sample(self.goal.copy(), np.zeros(3), np.zeros(3))
+
+    def targets(self, physics) -> dict[str, np.ndarray]:
+        return {"goal": self.goal.copy()}
+
+    def get_reward(self, physics) -> float:
+        """In [0, 1]: 1 at rest within 2 mm of the initial pose, without vibration (class docstring)."""
+        e = jaw_error(physics.beam_pose(), self.goal, self.length)
+        r = rewards.tolerance(e, bounds=(0.0, HOLD_ERROR[0]), margin=HOLD_ERROR[1], value_at_margin=0.1)
+        return r * _calm(physics, self.length)

@@ -1,0 +1,482 @@
+"""``cooparm sweep``: Monte Carlo robustness sweeps over the mismatch space, on one machine or a Ray cluster.
+
+A sweep file (TOML) has a ``[sweep]`` table and the space of :mod:`cooparm_mj.mismatch`::
+
+    [sweep]
+    scenario = "point-to-point"   # a named scenario, or scenario_file = "path.toml"
+    duration = 1.0                # s simulated per run
+    seed = 0                      # sample i draws from SeedSequence(seed).spawn(...)[i]
+    samples = 32
+    controllers = ["smc-sat", "ct"]
+    gains = "designed"            # Gamma designed for the default box, or "scenario" (its own gains)
+    timeout_s = 600.0             # per run
+    [base]                        # fixed mismatch parameters of every sample (optional)
+    [ranges]                      # uniform ranges
+    link_mass = [0.7, 1.3]
+
+Without a file the space is the sliding-mode design box (link mass, EI, rho A +-30 %, payload 0 to 0.5 kg).
+Every (sample, controller) is one task that re-imports the project and builds its own plant in a
+worker: a spawn-context process pool (``--backend local``) or Ray tasks (``--backend ray``, joining
+``--address`` or starting a local cluster); same seeds give the same rows on either. Rows go to
+``DIR/runs.jsonl`` as they finish (:mod:`cooparm_mj.sweep_table`); ``--resume`` skips the keys already
+there. A task that raises, whose worker dies, or that runs past ``timeout_s`` costs one row with
+``status = "failed"`` and the reason; the sweep goes on (a dead worker breaks a process pool: the pool
+is rebuilt, and the tasks that were in flight with it are re-run one at a time to find the culprit).
+At the end: ``summary.json`` (success rate, i.e. runs that meet their bound, and error quantiles per
+controller), ``error_vs_<parameter>.png``, and the summary on stdout.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import multiprocessing as mp
+import socket
+import sys
+import tempfile
+import time
+import tomllib
+from collections import deque
+from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from controllers.params import ConfigError
+from cooparm_mj import sweep_table
+from cooparm_mj.mismatch import MismatchCase, SweepSpace, load_sweep_space
+
+_SWEEP_KEYS = {
+    "scenario",
+    "scenario_file",
+    "duration",
+    "seed",
+    "samples",
+    "controllers",
+    "gains",
+    "timeout_s",
+}
+_CONTROLLERS = ("smc", "smc-sat", "ct", "pd")
+DEFAULT_RANGES = {
+    "link_mass": [0.7, 1.3],
+    "beam_EI": [0.7, 1.3],
+    "beam_rhoA": [0.7, 1.3],
+    "payload": [0.0, 0.5],
+}
+_TIMING = ("wall_time_s", "real_time_factor")
+
+
+@dataclass(frozen=True)
+class SweepConfig:
+    space: SweepSpace
+    scenario: str = "point-to-point"
+    scenario_file: str | None = None
+    duration: float = 1.0
+    seed: int = 0
+    samples: int = 16
+    controllers: tuple[str, ...] = ("smc-sat", "ct")
+    gains: str = "designed"
+    timeout_s: float = 600.0
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.samples, int) and not isinstance(self.samples, bool) and self.samples >= 1):
+            raise ConfigError(f"sweep.samples = {self.samples!r}: expected an integer >= 1")
+        if not (isinstance(self.seed, int) and not isinstance(self.seed, bool) and self.seed >= 0):
+            raise ConfigError(f"sweep.seed = {self.seed!r}: expected a non-negative integer")
+        for name in ("duration", "timeout_s"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ConfigError(f"sweep.{name} = {v!r}: expected a positive time in s")
+        if not self.controllers:
+            raise ConfigError("sweep.controllers = []: expected at least one controller")
+        for c in self.controllers:
+            if c not in _CONTROLLERS:
+                raise ConfigError(
+                    f"sweep.controllers: controller {c!r} is unknown; expected one of {list(_CONTROLLERS)}"
+                )
+        if self.gains not in ("designed", "scenario"):
+            raise ConfigError(f"sweep.gains = {self.gains!r}: expected 'designed' or 'scenario'")
+
+    def identity(self) -> dict[str, Any]:
+        """What determines the rows (stored in ``sweep.json``; ``--resume`` must match it)."""
+        return {
+            "scenario": self.scenario,
+            "scenario_file": self.scenario_file,
+            "duration": self.duration,
+            "seed": self.seed,
+            "gains": self.gains,
+            "base": dict(self.space.base.values),
+            "ranges": {k: list(v) for k, v in self.space.ranges.items()},
+        }
+
+
+def load_sweep_config(path: Path | None = None, **overrides: Any) -> SweepConfig:
+    """A :class:`SweepConfig` from a sweep file (or the defaults) with non-``None`` ``overrides``."""
+    data: dict[str, Any] = {}
+    source = "sweep defaults"
+    if path is not None:
+        source = str(path)
+        try:
+            data = tomllib.loads(Path(path).read_text())
+        except FileNotFoundError:
+            raise ConfigError(f"sweep file {source!r} does not exist") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise ConfigError(f"sweep file {source!r} is not valid TOML: {exc}") from None
+    unknown = set(data) - {"sweep", "base", "ranges"}
+    if unknown:
+        raise ConfigError(f"{source}: unknown key {sorted(unknown)[0]!r}; expected [sweep], [base], [ranges]")
+    top = dict(data.get("sweep", {}))
+    bad = set(top) - _SWEEP_KEYS
+    if bad:
+        raise ConfigError(
+            f"{source}: unknown key sweep.{sorted(bad)[0]}; expected one of {sorted(_SWEEP_KEYS)}"
+        )
+    top.update({k: v for k, v in overrides.items() if v is not None})
+    if "controllers" in top:
+        top["controllers"] = tuple(top["controllers"])
+    if "ranges" not in data and "base" not in data:
+        data = {**data, "ranges": DEFAULT_RANGES}
+    space = load_sweep_space(data, source=source)
+    return SweepConfig(space=space, **top)
+
+
+# ------------------------------------------------------------------ one task
+def make_tasks(config: SweepConfig, gains: dict[str, Any]) -> list[dict[str, Any]]:
+    """Every (sample, controller) task, in order; each a plain picklable dict."""
+    tasks = []
+    for i in range(config.samples):
+        case, run_seed = config.space.sample(i, config.seed)
+        for ctrl in config.controllers:
+            tasks.append(
+                {
+                    "index": i,
+                    "controller": ctrl,
+                    "seed": run_seed,
+                    "params": dict(case.values),
+                    "scenario": config.scenario,
+                    "scenario_file": config.scenario_file,
+                    "duration": config.duration,
+                    "gains": gains,
+                }
+            )
+    return tasks
+
+
+def _scenario(task: dict[str, Any]):
+    from cooparm_mj.scenario import load_scenario, with_overrides
+
+    scenario = load_scenario(task["scenario"], path=task.get("scenario_file"))
+    scenario = with_overrides(scenario, duration=task["duration"])
+    return with_overrides(scenario, gains=task["gains"]) if task["gains"] is not None else scenario
+
+
+def failed_row(task: dict[str, Any], reason: str) -> dict[str, Any]:
+    return {
+        "index": task["index"],
+        "controller": task["controller"],
+        "seed": task["seed"],
+        "params": task["params"],
+        "status": "failed",
+        "meets_bound": False,
+        "reason": reason,
+        "metrics": {},
+        "timing": {},
+    }
+
+
+def run_task(task: dict[str, Any]) -> dict[str, Any]:
+    """Run one task in this process and return its row (a failure becomes a failed row)."""
+    from cooparm_mj.mismatch_run import run_case
+
+    try:
+        case = MismatchCase(f"sample{task['index']}", task["params"])
+        with tempfile.TemporaryDirectory(prefix="cooparm-sweep-") as out:
+            m = run_case(_scenario(task), case, Path(out), controller=task["controller"], seed=task["seed"])
+    except Exception as exc:  # the row says why; the sweep goes on
+        return failed_row(task, f"{type(exc).__name__}: {exc}".splitlines()[0])
+    timing = {k: m.pop(k, None) for k in _TIMING}
+    m.pop("gains", None)
+    reason = m.get("bound_reason") or m.get("reason", "")
+    return {
+        "index": task["index"],
+        "controller": task["controller"],
+        "seed": task["seed"],
+        "params": task["params"],
+        "status": m["status"],
+        "meets_bound": bool(m["meets_bound"]),
+        "reason": reason,
+        "metrics": m,
+        "timing": timing,
+    }
+
+
+# ------------------------------------------------------------------ backends
+Emit = Callable[[dict[str, Any]], None]
+
+
+def _kill_pool(pool: ProcessPoolExecutor) -> None:
+    """Kill the pool's worker processes (Python < 3.14 has no public API: ``_processes``) and drop it."""
+    for proc in list(getattr(pool, "_processes", {}).values()):
+        proc.kill()
+    pool.shutdown(wait=False, cancel_futures=True)
+
+
+def run_local(tasks, *, workers: int, timeout: float, emit: Emit, task_fn=run_task) -> None:
+    """Tasks on a spawn-context process pool, at most ``workers`` in flight (so each is running and
+    its timeout counts from submission)."""
+    ctx = mp.get_context("spawn")
+    pending, suspects = deque(tasks), deque()
+    inflight: dict[Any, tuple[dict[str, Any], float, bool]] = {}
+    pool = None
+    try:
+        while pending or suspects or inflight:
+            if pool is None:
+                pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+            if suspects:  # re-run the tasks that were in flight when a worker died, one at a time
+                if not inflight:
+                    t = suspects.popleft()
+                    inflight[pool.submit(task_fn, t)] = (t, time.monotonic(), True)
+            else:
+                while pending and len(inflight) < workers:
+                    t = pending.popleft()
+                    inflight[pool.submit(task_fn, t)] = (t, time.monotonic(), False)
+            done, _ = wait(list(inflight), timeout=0.1, return_when=FIRST_COMPLETED)
+            broken = False
+            for fut in done:
+                t, _, alone = inflight.pop(fut)
+                try:
+                    emit(fut.result())
+                except BrokenProcessPool:
+                    broken = True
+                    inflight[fut] = (t, 0.0, alone)  # handled below with the rest of the pool
+                except Exception as exc:
+                    emit(failed_row(t, f"{type(exc).__name__}: {exc}".splitlines()[0]))
+            if broken:
+                lost = list(inflight.values())
+                inflight.clear()
+                if len(lost) == 1:
+                    emit(failed_row(lost[0][0], "worker process died (killed or crashed)"))
+                else:
+                    suspects.extend(t for t, _, _ in lost)
+                _kill_pool(pool)
+                pool = None
+                continue
+            now = time.monotonic()
+            late = [f for f, (_, t0, _) in inflight.items() if now - t0 > timeout]
+            if late:
+                for f in late:
+                    emit(failed_row(inflight.pop(f)[0], f"timeout: no result after {timeout:g} s"))
+                for t, _, alone in inflight.values():  # innocent: run again
+                    (suspects if alone else pending).appendleft(t)
+                inflight.clear()
+                _kill_pool(pool)
+                pool = None
+    finally:
+        if pool is not None:
+            _kill_pool(pool) if inflight else pool.shutdown(wait=True)
+
+
+def check_ray_address(address: str) -> None:
+    """ConfigError unless something listens at ``address`` (``host:port`` or ``ray://host:port``)."""
+    if address == "auto":
+        return
+    hostport = address.split("://", 1)[-1]
+    host, _, port = hostport.rpartition(":")
+    if not host or not port.isdigit():
+        raise ConfigError(f"--address {address!r}: expected host:port or ray://host:port")
+    try:
+        with socket.create_connection((host, int(port)), timeout=3.0):
+            pass
+    except OSError as exc:
+        raise ConfigError(
+            f"--address {address!r}: no Ray cluster reachable there ({exc.strerror or exc})"
+        ) from None
+
+
+def run_ray(
+    tasks, *, workers: int, timeout: float, emit: Emit, task_fn=run_task, address: str | None = None
+) -> None:
+    """The same tasks as Ray tasks (``num_cpus=1``, no retries), at most ``workers`` in flight."""
+    import ray
+
+    started = not ray.is_initialized()
+    if started:
+        kw: dict[str, Any] = {"address": address} if address else {"num_cpus": workers}
+        ray.init(include_dashboard=False, log_to_driver=False, **kw)
+    remote = ray.remote(num_cpus=1, max_retries=0)(task_fn)
+    pending = deque(tasks)
+    inflight: dict[Any, tuple[dict[str, Any], float]] = {}
+    try:
+        while pending or inflight:
+            while pending and len(inflight) < workers:
+                t = pending.popleft()
+                inflight[remote.remote(t)] = (t, time.monotonic())
+            ready, _ = ray.wait(list(inflight), num_returns=1, timeout=0.1)
+            for ref in ready:
+                t, _ = inflight.pop(ref)
+                try:
+                    emit(ray.get(ref))
+                except Exception as exc:
+                    emit(failed_row(t, f"{type(exc).__name__}: {exc}".strip().splitlines()[0]))
+            now = time.monotonic()
+            for ref, (t, t0) in list(inflight.items()):
+                if now - t0 > timeout:
+                    ray.cancel(ref, force=True)
+                    inflight.pop(ref)
+                    emit(failed_row(t, f"timeout: no result after {timeout:g} s"))
+    finally:
+        if started:
+            ray.shutdown()
+
+
+# ------------------------------------------------------------------ the sweep
+def run_sweep(
+    config: SweepConfig,
+    out_dir: Path,
+    *,
+    backend: str = "local",
+    workers: int = 2,
+    resume: bool = False,
+    address: str | None = None,
+    task_fn: Callable[[dict[str, Any]], dict[str, Any]] = run_task,
+    plots: bool = True,
+    progress: bool = False,
+) -> dict[str, Any]:
+    """Run (or resume) the sweep into ``out_dir``; returns the summary. Bad input raises ConfigError
+    before any run starts."""
+    if backend not in ("local", "ray"):
+        raise ConfigError(f"--backend {backend!r}: expected 'local' or 'ray'")
+    if not (isinstance(workers, int) and workers >= 1):
+        raise ConfigError(f"--workers {workers!r}: expected an integer >= 1")
+    if address is not None and backend != "ray":
+        raise ConfigError(f"--address {address!r}: only with --backend ray")
+    if backend == "ray":
+        try:
+            import ray  # noqa: F401
+        except ImportError:
+            raise ConfigError(
+                "--backend ray: the package 'ray' is not installed (pip install 'cooparm[ray]')"
+            ) from None
+        if address:
+            check_ray_address(address)
+    out_dir = Path(out_dir)
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"--out {str(out_dir)!r} cannot be written: {exc.strerror}") from None
+    table, meta = out_dir / sweep_table.TABLE, out_dir / "sweep.json"
+    done_rows = sweep_table.read_rows(table)
+    if done_rows and not resume:
+        raise ConfigError(
+            f"--out {str(out_dir)!r} already holds a sweep table: expected --resume or a new folder"
+        )
+    if resume and meta.exists():
+        before = json.loads(meta.read_text())
+        if before != config.identity():
+            raise ConfigError(
+                f"--resume: {str(meta)!r} describes another sweep; expected the same configuration"
+            )
+    meta.write_text(json.dumps(config.identity(), indent=1))
+    gains = None
+    if config.gains == "designed":
+        from cooparm_mj.mismatch_run import designed_gains
+
+        gains = designed_gains(
+            _scenario(
+                {
+                    "scenario": config.scenario,
+                    "scenario_file": config.scenario_file,
+                    "duration": config.duration,
+                    "gains": None,
+                }
+            )
+        )
+    have = {sweep_table.key(r) for r in done_rows}
+    tasks = [t for t in make_tasks(config, gains) if sweep_table.key(t) not in have]
+    writer = sweep_table.TableWriter(table)
+    count = [0]
+
+    def emit(row: dict[str, Any]) -> None:
+        writer.write(row)
+        count[0] += 1
+        if progress:
+            print(
+                f"[{count[0]}/{len(tasks)}] sample {row['index']} {row['controller']}: {row['status']}"
+                + (f" ({row['reason']})" if row["status"] == "failed" else ""),
+                file=sys.stderr,
+                flush=True,
+            )
+
+    try:
+        if backend == "local":
+            run_local(tasks, workers=workers, timeout=config.timeout_s, emit=emit, task_fn=task_fn)
+        else:
+            run_ray(
+                tasks, workers=workers, timeout=config.timeout_s, emit=emit, task_fn=task_fn, address=address
+            )
+    finally:
+        writer.close()
+    rows = sorted(sweep_table.read_rows(table), key=sweep_table.key)
+    summary = sweep_table.summarise(rows)
+    (out_dir / "summary.json").write_text(json.dumps(summary, indent=1))
+    if plots:
+        sweep_table.plot_errors(rows, list(config.space.ranges), out_dir)
+    return summary
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    config = load_sweep_config(
+        args.config,
+        samples=args.samples,
+        seed=args.seed,
+        duration=args.duration,
+        controllers=args.controllers.split(",") if args.controllers else None,
+    )
+    summary = run_sweep(
+        config,
+        args.out,
+        backend=args.backend,
+        workers=args.workers,
+        resume=args.resume,
+        address=args.address,
+        progress=not args.quiet,
+    )
+    print(sweep_table.format_summary(summary))
+    print(f"wrote {args.out}/: {sweep_table.TABLE}, summary.json, sweep.json, error_vs_*.png")
+    return 0
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("sweep", help="Monte Carlo robustness sweep over model mismatch (local pool or Ray)")
+    p.add_argument("--config", type=Path, help="sweep TOML file (default: the sliding-mode design box)")
+    p.add_argument("--samples", type=int, help="number of samples (default: the file's, or 16)")
+    p.add_argument("--seed", type=int, help="sweep seed (default: the file's, or 0)")
+    p.add_argument("--duration", type=float, help="simulated time per run, s")
+    p.add_argument("--controllers", help="comma-separated, e.g. smc-sat,ct")
+    p.add_argument("--backend", choices=("local", "ray"), default="local")
+    p.add_argument("--workers", type=int, default=2, help="parallel runs (processes or Ray tasks)")
+    p.add_argument("--out", type=Path, default=Path("runs/sweep"))
+    p.add_argument("--resume", action="store_true", help="skip runs already in DIR/runs.jsonl")
+    p.add_argument("--address", help="Ray cluster to join (host:port); default: start a local one")
+    p.add_argument("--quiet", action="store_true", help="no per-run progress lines")
+    p.set_defaults(func=cmd_sweep)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m cooparm_mj.sweep ...`` until ``cooparm sweep`` is wired into ``cooparm_mj.cli``."""
+    parser = argparse.ArgumentParser(prog="cooparm")
+    add_parser(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(["sweep", *(sys.argv[1:] if argv is None else argv)])
+    try:
+        return args.func(args)
+    except ConfigError as exc:
+        print(f"cooparm: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,155 @@
+"""The sweep's results table (JSON lines), its summary and its plots.
+
+One row per run, written as soon as the run ends (``append`` + ``flush`` + ``fsync``), so a sweep that
+is interrupted leaves every finished row on disk and ``--resume`` skips them by their key
+``(index, controller)``. A row::
+
+    {"index": 3, "controller": "smc-sat", "seed": ..., "params": {"link_mass": 1.12, ...},
+     "status": "torque_saturated", "meets_bound": true, "reason": "", "metrics": {...},
+     "timing": {"wall_time_s": ..., "real_time_factor": ...}}
+
+``status`` is the run's (``ok``, ``torque_saturated``, ``diverged``) or ``failed`` when the task itself
+did not finish (exception, killed worker, timeout); ``reason`` says why. Everything but ``timing`` is
+a function of the sweep's configuration and seed only.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+TABLE = "runs.jsonl"
+QUANTILES = (0.5, 0.9, 0.95, 1.0)
+ERRORS = ("rms_position_error_m", "rms_theta_error_rad")
+
+
+def key(row: dict[str, Any]) -> tuple[int, str]:
+    return int(row["index"]), str(row["controller"])
+
+
+def read_rows(path: Path) -> list[dict[str, Any]]:
+    """Rows of ``path`` (none if missing); a torn last line (the sweep was killed mid-write) is dropped."""
+    rows = []
+    if not path.exists():
+        return rows
+    for line in path.read_text().splitlines():
+        try:
+            rows.append(json.loads(line))
+        except json.JSONDecodeError:
+            continue
+    return rows
+
+
+class TableWriter:
+    """Appends rows to the table, durably: each row is flushed and fsync'ed before ``write`` returns."""
+
+    def __init__(self, path: Path):
+        self.path = Path(path)
+        # a torn final line from a killed sweep would glue onto the next row: cut it off
+        if self.path.exists():
+            text = self.path.read_bytes()
+            if text and not text.endswith(b"\n"):
+                self.path.write_bytes(text[: text.rfind(b"\n") + 1])
+        self._f = open(self.path, "a", encoding="utf-8")  # noqa: SIM115 - closed in close()
+
+    def write(self, row: dict[str, Any]) -> None:
+        self._f.write(json.dumps(row, default=float, sort_keys=True) + "\n")
+        self._f.flush()
+        os.fsync(self._f.fileno())
+
+    def close(self) -> None:
+        self._f.close()
+
+
+def summarise(rows: Iterable[dict[str, Any]]) -> dict[str, Any]:
+    """Per controller: runs, success rate (runs meeting their bound), failed tasks, statuses and
+    quantiles (50, 90, 95, 100 %) of the RMS errors over the runs that produced them."""
+    by: dict[str, list[dict[str, Any]]] = {}
+    for r in rows:
+        by.setdefault(r["controller"], []).append(r)
+    out: dict[str, Any] = {}
+    for ctrl, rs in sorted(by.items()):
+        statuses: dict[str, int] = {}
+        for r in rs:
+            statuses[r["status"]] = statuses.get(r["status"], 0) + 1
+        entry: dict[str, Any] = {
+            "runs": len(rs),
+            "meets_bound": sum(bool(r.get("meets_bound")) for r in rs),
+            "success_rate": sum(bool(r.get("meets_bound")) for r in rs) / len(rs),
+            "failed": statuses.get("failed", 0),
+            "statuses": statuses,
+        }
+        for err in ERRORS:
+            v = np.array(
+                [r["metrics"][err] for r in rs if r.get("metrics", {}).get(err) is not None], dtype=float
+            )
+            entry[err] = {
+                f"q{int(q * 100)}": (float(np.quantile(v, q)) if len(v) else None) for q in QUANTILES
+            }
+        out[ctrl] = entry
+    return out
+
+
+def format_summary(summary: dict[str, Any]) -> str:
+    lines = [
+        f"{'controller':<10} {'runs':>5} {'meet':>5} {'rate':>6} {'failed':>6}  "
+        f"{'pos RMS p50/p95/max [m]':>30}  {'theta RMS p50/p95/max [rad]':>30}"
+    ]
+    for ctrl, e in summary.items():
+
+        def q(err, e=e):
+            d = e[err]
+            return "/".join("-" if d[k] is None else f"{d[k]:.2e}" for k in ("q50", "q95", "q100"))
+
+        lines.append(
+            f"{ctrl:<10} {e['runs']:>5} {e['meets_bound']:>5} {e['success_rate']:>6.2f} "
+            f"{e['failed']:>6}  {q(ERRORS[0]):>30}  {q(ERRORS[1]):>30}"
+        )
+    return "\n".join(lines)
+
+
+def plot_errors(rows: list[dict[str, Any]], parameters: Iterable[str], out_dir: Path) -> list[Path]:
+    """``error_vs_<parameter>.png``: RMS position and theta errors of every run against the
+    parameter, one colour per controller, hollow markers for runs that miss their bound."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    paths = []
+    ctrls = sorted({r["controller"] for r in rows})
+    for p in parameters:
+        fig, axes = plt.subplots(2, 1, figsize=(6.5, 6), sharex=True)
+        for c, ctrl in enumerate(ctrls):
+            rs = [
+                r for r in rows if r["controller"] == ctrl and r.get("metrics", {}).get(ERRORS[0]) is not None
+            ]
+            for ax, err in zip(axes, ERRORS, strict=True):
+                for meets, face in ((True, f"C{c}"), (False, "none")):
+                    sel = [r for r in rs if bool(r.get("meets_bound")) == meets]
+                    ax.scatter(
+                        [r["params"].get(p, np.nan) for r in sel],
+                        [r["metrics"][err] for r in sel],
+                        s=22,
+                        edgecolors=f"C{c}",
+                        facecolors=face,
+                        label=f"{ctrl} ({'meets' if meets else 'misses'} bound)",
+                    )
+        for ax, err in zip(axes, ERRORS, strict=True):
+            ax.set_yscale("log")
+            ax.set_ylabel(err)
+            ax.grid(alpha=0.3)
+        axes[0].legend(fontsize=7, loc="best")
+        axes[0].set_title(f"Tracking error against {p}")
+        axes[-1].set_xlabel(p)
+        fig.tight_layout()
+        path = out_dir / f"error_vs_{p}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        paths.append(path)
+    return paths

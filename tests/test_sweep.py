@@ -1,0 +1,139 @@
+"""The sweep machinery: resume after interruption, crashing/hanging tasks, bad input, backends agree."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+
+import pytest
+
+from controllers.params import ConfigError
+from cooparm_mj import sweep_table
+from cooparm_mj.sweep import load_sweep_config, run_sweep, run_task
+
+TINY = dict(samples=3, duration=0.05, controllers=("smc-sat", "ct"))
+
+
+def _rows(out):
+    rows = sorted(sweep_table.read_rows(out / sweep_table.TABLE), key=sweep_table.key)
+    return [{k: v for k, v in r.items() if k != "timing"} for r in rows]
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory):
+    out = tmp_path_factory.mktemp("full")
+    run_sweep(load_sweep_config(**TINY), out, workers=2, plots=False)
+    return out
+
+
+def test_a_sweep_writes_one_row_per_run_and_a_summary(uninterrupted):
+    rows = _rows(uninterrupted)
+    assert [sweep_table.key(r) for r in rows] == [(i, c) for i in range(3) for c in ("ct", "smc-sat")]
+    summary = json.loads((uninterrupted / "summary.json").read_text())
+    assert set(summary) == {"smc-sat", "ct"} and all(e["runs"] == 3 for e in summary.values())
+    assert all(r["status"] in ("ok", "torque_saturated") for r in rows)
+
+
+def test_resume_after_interruption_gives_the_same_table(uninterrupted, tmp_path):
+    """Interrupted after two rows and in the middle of writing the third (torn line), then resumed."""
+    cfg = load_sweep_config(**TINY)
+    run_sweep(cfg, tmp_path, workers=2, plots=False)
+    table = tmp_path / sweep_table.TABLE
+    lines = table.read_text().splitlines(keepends=True)
+    table.write_text("".join(lines[:2]) + lines[2][:40])
+    with pytest.raises(ConfigError, match="--resume"):
+        run_sweep(cfg, tmp_path, workers=2, plots=False)
+    run_sweep(cfg, tmp_path, workers=2, resume=True, plots=False)
+    assert _rows(tmp_path) == _rows(uninterrupted)
+
+
+def faulty_task(task):
+    """A worker that dies (sample 1, ct), raises (sample 2, smc-sat) or hangs (sample 0, ct)."""
+    i, c = task["index"], task["controller"]
+    if (i, c) == (1, "ct"):
+        os._exit(3)
+    if (i, c) == (2, "smc-sat"):
+        raise RuntimeError("boom")
+    if (i, c) == (0, "ct"):
+        time.sleep(120)
+    return run_task(task)
+
+
+def test_crashing_and_hanging_tasks_cost_one_row_each(tmp_path):
+    cfg = load_sweep_config(**TINY, timeout_s=8.0)
+    summary = run_sweep(cfg, tmp_path, workers=2, task_fn=faulty_task, plots=False)
+    rows = {sweep_table.key(r): r for r in _rows(tmp_path)}
+    assert len(rows) == 6
+    failed = {k: r["reason"] for k, r in rows.items() if r["status"] == "failed"}
+    assert set(failed) == {(1, "ct"), (2, "smc-sat"), (0, "ct")}, failed
+    assert "died" in failed[(1, "ct")]
+    assert "boom" in failed[(2, "smc-sat")]
+    assert "timeout" in failed[(0, "ct")]
+    assert summary["ct"]["failed"] == 2 and summary["smc-sat"]["failed"] == 1
+
+
+@pytest.mark.parametrize(
+    "kwargs,needle",
+    [
+        (dict(samples=0), "sweep.samples"),
+        (dict(controllers=("lqr",)), "controller 'lqr'"),
+        (dict(duration=-1.0), "sweep.duration"),
+    ],
+)
+def test_bad_sweep_settings(kwargs, needle):
+    with pytest.raises(ConfigError, match=needle):
+        load_sweep_config(**kwargs)
+
+
+@pytest.mark.parametrize(
+    "ranges,needle",
+    [
+        ("masss = [0.7, 1.3]", "unknown mismatch parameter ranges.masss"),
+        ("link_mass = [-0.5, 1.3]", "ranges.link_mass = -0.5: expected a positive scale factor"),
+        ("beam_EI = [1.3, 0.7]", "ranges.beam_EI = [1.3, 0.7]: expected low <= high"),
+    ],
+)
+def test_bad_sweep_file_is_one_line_and_status_2(ranges, needle, tmp_path):
+    cfg = tmp_path / "s.toml"
+    cfg.write_text(f"[sweep]\nsamples = 2\n[ranges]\n{ranges}\n")
+    res = subprocess.run(
+        [sys.executable, "-m", "cooparm_mj.sweep", "--config", str(cfg), "--out", str(tmp_path / "o")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert res.returncode == 2, res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], lines
+
+
+def test_unreachable_ray_address_fails_before_any_work(tmp_path):
+    pytest.importorskip("ray")
+    res = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "cooparm_mj.sweep",
+            "--backend",
+            "ray",
+            "--address",
+            "127.0.0.1:9",
+            "--out",
+            str(tmp_path / "o"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1 and "--address" in res.stderr
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.slow
+def test_ray_and_local_give_identical_rows(uninterrupted, tmp_path):
+    pytest.importorskip("ray")
+    run_sweep(load_sweep_config(**TINY), tmp_path, backend="ray", workers=2, plots=False)
+    assert _rows(tmp_path) == _rows(uninterrupted)
