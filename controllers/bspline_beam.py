@@ -250,8 +250,7 @@ class BSplineBeam:
         x = self._check_x(x)
         I, q, th = self.integrals, x[3:], x[2]
         return float(
-            0.5 * q @ I.K @ q
-            + self.gravity * (I.mass * x[1] + I.s1 * math.sin(th) + math.cos(th) * (I.b @ q))
+            0.5 * q @ I.K @ q + self.gravity * (I.mass * x[1] + I.s1 * math.sin(th) + math.cos(th) * (I.b @ q))
         )
 
     def free_acceleration(self, x: np.ndarray, dx: np.ndarray, force: np.ndarray | None = None) -> np.ndarray:
@@ -272,9 +271,7 @@ class BSplineBeam:
     def static_deflection(self, theta: float = 0.0) -> np.ndarray:
         """Static flexible coordinates under gravity with the grasps held: ``K_q q_f = -c_f``
         (``c_f = g cos(theta) b``), shape (n,) in m."""
-        return -scipy.linalg.solve(
-            self.integrals.K, self.gravity * math.cos(theta) * self.integrals.b, assume_a="pos"
-        )
+        return -scipy.linalg.solve(self.integrals.K, self.gravity * math.cos(theta) * self.integrals.b, assume_a="pos")
 
     def static_sag(self) -> float:
         """Midspan sag under self-weight (m, positive downward) for ``theta = 0``: ``-eps(0)``.

@@ -268,9 +268,7 @@ class ClosedChainModel:
             except WorkspaceError as exc:
                 raise WorkspaceError(f"arm {j}: {exc}") from None
             phi[3 * j - 3 : 3 * j] = pj
-            dphi[3 * j - 3 : 3 * j] = np.linalg.solve(
-                arm.jacobian(pj), grasp_jacobian(j, q_r, self.length) @ dq_r
-            )
+            dphi[3 * j - 3 : 3 * j] = np.linalg.solve(arm.jacobian(pj), grasp_jacobian(j, q_r, self.length) @ dq_r)
         return phi, dphi
 
     # ------------------------------------------------------------------ eq. (4)-(9), readable form
@@ -287,9 +285,7 @@ class ClosedChainModel:
         X = np.linalg.solve(Mff, np.column_stack([Mrf.T, rhs[3:]]))
         return Mrr - Mrf @ X[:, :3], rhs[:3] - Mrf @ X[:, 3]
 
-    def joint_space(
-        self, phi: np.ndarray, dphi: np.ndarray, q_f: np.ndarray, dq_f: np.ndarray
-    ) -> JointSpaceModel:
+    def joint_space(self, phi: np.ndarray, dphi: np.ndarray, q_f: np.ndarray, dq_f: np.ndarray) -> JointSpaceModel:
         """``M_hat``, ``N_hat``, ``R_hat^T`` of paper eq. (9), written as in the derivation."""
         phi, dphi = _check("phi", phi, 6), _check("dphi", dphi, 6)
         q_r, dq_r = self.beam_state(phi, dphi)
@@ -319,9 +315,7 @@ class ClosedChainModel:
         est = self.estimate_affine(phi, dphi, q_f, dq_f)
         return est.A0 + est.G @ f2, est.B
 
-    def estimate_affine(
-        self, phi: np.ndarray, dphi: np.ndarray, q_f: np.ndarray, dq_f: np.ndarray
-    ) -> "AffineEstimate":
+    def estimate_affine(self, phi: np.ndarray, dphi: np.ndarray, q_f: np.ndarray, dq_f: np.ndarray) -> AffineEstimate:
         """The model at a state with the wrench left free: ``A(f_2) = A0 + G f_2`` (paper eq. 9;
         ``A0 = -M_hat^-1 N_hat`` (6,), ``G = M_hat^-1 R_hat^T`` (6, 3)), ``B = M_hat^-1``, and
         ``M_hat``, ``R_hat^T`` themselves (for load distribution).

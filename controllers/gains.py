@@ -87,16 +87,11 @@ class ScalingBox:
         return {f: getattr(self, f) for f in (*_FACTORS, "payload_mass")}
 
 
-def sample_scalings(
-    box: ScalingBox, base: ModelScaling, n_random: int, rng: np.random.Generator
-) -> list[ModelScaling]:
+def sample_scalings(box: ScalingBox, base: ModelScaling, n_random: int, rng: np.random.Generator) -> list[ModelScaling]:
     """All corners of ``box`` (over its non-degenerate ranges) then ``n_random`` uniform samples;
     the basis settings of ``base`` are kept."""
     ranges = {k: v for k, v in box.ranges().items() if v[1] > v[0]}
-    out = [
-        dataclasses.replace(base, **dict(zip(ranges, c, strict=True)))
-        for c in itertools.product(*ranges.values())
-    ]
+    out = [dataclasses.replace(base, **dict(zip(ranges, c, strict=True))) for c in itertools.product(*ranges.values())]
     for _ in range(n_random):
         out.append(dataclasses.replace(base, **{k: float(rng.uniform(*v)) for k, v in box.ranges().items()}))
     return out
@@ -192,9 +187,7 @@ def design_gamma(
             count += 1
     C_tilde = np.diag(C_diag_min) - C_off_max
     rho = (
-        float(np.max(np.abs(np.linalg.eigvals(C_off_max / C_diag_min[:, None]))))
-        if np.all(C_diag_min > 0)
-        else np.inf
+        float(np.max(np.abs(np.linalg.eigvals(C_off_max / C_diag_min[:, None])))) if np.all(C_diag_min > 0) else np.inf
     )
     if rho >= 1.0:
         raise ValueError(

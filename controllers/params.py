@@ -154,9 +154,7 @@ class ArmParams:
         except TypeError:
             bases = ()
         if len(bases) != 2:
-            raise ConfigError(
-                f"arms.base_positions = {self.base_positions!r}: expected two [x, y] pairs in m"
-            )
+            raise ConfigError(f"arms.base_positions = {self.base_positions!r}: expected two [x, y] pairs in m")
         set_(self, "base_positions", bases)
         set_(self, "initial_beam_pose", _vector("arms.initial_beam_pose", self.initial_beam_pose, 3, "(m, m, rad)"))
         g = self.grasp_angle
@@ -182,21 +180,24 @@ class PlantParams:
     edge_solref: tuple[float, float] = (2e-4, 1.0)  # inextensibility: 2 x timestep (refsafe limit)
     edge_solimp: tuple[float, float, float, float, float] = (0.9999, 0.999999, 0.001, 0.5, 2.0)
     beam_damping: float = 0.0  # s, Rayleigh coefficient of the rod (0: only numerical damping)
-    joint_damping: float = 0.0  # N m s/rad on every arm joint
+    joint_damping: float = 0.0  # N m s/rad on every arm joint (viscous friction)
+    joint_frictionloss: float = 0.0  # N m on every arm joint (Coulomb friction)
+    payload_mass: float = 0.0  # kg, a point mass at the beam centre that the model need not know
 
     def __post_init__(self) -> None:
         s = self.segments
         if not isinstance(s, int) or isinstance(s, bool) or s < 4:
             raise ConfigError(
-                f"plant.segments = {s!r}: expected an integer >= 4 (two edges are clamped and at "
-                "least two must bend)"
+                f"plant.segments = {s!r}: expected an integer >= 4 (two edges are clamped and at least two must bend)"
             )
         _positive("plant.timestep", self.timestep, "s")
         if not isinstance(self.gravity, (int, float)) or not math.isfinite(self.gravity) or self.gravity < 0:
             raise ConfigError(f"plant.gravity = {self.gravity!r}: expected a non-negative number in m/s^2")
-        object.__setattr__(self, "edge_solref", _vector("plant.edge_solref", self.edge_solref, 2, "(s, 1)", positive=True))
+        object.__setattr__(
+            self, "edge_solref", _vector("plant.edge_solref", self.edge_solref, 2, "(s, 1)", positive=True)
+        )
         object.__setattr__(self, "edge_solimp", _vector("plant.edge_solimp", self.edge_solimp, 5, "(1)"))
-        for name in ("beam_damping", "joint_damping"):
+        for name in ("beam_damping", "joint_damping", "joint_frictionloss", "payload_mass"):
             v = getattr(self, name)
             if not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
                 raise ConfigError(f"plant.{name} = {v!r}: expected a non-negative number")
@@ -239,8 +240,7 @@ def _apply(base: SystemParams, data: dict[str, Any], *, source: str) -> SystemPa
     for key, value in data.items():
         if key not in _SECTIONS:
             raise ConfigError(
-                f"{source}: unknown section or key {key!r}; expected one of "
-                f"{sorted(['preset', *_SECTIONS])}"
+                f"{source}: unknown section or key {key!r}; expected one of {sorted(['preset', *_SECTIONS])}"
             )
         if not isinstance(value, Mapping):
             raise ConfigError(f"{source}: [{key}] = {value!r}: expected a table")
@@ -248,9 +248,7 @@ def _apply(base: SystemParams, data: dict[str, Any], *, source: str) -> SystemPa
         names = {f.name for f in dataclasses.fields(cls)}
         for k in value:
             if k not in names:
-                raise ConfigError(
-                    f"{source}: unknown key {key}.{k}; expected one of {sorted(names)}"
-                )
+                raise ConfigError(f"{source}: unknown key {key}.{k}; expected one of {sorted(names)}")
         current = getattr(base, key)
         try:
             kwargs[key] = dataclasses.replace(current, **dict(value))

@@ -147,6 +147,7 @@ class Controller:
         torque_limits: Any | None = None,
         f2_source: str = "measured",
         f2_blend: float = 0.0,
+        layer: str = "joint",
     ) -> None:
         if not isinstance(gains, Gains):
             raise ConfigError(f"gains = {gains!r}: expected a controllers.smc.Gains")
@@ -155,6 +156,9 @@ class Controller:
         if not (isinstance(f2_blend, (int, float)) and 0.0 <= f2_blend <= 1.0):
             raise ConfigError(f"f2_blend = {f2_blend!r}: expected a fraction in [0, 1]")
         self.model, self.gains, self.f2_source, self.f2_blend = model, gains, f2_source, float(f2_blend)
+        if layer not in ("joint", "vector"):
+            raise ConfigError(f"layer = {layer!r}: expected 'joint' or 'vector'")
+        self.layer = layer
         lim = np.tile(model.params.arms.torque_limits, 2) if torque_limits is None else torque_limits
         self.torque_limits = np.asarray(_joint_vector("torque_limits", lim, strict=True, owner="controller"))
         self.lam, self.gamma, self.phi_b = gains.vector("lam"), gains.vector("gamma"), gains.vector("phi")
@@ -167,8 +171,17 @@ class Controller:
         return e, de, self.lam * e + de
 
     def boundary_layer(self, r: np.ndarray) -> np.ndarray:
-        """``sat(r_i / Phi_i)`` elementwise, in [-1, 1]."""
-        return np.clip(r / self.phi_b, -1.0, 1.0)
+        """``sat(r_i / Phi_i)`` elementwise (``layer="joint"``, the usual cure), or ``r / Phi``
+        scaled as a whole so that its largest component is at most 1 (``layer="vector"``): in [-1, 1].
+
+        With ``Gamma_i / Phi_i`` equal for all joints, the vector layer keeps ``Gamma s`` parallel to
+        ``r``. The closed chain's joint errors lie (to first order) on the motions the chain can
+        make, so ``Gamma s`` then asks only for such motions; the elementwise clip does not, and the
+        difference goes into squeezing the beam."""
+        x = r / self.phi_b
+        if self.layer == "vector":
+            return x / max(1.0, float(np.max(np.abs(x))))
+        return np.clip(x, -1.0, 1.0)
 
     def model_terms(self, meas: Any, accel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(A_hat, B_hat)`` at the measured state. With ``f2_source="min-norm"`` the wrench is
@@ -210,6 +223,13 @@ class SlidingMode(Controller):
     name = "smc"
 
     def switch(self, r: np.ndarray) -> np.ndarray:
+        """``sign(r)`` elementwise (``layer="joint"``: the paper), or with ``layer="vector"`` the
+        unit vector ``x / max|x_i|``, ``x = r / Phi`` (pure switching: no linear region; it keeps
+        ``Gamma s`` parallel to ``r`` like the vector boundary layer, see :meth:`boundary_layer`)."""
+        if self.layer == "vector":
+            x = r / self.phi_b
+            peak = float(np.max(np.abs(x)))
+            return x / peak if peak > 0 else np.zeros_like(x)
         return np.sign(r)
 
     def torque(self, meas, ref, e, de, r):
@@ -262,9 +282,7 @@ class PDGravity(Controller):
         return tau, np.zeros(N_JOINTS)
 
 
-CONTROLLERS: dict[str, type[Controller]] = {
-    c.name: c for c in (SlidingMode, SlidingModeSat, ComputedTorque, PDGravity)
-}
+CONTROLLERS: dict[str, type[Controller]] = {c.name: c for c in (SlidingMode, SlidingModeSat, ComputedTorque, PDGravity)}
 
 
 def make_controller(name: str, model: ClosedChainModel, *, gains: Gains, **options: Any) -> Controller:

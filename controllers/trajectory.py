@@ -174,9 +174,7 @@ def carry(
     """Multi-waypoint carry: rest-to-rest quintics between consecutive beam poses, each taking
     ``durations[k]`` s, with an optional rest of ``dwell`` s at every intermediate waypoint."""
     if len(waypoints) < 2 or len(durations) != len(waypoints) - 1:
-        raise ValueError(
-            f"got {len(waypoints)} waypoints and {len(durations)} durations: expected n >= 2 and n - 1"
-        )
+        raise ValueError(f"got {len(waypoints)} waypoints and {len(durations)} durations: expected n >= 2 and n - 1")
     pieces, starts, t = [], [], float(t0)
     for k, T in enumerate(durations):
         pieces.append(Quintic(waypoints[k], waypoints[k + 1], T, t0=t))
@@ -189,9 +187,7 @@ def carry(
 def _arms(params: SystemParams) -> tuple[PlanarArm, PlanarArm]:
     a = params.arms
     return tuple(
-        PlanarArm(
-            a.link_lengths, a.link_masses, a.link_inertias, a.base_positions[j], gravity=params.plant.gravity
-        )
+        PlanarArm(a.link_lengths, a.link_masses, a.link_inertias, a.base_positions[j], gravity=params.plant.gravity)
         for j in range(2)
     )
 

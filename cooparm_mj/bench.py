@@ -69,7 +69,66 @@ def model_rows(quick: bool = False) -> list[BenchRow]:
     return [BenchRow("model/estimate", cost * 1e6, "us")]
 
 
-BENCHMARKS: dict[str, Callable[[bool], list[BenchRow]]] = {"plant": plant_rows, "model": model_rows}
+def loop_rows(quick: bool = False) -> list[BenchRow]:
+    """The closed loop (plant + observer + controller, logging off) and with Rerun logging at the
+    default decimation, each against bare plant stepping of the same simulated time, in one run:
+    the paper scenario for 1 s (0.3 s when quick), medians of 5 (3) runs."""
+    import dataclasses
+    import tempfile
+    from pathlib import Path
+
+    from controllers.closed_chain import ClosedChainModel
+    from cooparm_mj.loop import run_closed_loop
+    from cooparm_mj.recording import Recorder
+    from cooparm_mj.scenario import load_scenario
+
+    duration, repeats = (0.3, 3) if quick else (1.0, 5)
+    scenario = dataclasses.replace(load_scenario("paper"), duration=duration)
+    params = scenario.plant_params()
+    model = build_model(params)
+    data = mujoco.MjData(model)
+    nstep = int(round(duration / params.plant.timestep))
+
+    def bare() -> None:
+        mujoco.mj_resetData(model, data)
+        mujoco.mj_step(model, data, nstep)
+
+    walls: dict[str, list[float]] = {"bare": [], "loop": [], "logged": []}
+    reference = scenario.trajectory()
+    for _ in range(repeats):  # interleaved, so that a slow spell of the machine hits all three alike
+        walls["bare"].append(median_time(bare, repeats=1, warmup=0))
+        walls["loop"].append(run_closed_loop(scenario, progress=False).wall_time_s)
+        with tempfile.TemporaryDirectory() as tmp:
+            rec = Recorder(Path(tmp) / "b.rrd", model=ClosedChainModel(scenario.params), params=scenario.params)
+
+            def on_tick(t, plant, meas, ref, out, rec=rec):
+                rec.tick(t, plant, meas, ref, out, reference(t).q)
+
+            walls["logged"].append(run_closed_loop(scenario, progress=False, on_tick=on_tick).wall_time_s)
+            rec.close()
+    med = {k: statistics.median(v) for k, v in walls.items()}
+    return [
+        BenchRow("loop/paper/bare_plant_wall", med["bare"] / duration, "s/s"),
+        BenchRow("loop/paper/closed_loop_wall", med["loop"] / duration, "s/s"),
+        BenchRow("loop/paper/closed_loop_over_plant", med["loop"] / med["bare"], "x"),
+        BenchRow("loop/paper/logged_wall", med["logged"] / duration, "s/s"),
+        BenchRow("loop/paper/logging_overhead", 100.0 * (med["logged"] / med["loop"] - 1.0), "%"),
+        BenchRow("loop/paper/real_time_factor", duration / med["loop"], "x"),
+    ]
+
+
+def _env_rows(quick: bool = False) -> list[BenchRow]:
+    from cooparm_mj.suite.bench import env_rows
+
+    return env_rows(quick)
+
+
+BENCHMARKS: dict[str, Callable[[bool], list[BenchRow]]] = {
+    "plant": plant_rows,
+    "model": model_rows,
+    "loop": loop_rows,
+    "env": _env_rows,
+}
 
 
 def run_benchmarks(names: list[str] | None = None, *, quick: bool = False) -> list[BenchRow]:

@@ -1,4 +1,4 @@
-"""The ``cooparm`` command line: ``verify``, ``bench``, ``export-mjcf`` (and ``run`` when present).
+"""The ``cooparm`` command line: ``run``, ``sweep``, ``verify``, ``bench``, ``export-mjcf``.
 
 Bad input (a ``ConfigError``) prints one line ``cooparm: error: ...`` and exits with status 2.
 """
@@ -37,8 +37,10 @@ def _verification(params: SystemParams, convergence: bool) -> dict:
 
 def _print_verification(params: SystemParams, result: dict) -> None:
     rows = result["rows"]
-    print(f"Beam verification, config {params.name!r} (segments {params.plant.segments}, "
-          f"time step {params.plant.timestep:g} s)")
+    print(
+        f"Beam verification, config {params.name!r} (segments {params.plant.segments}, "
+        f"time step {params.plant.timestep:g} s)"
+    )
     print(result["method"])
     cols = [k for k in rows[0] if k not in ("case", "quantity")]
     print(f"{'case':<16} {'quantity':<30}" + "".join(f"{c:>15}" for c in cols))
@@ -92,24 +94,6 @@ def cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_main(args: argparse.Namespace) -> int:
-    """The main job: the verification table with convergence, printed and saved in --out."""
-    params = _params(args)
-    out_dir = Path(args.out)
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-        probe = out_dir / ".write-test"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as exc:
-        raise ConfigError(f"--out {str(out_dir)!r} cannot be written: {exc.strerror}") from None
-    result = _verification(params, convergence=True)
-    _print_verification(params, result)
-    (out_dir / "verification.json").write_text(json.dumps(result, indent=1))
-    print(f"wrote {out_dir / 'verification.json'}")
-    return 0
-
-
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="cooparm", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -119,11 +103,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="one JSON object with a list 'rows'")
     p.add_argument("--convergence", action="store_true", help="also the error over segment counts 8, 16, 32")
     p.set_defaults(func=cmd_verify)
-
-    p = sub.add_parser("main", help="the main job (README quick start)")
-    _add_config_args(p)
-    p.add_argument("--out", type=Path, default=Path("runs/paper"))
-    p.set_defaults(func=cmd_main)
 
     p = sub.add_parser("bench", help="benchmarks: medians after warm-up")
     p.add_argument("--json", action="store_true")
@@ -136,12 +115,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, required=True)
     p.set_defaults(func=cmd_export)
 
-    try:
-        from cooparm_mj import run as run_mod  # the closed-loop job, when present
-    except ImportError:
-        run_mod = None
-    if run_mod is not None:
-        run_mod.add_parser(sub)
+    from cooparm_mj import run as run_mod
+    from cooparm_mj import sweep as sweep_mod
+
+    run_mod.add_parser(sub)
+    sweep_mod.add_parser(sub)
     return parser
 
 

@@ -71,6 +71,4 @@ def arm_fk(params: SystemParams, arm: int, phi) -> np.ndarray:
 def closed_chain_ik(params: SystemParams, beam_pose, *, what: str = "beam pose") -> np.ndarray:
     """Joint angles of both arms (rad, shape (6,)) holding a straight beam at ``beam_pose``."""
     poses = grasp_poses(params, beam_pose)
-    return np.concatenate(
-        [arm_ik(params, j, poses[j], what=f"{what} {list(beam_pose)}: grasp") for j in range(2)]
-    )
+    return np.concatenate([arm_ik(params, j, poses[j], what=f"{what} {list(beam_pose)}: grasp") for j in range(2)])

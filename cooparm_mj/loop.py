@@ -13,8 +13,9 @@ from __future__ import annotations
 import math
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -24,6 +25,7 @@ from controllers.smc import Gains, make_controller, sliding_condition_held
 from controllers.trajectory import beam_to_joint
 from cooparm_mj.observer import NoiseSpec, Observer
 from cooparm_mj.physics import Plant
+from cooparm_mj.plant import build_spec
 from cooparm_mj.scenario import Scenario
 
 GRASP_BOUND = 1e-4  # m: a clamp this far off is no longer a rigid grasp
@@ -73,7 +75,7 @@ def resolve_gains(scenario: Scenario, model: ClosedChainModel) -> Gains:
     bandwidth = cfg.pop("layer_bandwidth", None)
     if isinstance(cfg.get("gamma"), str):
         if cfg["gamma"] != "design":
-            raise ConfigError(f"gains.gamma = {cfg['gamma']!r}: expected numbers or \"design\"")
+            raise ConfigError(f'gains.gamma = {cfg["gamma"]!r}: expected numbers or "design"')
         from controllers.gains import design_gamma
 
         grid = np.arange(0.0, scenario.duration, 0.25)
@@ -85,10 +87,21 @@ def resolve_gains(scenario: Scenario, model: ClosedChainModel) -> Gains:
     return Gains(**{k: (tuple(np.atleast_1d(v).tolist()) if not np.isscalar(v) else v) for k, v in cfg.items()})
 
 
-def build_loop(scenario: Scenario, *, controller: str | None = None, seed: int = 0):
-    """Plant, observer, controller, model and reference of ``scenario`` (not yet run)."""
+def build_loop(scenario: Scenario, *, controller: str | None = None, seed: int = 0, plant_hook=None):
+    """Plant, observer, controller, model and reference of ``scenario`` (not yet run).
+
+    ``plant_hook`` (``cooparm_mj.mismatch.PlantHook``): plant-side effects the model does not know,
+    applied by ``edit_spec(spec, params)`` before the plant is compiled and ``on_step(plant, t)``
+    before each control tick's physics steps."""
     scenario.check_reachable()
-    plant = Plant(scenario.plant_params())
+    params = scenario.plant_params()
+    if plant_hook is not None and plant_hook.active:
+        spec = build_spec(params)
+        plant_hook.edit_spec(spec, params)
+        plant = Plant(params, model=spec.compile())
+    else:
+        plant = Plant(params)
+    plant.settle(scenario.settle_time)
     try:
         scaling = ModelScaling(**scenario.model)
     except TypeError as exc:
@@ -119,20 +132,40 @@ def run_closed_loop(
     seed: int = 0,
     on_tick: Callable[[float, Plant, Any, Any, Any], None] | None = None,
     progress: bool | None = None,
+    plant_hook=None,
 ) -> RunResult:
     """Run ``scenario`` to its end (or to divergence). ``on_tick(t, plant, meas, ref, out)`` is
     called after each control tick (for logging)."""
-    plant, observer, law, model, reference = build_loop(scenario, controller=controller, seed=seed)
+    plant, observer, law, model, reference = build_loop(
+        scenario, controller=controller, seed=seed, plant_hook=plant_hook
+    )
+    on_step = plant_hook.on_step if plant_hook is not None and plant_hook.active else None
     nsub = scenario.substeps
     dt = scenario.control_dt
     nticks = int(math.floor(scenario.duration / dt + 1e-9)) + 1
     n = model.n_flex
     sig = Signals(
         {
-            "t": (), "q_r": (3,), "dq_r": (3,), "q_r_d": (3,), "dq_r_d": (3,), "phi": (6,), "phi_d": (6,),
-            "e": (6,), "r": (6,), "tau": (6,), "tau_unsat": (6,), "saturated": (), "q_f": (n,),
-            "dq_f": (n,), "f2": (3,), "sliding_ok": (), "outside_layer": (), "max_deflection": (),
-            "grasp_violation": (), "rod_stretch": (),
+            "t": (),
+            "q_r": (3,),
+            "dq_r": (3,),
+            "q_r_d": (3,),
+            "dq_r_d": (3,),
+            "phi": (6,),
+            "phi_d": (6,),
+            "e": (6,),
+            "r": (6,),
+            "tau": (6,),
+            "tau_unsat": (6,),
+            "saturated": (),
+            "q_f": (n,),
+            "dq_f": (n,),
+            "f2": (3,),
+            "sliding_ok": (),
+            "outside_layer": (),
+            "max_deflection": (),
+            "grasp_violation": (),
+            "rod_stretch": (),
         },
         nticks,
     )
@@ -172,10 +205,25 @@ def run_closed_loop(
             ok = float(sliding_condition_held(out.r, r_dot, phi_b)) if outside else np.nan
         r_prev = out.r
         sig.append(
-            t=t, q_r=frame.pose, dq_r=frame.velocity, q_r_d=sample.q, dq_r_d=sample.dq, phi=meas.phi,
-            phi_d=ref.phi, e=out.e, r=out.r, tau=out.tau, tau_unsat=out.tau_unsat,
-            saturated=float(out.saturated), q_f=meas.q_f, dq_f=meas.dq_f, f2=meas.f2, sliding_ok=ok,
-            outside_layer=outside, max_deflection=float(np.max(np.abs(w))), grasp_violation=viol,
+            t=t,
+            q_r=frame.pose,
+            dq_r=frame.velocity,
+            q_r_d=sample.q,
+            dq_r_d=sample.dq,
+            phi=meas.phi,
+            phi_d=ref.phi,
+            e=out.e,
+            r=out.r,
+            tau=out.tau,
+            tau_unsat=out.tau_unsat,
+            saturated=float(out.saturated),
+            q_f=meas.q_f,
+            dq_f=meas.dq_f,
+            f2=meas.f2,
+            sliding_ok=ok,
+            outside_layer=outside,
+            max_deflection=float(np.max(np.abs(w))),
+            grasp_violation=viol,
             rod_stretch=view.rod_length() - length,
         )
         if on_tick is not None:
@@ -192,6 +240,8 @@ def run_closed_loop(
         if status == "diverged":
             break
         if k < nticks - 1:
+            if on_step is not None:
+                on_step(plant, t)
             plant.step(out.tau, nsub)
         if bar is not None:
             bar.update(1)
@@ -202,6 +252,12 @@ def run_closed_loop(
     if status == "ok" and np.nanmax(signals["saturated"], initial=0.0) > 0:
         status, reason = "torque_saturated", "the torque limits were reached (torques saturated and recorded)"
     return RunResult(
-        status=status, reason=reason, diverged_at_s=t_div, signals=signals, wall_time_s=wall,
-        sim_time_s=float(signals["t"][-1]) if len(signals["t"]) else 0.0, controller=law.name, gains=law.gains,
+        status=status,
+        reason=reason,
+        diverged_at_s=t_div,
+        signals=signals,
+        wall_time_s=wall,
+        sim_time_s=float(signals["t"][-1]) if len(signals["t"]) else 0.0,
+        controller=law.name,
+        gains=law.gains,
     )

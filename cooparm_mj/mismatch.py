@@ -69,7 +69,7 @@ _SCALE = ("link_mass", "link_inertia", "link_length", "beam_EI", "beam_rhoA", "b
 _NOISE = ("joint_angle", "joint_rate", "force", "torque", "vertex_position", "vertex_velocity")
 PARAMETERS: dict[str, str] = {
     **{k: "positive scale factor of the model's value" for k in _SCALE},
-    "n_knot_intervals": "integer number of B-spline knot spans of the model (>= 4)",
+    "n_knot_intervals": "integer number of B-spline knot spans of the model (>= 5 - degree)",
     "degree": "integer B-spline degree of the model (>= 2)",
     "payload_mass": "non-negative payload the model assumes at the beam centre, kg",
     "joint_viscous_friction": "non-negative viscous friction added to each arm joint, N m s/rad",
@@ -131,9 +131,7 @@ class MismatchCase:
 
     def __post_init__(self) -> None:
         where = f"case {self.name!r}"
-        object.__setattr__(
-            self, "values", {k: check_value(k, v, where=where) for k, v in self.values.items()}
-        )
+        object.__setattr__(self, "values", {k: check_value(k, v, where=where) for k, v in self.values.items()})
         if self.expect not in _EXPECT:
             raise ConfigError(f"{where}.expect = {self.expect!r}: expected one of {list(_EXPECT)}")
         try:
@@ -168,9 +166,7 @@ def case_from_mapping(name: str, data: Mapping[str, Any]) -> MismatchCase:
     if not isinstance(data, Mapping):
         raise ConfigError(f"case {name!r} = {data!r}: expected a table of mismatch parameters")
     values = {k: v for k, v in data.items() if k not in _CASE_META}
-    return MismatchCase(
-        name, values, expect=data.get("expect", "meet"), description=str(data.get("description", ""))
-    )
+    return MismatchCase(name, values, expect=data.get("expect", "meet"), description=str(data.get("description", "")))
 
 
 def _read_toml(path: str | Path | None, default: str) -> tuple[dict[str, Any], str]:
@@ -235,27 +231,25 @@ def load_sweep_space(data: Mapping[str, Any], *, source: str = "sweep") -> Sweep
 
 # ------------------------------------------------------------------ applying a case
 def apply(scenario: Scenario, case: MismatchCase) -> Scenario:
-    """``scenario`` with the model-side and sensor parts of ``case`` (``[model]``, ``[observer]``)
-    and its torque limits; the plant-side effects come from :func:`plant_hook`."""
+    """``scenario`` with the model-side and sensor parts of ``case`` (``[model]``, ``[observer]``),
+    and the plant-side parameters the model does not know: joint viscous and Coulomb friction, the
+    payload at the beam centre, the torque limits. The push comes from :func:`plant_hook`."""
     params = scenario.params
     scale = case.get("torque_limit_scale")
-    if scale != 1.0:
-        params = params.replace(arms={"torque_limits": [scale * v for v in params.arms.torque_limits]})
+    params = params.replace(
+        arms={"torque_limits": [scale * v for v in params.arms.torque_limits]},
+        plant={
+            "joint_damping": params.plant.joint_damping + case.get("joint_viscous_friction"),
+            "joint_frictionloss": params.plant.joint_frictionloss + case.get("joint_coulomb_friction"),
+            "payload_mass": params.plant.payload_mass + case.get("payload"),
+        },
+    )
     return with_overrides(
         scenario,
         params=params,
         model={**scenario.model, **case.model_scaling()},
         observer={**scenario.observer, **case.observer()},
     )
-
-
-def centre_vertices(params: SystemParams) -> list[int]:
-    """Indices of the free rod vertex (N even) or two vertices (N odd) nearest the beam centre."""
-    from cooparm_mj.plant import rod_vertex_coordinates
-
-    v = rod_vertex_coordinates(params)
-    d = np.abs(v)
-    return [int(i) for i in np.flatnonzero(d <= d.min() + 1e-12 * params.beam.length)]
 
 
 class PlantHook(NamedTuple):
@@ -269,38 +263,18 @@ class PlantHook(NamedTuple):
 
 
 def plant_hook(case: MismatchCase) -> PlantHook:
-    """The :class:`PlantHook` of ``case``: friction and payload in the spec, the push per tick."""
-    viscous, coulomb = case.get("joint_viscous_friction"), case.get("joint_coulomb_friction")
-    payload = case.get("payload")
+    """The :class:`PlantHook` of ``case``: the push on the beam centre, switched per control tick
+    (the other plant-side effects are parameters, see :func:`apply`)."""
     force = np.array([case.get("push_force_x"), 0.0, case.get("push_force_y")])  # plane (x, y) -> MuJoCo x, z
     t_on, t_off = case.get("push_start"), case.get("push_start") + case.get("push_duration")
     pushes = bool(np.any(force != 0)) and t_off > t_on
 
     def edit_spec(spec, params: SystemParams) -> None:
-        from cooparm_mj.plant import ARMS
-
-        for arm in ARMS:
-            for k in (1, 2, 3):
-                joint = spec.joint(f"{arm}/j{k}")
-                joint.damping = [params.plant.joint_damping + viscous, 0.0, 0.0]
-                joint.frictionloss = coulomb
-        if payload > 0:
-            ids = centre_vertices(params)
-            h = params.beam.length / (params.plant.segments - 1)
-            for i in ids:
-                body = spec.body(f"beam/v{i}")
-                body.mass = body.mass + payload / len(ids)
-                body.inertia = [body.mass * h * h / 6.0] * 3  # point mass, as in plant.add_rod
-
-    bodies: list[int] = []
+        return None
 
     def on_step(plant, t: float) -> None:
-        if not pushes:
-            return
-        if not bodies:
-            bodies.extend(plant.model.body(f"beam/v{i}").id for i in centre_vertices(plant.params))
-        on = t_on - 1e-12 <= t < t_off - 1e-12
-        plant.data.xfrc_applied[bodies, :3] = force / len(bodies) if on else 0.0
+        if pushes:
+            on = t_on - 1e-12 <= t < t_off - 1e-12
+            plant.view.push_beam_centre(force[[0, 2]] if on else np.zeros(2))
 
-    active = viscous > 0 or coulomb > 0 or payload > 0 or pushes
-    return PlantHook(edit_spec, on_step, active)
+    return PlantHook(edit_spec, on_step, pushes)

@@ -1,11 +1,10 @@
 """Running a scenario under a mismatch case and judging it against the sliding-mode bound.
 
-Gains. :func:`designed_gains` designs the switching gain for the uncertainty box
-:class:`controllers.gains.ScalingBox` (default: +-30 % link masses, inertias, EI, rho A; an unmodelled
-payload of 0 to 0.5 kg) with :func:`controllers.gains.design_gamma` along the scenario's reference,
-``Gamma = 1.5 C~^-1 d+``, and sizes the boundary layer to the control rate:
-``Phi_i = 4 Gamma_i dt`` (the linear gain inside the layer, ``Gamma_i / Phi_i = 1 / (4 dt)``, is a quarter
-of the sampling rate), ``Lambda = 20 1/s``.
+Gains. :func:`designed_gains` resolves the scenario's own ``[gains]`` once on the nominal model: the
+switching gain designed for the uncertainty box :class:`controllers.gains.ScalingBox` (default: +-30 %
+link masses, inertias, EI, rho A; an unmodelled payload of 0 to 0.5 kg) with
+:func:`controllers.gains.design_gamma` along the scenario's reference, ``Gamma = 1.5 C~^-1 d+``, and the
+boundary layer ``Phi = Gamma / layer_bandwidth`` (the scenarios use 300 1/s and ``Lambda = 80 1/s``).
 
 Bound (Slotine & Li, section 7.2, and ``controllers.smc.Gains.error_bound``): once every sliding
 variable stays in its layer, ``|r_i| <= Phi_i``, the joint error obeys ``|e_i| <= Phi_i / Lambda_i``.
@@ -16,63 +15,41 @@ A run *meets its bound* when its status is ``ok`` or ``torque_saturated`` and th
 theta errors (``cooparm_mj.report``) are at most these bounds; :func:`judge` adds that verdict and
 its reason to the metrics, and the joint-space check ``max |e_i| <= Phi_i / Lambda_i`` after reaching.
 
-Plant-side effects (friction, payload, push) need the loop to call a :class:`~cooparm_mj.mismatch.PlantHook`.
-Until ``cooparm_mj.loop`` takes one (``build_loop(..., plant_hook=)``; see the report in
-``docs``/PR), :func:`plant_effects` installs them by swapping the ``Plant`` class that ``loop.build_loop``
-instantiates for :class:`MismatchPlant` for the duration of a ``with`` block (one process at a time:
-not thread-safe, which the sweep's process workers never need). When ``run_scenario`` gains a
-``plant_hook`` keyword, :func:`run_case` passes the hook there instead.
+Plant-side effects (friction, payload, push) reach the plant through the loop's ``plant_hook``
+(:class:`~cooparm_mj.mismatch.PlantHook`).
 """
 
 from __future__ import annotations
 
-import contextlib
-import inspect
-import math
+import dataclasses
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from controllers.closed_chain import ClosedChainModel, grasp_jacobian
-from controllers.gains import ScalingBox, design_gamma
+from controllers.gains import ScalingBox
 from controllers.smc import Gains
 from controllers.trajectory import beam_to_joint
-from cooparm_mj.mismatch import MismatchCase, PlantHook, apply, plant_hook
-from cooparm_mj.physics import Plant
-from cooparm_mj.plant import build_spec
+from cooparm_mj.loop import resolve_gains
+from cooparm_mj.mismatch import MismatchCase, apply, plant_hook
 from cooparm_mj.scenario import Scenario, with_overrides
 
 __all__ = [
-    "MismatchPlant",
     "designed_gains",
     "inside_box",
     "judge",
-    "plant_effects",
     "run_case",
     "tracking_bounds",
 ]
 
-LAMBDA = 20.0  # 1/s
 
-
-def designed_gains(
-    scenario: Scenario, *, box: ScalingBox | None = None, n_models: int = 8, seed: int = 1
-) -> dict:
-    """The ``[gains]`` table designed for ``box`` along ``scenario``'s reference (module docstring)."""
-    model = ClosedChainModel(scenario.params)
-    grid = np.linspace(0.0, scenario.duration, max(2, int(math.ceil(scenario.duration / 0.1)) + 1))
-    design = design_gamma(
-        model, scenario.trajectory(), grid, box=box, lam=LAMBDA, n_models=n_models, seed=seed
-    )
-    gamma = [float(g) for g in design.gamma]
-    return {
-        "lam": LAMBDA,
-        "gamma": gamma,
-        "phi": [4.0 * g * scenario.control_dt for g in gamma],
-        "kp": LAMBDA**2,
-        "kd": 2.0 * LAMBDA,
-    }
+def designed_gains(scenario: Scenario) -> dict:
+    """The scenario's ``[gains]`` with the switching gain designed once on the nominal model
+    (``gamma = "design"``, ``layer_bandwidth``: see ``cooparm_mj.scenario``), as plain numbers, so
+    that every mismatch case runs the same controller."""
+    gains = resolve_gains(scenario, ClosedChainModel(scenario.params))
+    return {k: [float(x) for x in v] for k, v in dataclasses.asdict(gains).items()}
 
 
 def tracking_bounds(scenario: Scenario) -> dict[str, Any]:
@@ -95,9 +72,7 @@ def tracking_bounds(scenario: Scenario) -> dict[str, Any]:
     }
 
 
-def judge(
-    metrics: dict[str, Any], bounds: dict[str, Any], *, timeseries: Path | None = None
-) -> dict[str, Any]:
+def judge(metrics: dict[str, Any], bounds: dict[str, Any], *, timeseries: Path | None = None) -> dict[str, Any]:
     """``metrics`` plus the bounds, ``meets_bound`` (bool) and ``bound_reason`` (why not, or "")."""
     out = {**metrics, **bounds}
     status = metrics.get("status")
@@ -124,39 +99,6 @@ def judge(
     return out
 
 
-class MismatchPlant(Plant):
-    """A :class:`Plant` built through ``hook.edit_spec`` that calls ``hook.on_step`` at every tick."""
-
-    hook: PlantHook
-
-    def __init__(self, params, model=None):
-        if model is None:
-            spec = build_spec(params)
-            self.hook.edit_spec(spec, params)
-            model = spec.compile()
-        super().__init__(params, model)
-
-    def step(self, tau, nstep: int = 1) -> None:
-        self.hook.on_step(self, self.time)
-        super().step(tau, nstep)
-
-
-@contextlib.contextmanager
-def plant_effects(hook: PlantHook):
-    """Within the block, ``cooparm_mj.loop`` builds its plant as a :class:`MismatchPlant` of ``hook``."""
-    import cooparm_mj.loop as loop
-
-    if not hook.active:
-        yield
-        return
-    saved = loop.Plant
-    loop.Plant = type("MismatchPlant", (MismatchPlant,), {"hook": hook})
-    try:
-        yield
-    finally:
-        loop.Plant = saved
-
-
 def run_case(
     scenario: Scenario,
     case: MismatchCase,
@@ -174,12 +116,16 @@ def run_case(
         scenario = with_overrides(scenario, duration=duration)
     mismatched = apply(scenario, case)
     hook = plant_hook(case)
-    kwargs: dict[str, Any] = dict(controller=controller, seed=seed, log=False, figures=False, progress=False)
-    if "plant_hook" in inspect.signature(run_scenario).parameters:  # once the loop owner wires it
-        metrics = run_scenario(mismatched, out_dir, plant_hook=hook, **kwargs)
-    else:
-        with plant_effects(hook):
-            metrics = run_scenario(mismatched, out_dir, **kwargs)
+    metrics = run_scenario(
+        mismatched,
+        out_dir,
+        plant_hook=hook,
+        controller=controller,
+        seed=seed,
+        log=False,
+        figures=False,
+        progress=False,
+    )
     out = judge(metrics, tracking_bounds(scenario), timeseries=Path(out_dir) / "timeseries.npz")
     out.update(case=case.name, expect=case.expect)
     return out

@@ -87,15 +87,12 @@ class NoiseSpec:
         for name, unit in units.items():
             v = getattr(self, name)
             if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v) or v < 0:
-                raise ValueError(
-                    f"NoiseSpec.{name} = {v!r}: expected a non-negative standard deviation in {unit}"
-                )
+                raise ValueError(f"NoiseSpec.{name} = {v!r}: expected a non-negative standard deviation in {unit}")
 
     @property
     def is_zero(self) -> bool:
         return not any(
-            (self.joint_angle, self.joint_rate, self.force, self.torque, self.vertex_position,
-             self.vertex_velocity)
+            (self.joint_angle, self.joint_rate, self.force, self.torque, self.vertex_position, self.vertex_velocity)
         )
 
 
@@ -138,9 +135,7 @@ class Observer:
                 f"model_beam_or_model = {model_beam_or_model!r}: expected a BSplineBeam or a ClosedChainModel"
             )
         if not isinstance(delay_ticks, int) or isinstance(delay_ticks, bool) or delay_ticks < 0:
-            raise ValueError(
-                f"delay_ticks = {delay_ticks!r}: expected a non-negative integer number of ticks"
-            )
+            raise ValueError(f"delay_ticks = {delay_ticks!r}: expected a non-negative integer number of ticks")
         if noise is not None and not isinstance(noise, NoiseSpec):
             raise TypeError(f"noise = {noise!r}: expected a NoiseSpec or None")
         length = plant_view.params.beam.length

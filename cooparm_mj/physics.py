@@ -15,7 +15,7 @@ import mujoco
 import numpy as np
 
 from controllers.params import SystemParams
-from cooparm_mj.plant import ARMS, FLEX_NAME, build_model, rod_vertex_coordinates
+from cooparm_mj.plant import ARMS, FLEX_NAME, build_model, centre_vertices, rod_vertex_coordinates
 
 
 class Layout(NamedTuple):
@@ -35,6 +35,7 @@ class Layout(NamedTuple):
     nvert: int
     v_ref: np.ndarray  # (nvert,) undeformed coordinates of the vertices along the beam, m
     arm_bodies: np.ndarray  # (2, 4) body ids: link1, link2, link3, gripper of each arm
+    centre_bodies: np.ndarray  # body ids of the free vertex (or two) at the beam centre
 
     @classmethod
     def of(cls, model: mujoco.MjModel, params: SystemParams) -> Layout:
@@ -60,6 +61,7 @@ class Layout(NamedTuple):
             vert0=vert0,
             nvert=nvert,
             v_ref=rod_vertex_coordinates(params),
+            centre_bodies=np.array([model.body(f"beam/v{i}").id for i in centre_vertices(params)]),
             arm_bodies=np.array(
                 [[model.body(f"{a}/{b}").id for b in ("link1", "link2", "link3", "gripper")] for a in ARMS]
             ),
@@ -122,6 +124,14 @@ class PlantView:
         for j, ids in enumerate(self.layout.arm_bodies):
             out[j] = self.data.xpos[ids][:, [0, 2]]
         return out
+
+    def push_beam_centre(self, force) -> None:
+        """Apply an external force (f_x, f_y) in N, in the plane, at the beam centre (shared by the
+        centre vertex or vertices) until changed; zero removes it."""
+        ids = self.layout.centre_bodies
+        f = np.asarray(force, dtype=float) / len(ids)
+        self.data.xfrc_applied[ids, 0] = f[0]
+        self.data.xfrc_applied[ids, 2] = f[1]
 
     # -- grasps -----------------------------------------------------------------------------
     def grasp_poses(self) -> np.ndarray:
@@ -199,7 +209,7 @@ class PlantView:
         g = self.grasp_poses()
         return float(np.linalg.norm(g[1, :2] - g[0, :2]))
 
-    def beam_snapshot(self) -> "BeamSnapshot":
+    def beam_snapshot(self) -> BeamSnapshot:
         """Grasp poses and twists, chord frame, and the free vertices' deflections and their rates
         in that frame, computed once for the current state."""
         g, gd = self.grasp_poses(), self.grasp_velocities()
@@ -275,6 +285,19 @@ class Plant:
     @property
     def time(self) -> float:
         return float(self.data.time)
+
+    def settle(self, duration: float, *, kp: float = 4000.0, kd: float = 400.0) -> None:
+        """Bring the plant to rest at its initial pose before a run: the arms hold qpos0 (stiff joint
+        PD plus MuJoCo's own bias forces) while the beam sags to its static shape under gravity and
+        its transient decays; then the clock is reset to 0. The beam starts straight in qpos0 (its
+        rest shape), so without this a run would begin with the beam dropping into its sag."""
+        lay, m, d = self.view.layout, self.model, self.data
+        q0 = m.qpos0[lay.qpos_arm]
+        for _ in range(int(round(duration / m.opt.timestep))):
+            d.ctrl[:] = kp * (q0 - d.qpos[lay.qpos_arm]) - kd * d.qvel[lay.dof_arm] + d.qfrc_bias[lay.dof_arm]
+            mujoco.mj_step(m, d)
+        d.time = 0.0
+        mujoco.mj_forward(m, d)
 
     def has_warnings(self) -> bool:
         """Whether MuJoCo raised any warning so far (cheap: one array test)."""

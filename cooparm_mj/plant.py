@@ -66,6 +66,13 @@ def rod_vertex_coordinates(params: SystemParams, *, cantilever: bool = False) ->
     return -0.5 * length - 0.5 * h + h * np.arange(n + 1)
 
 
+def centre_vertices(params: SystemParams) -> list[int]:
+    """Indices of the free rod vertex (N even) or two vertices (N odd) nearest the beam centre."""
+    v = rod_vertex_coordinates(params)
+    d = np.abs(v)
+    return [int(i) for i in np.flatnonzero(d <= d.min() + 1e-12 * params.beam.length)]
+
+
 def add_rod(
     spec: mujoco.MjSpec,
     params: SystemParams,
@@ -103,6 +110,8 @@ def add_rod(
     vertbody: list[str] = []
     vert: list[float] = []
     world = spec.worldbody
+    # a payload at the beam centre goes to the vertex (or the two vertices) nearest to v = 0
+    centre = centre_vertices(params) if not cantilever else []
     for i, vi in enumerate(v):
         if i in pinned:
             vertbody.append(pinned[i].body)
@@ -110,6 +119,8 @@ def add_rod(
             continue
         name = f"beam/v{i}"
         mass = rho_a * h * (0.5 if (cantilever and i == n) else 1.0)
+        if i in centre:
+            mass += plant.payload_mass / len(centre)
         body = world.add_body(name=name, pos=_plane_to_mj((px, py) + vi * t_plane))
         body.mass = mass
         body.ipos = [0.0, 0.0, 0.0]
@@ -120,12 +131,16 @@ def add_rod(
         vertbody.append(name)
         vert.extend([0.0, 0.0, 0.0])
         spec.add_sensor(
-            name=f"{name}_pos", type=mujoco.mjtSensor.mjSENS_FRAMEPOS,
-            objtype=mujoco.mjtObj.mjOBJ_BODY, objname=name,
+            name=f"{name}_pos",
+            type=mujoco.mjtSensor.mjSENS_FRAMEPOS,
+            objtype=mujoco.mjtObj.mjOBJ_BODY,
+            objname=name,
         )
         spec.add_sensor(
-            name=f"{name}_vel", type=mujoco.mjtSensor.mjSENS_FRAMELINVEL,
-            objtype=mujoco.mjtObj.mjOBJ_BODY, objname=name,
+            name=f"{name}_vel",
+            type=mujoco.mjtSensor.mjSENS_FRAMELINVEL,
+            objtype=mujoco.mjtObj.mjOBJ_BODY,
+            objname=name,
         )
 
     # Twist joints of the unclamped edges (MuJoCo binds them by name; PHYSICS.md, XMLreference
@@ -174,8 +189,10 @@ def add_rod(
     flex.conaffinity = 0
     flex.rgba = [0.85, 0.55, 0.2, 1.0]
     spec.add_equality(
-        type=mujoco.mjtEq.mjEQ_FLEX, name1=FLEX_NAME,
-        solref=list(plant.edge_solref), solimp=list(plant.edge_solimp),
+        type=mujoco.mjtEq.mjEQ_FLEX,
+        name1=FLEX_NAME,
+        solref=list(plant.edge_solref),
+        solimp=list(plant.edge_solimp),
     )
 
 
@@ -192,6 +209,7 @@ def _configure_arms(spec: mujoco.MjSpec, params: SystemParams, phi0: np.ndarray)
             joint = spec.joint(f"{arm}/j{k + 1}")
             joint.ref = angle
             joint.damping = [params.plant.joint_damping, 0.0, 0.0]
+            joint.frictionloss = params.plant.joint_frictionloss
             length, mass, inertia = arms.link_lengths[k], arms.link_masses[k], arms.link_inertias[k]
             body.mass = mass
             body.ipos = [0.5 * length, 0.0, 0.0]
@@ -218,8 +236,11 @@ def build_spec(params: SystemParams) -> mujoco.MjSpec:
     _configure_arms(spec, params, phi0)
     poses = grasp_poses(params, beam_pose)
     add_rod(
-        spec, params, beam_pose=beam_pose,
-        clamp1=Clamp("arm1/gripper", tuple(poses[0])), clamp2=Clamp("arm2/gripper", tuple(poses[1])),
+        spec,
+        params,
+        beam_pose=beam_pose,
+        clamp1=Clamp("arm1/gripper", tuple(poses[0])),
+        clamp2=Clamp("arm2/gripper", tuple(poses[1])),
     )
     return spec
 

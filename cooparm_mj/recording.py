@@ -118,7 +118,9 @@ class Recorder:
         rec.set_time("sim_time", duration=t)
         arms = view.arm_points()
         rec.log("world/arms", rr.LineStrips3D(_xz(arms), radii=0.02, colors=[[140, 150, 180], [140, 150, 180]]))
-        rec.log("world/beam/plant", rr.LineStrips3D([_xz(view.vertex_positions())], radii=0.004, colors=[[220, 140, 50]]))
+        rec.log(
+            "world/beam/plant", rr.LineStrips3D([_xz(view.vertex_positions())], radii=0.004, colors=[[220, 140, 50]])
+        )
         th = frame.pose[2]
         t_hat, n_hat = np.array([np.cos(th), np.sin(th)]), np.array([-np.sin(th), np.cos(th)])
         eps = self.basis_draw @ meas.q_f
@@ -126,7 +128,9 @@ class Recorder:
         rec.log("world/beam/model", rr.LineStrips3D([_xz(model_pts)], radii=0.002, colors=[[60, 160, 230]]))
         thd = q_r_d[2]
         td = np.array([np.cos(thd), np.sin(thd)])
-        ends = np.array([q_r_d[:2] - 0.5 * self.params.beam.length * td, q_r_d[:2] + 0.5 * self.params.beam.length * td])
+        ends = np.array(
+            [q_r_d[:2] - 0.5 * self.params.beam.length * td, q_r_d[:2] + 0.5 * self.params.beam.length * td]
+        )
         rec.log("world/beam/reference", rr.LineStrips3D([_xz(ends)], radii=0.001, colors=[[90, 200, 90]]))
         # magnified deflection in the chord frame, drawn about the origin
         s, w = view.deflections()

@@ -53,6 +53,7 @@ def run_scenario(
     log_decimation: int = 10,
     figures: bool = True,
     progress: bool | None = None,
+    plant_hook=None,
 ) -> dict[str, Any]:
     """Run ``scenario`` and write its results in ``out_dir``; returns the metrics."""
     out_dir = Path(out_dir)
@@ -69,7 +70,9 @@ def run_scenario(
         from cooparm_mj.recording import Recorder
 
         recorder = Recorder(
-            out_dir / "run.rrd", model=ClosedChainModel(scenario.params), params=scenario.params,
+            out_dir / "run.rrd",
+            model=ClosedChainModel(scenario.params),
+            params=scenario.params,
             decimation=log_decimation,
         )
 
@@ -78,13 +81,18 @@ def run_scenario(
 
     result: RunResult | None = None
     try:
-        result = run_closed_loop(scenario, controller=controller, seed=seed, on_tick=on_tick, progress=progress)
+        result = run_closed_loop(
+            scenario, controller=controller, seed=seed, on_tick=on_tick, progress=progress, plant_hook=plant_hook
+        )
     except ConfigError:
         raise
     except Exception as exc:  # keep what the run produced; report the failure in metrics.json
         metrics = {
-            "status": "error", "reason": f"{type(exc).__name__}: {exc}", "scenario": scenario.name,
-            "controller": controller or scenario.controller, "seed": seed,
+            "status": "error",
+            "reason": f"{type(exc).__name__}: {exc}",
+            "scenario": scenario.name,
+            "controller": controller or scenario.controller,
+            "seed": seed,
             "traceback": traceback.format_exc(),
         }
         write_metrics(metrics, out_dir / "metrics.json")
@@ -92,10 +100,8 @@ def run_scenario(
     finally:
         if recorder is not None:
             recorder.close()
-    phi = result.gains.vector("phi") if result.controller != "smc" else np.zeros(6)
-    if result.controller not in ("smc", "smc-sat"):
-        phi = result.gains.vector("phi")  # the yardstick for the reaching phase of any law
-    metrics = compute_metrics(result, scenario=scenario.name, seed=seed, phi_layer=phi)
+    # the scenario's boundary layer is the yardstick of the reaching phase for every law
+    metrics = compute_metrics(result, scenario=scenario.name, seed=seed, phi_layer=result.gains.vector("phi"))
     metrics["gains"] = {k: list(v) for k, v in dataclasses.asdict(result.gains).items()}
     write_metrics(metrics, out_dir / "metrics.json")
     save_timeseries(result, out_dir / "timeseries.npz")
@@ -118,16 +124,33 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
 def cmd_run(args: argparse.Namespace) -> int:
     scenario = scenario_from_args(args)
     m = run_scenario(
-        scenario, Path(args.out), controller=args.controller, seed=args.seed, log=not args.no_log,
+        scenario,
+        Path(args.out),
+        controller=args.controller,
+        seed=args.seed,
+        log=not args.no_log,
         log_decimation=args.log_decimation,
     )
-    keys = ("status", "controller", "scenario", "reaching_time_s", "rms_position_error_m", "rms_theta_error_rad",
-            "peak_deflection_m", "max_abs_torque_Nm", "chattering_Nm_per_s", "sliding_condition_fraction",
-            "real_time_factor")
+    keys = (
+        "status",
+        "controller",
+        "scenario",
+        "reaching_time_s",
+        "rms_position_error_m",
+        "rms_theta_error_rad",
+        "peak_deflection_m",
+        "max_abs_torque_Nm",
+        "chattering_Nm_per_s",
+        "sliding_condition_fraction",
+        "real_time_factor",
+    )
     for k in keys:
         print(f"{k:<28} {m.get(k)}")
-    print(f"wrote {args.out}/: metrics.json, timeseries.npz, config.toml"
-          + (", run.rrd" if not args.no_log else "") + ", tracking.png, flex_rates.png")
+    print(
+        f"wrote {args.out}/: metrics.json, timeseries.npz, config.toml"
+        + (", run.rrd" if not args.no_log else "")
+        + ", tracking.png, flex_rates.png"
+    )
     return 0 if m["status"] in ("ok", "torque_saturated") else 1
 
 

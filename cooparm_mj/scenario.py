@@ -3,7 +3,8 @@ form as the parameter presets.
 
 A scenario file has top-level keys ``preset``, ``duration`` (s), ``control_rate`` (Hz),
 ``controller``, ``initial_error`` (beam pose (m, m, rad) by which the plant starts away from the
-reference), and tables:
+reference), ``settle_time`` (s the plant is held still before t = 0 so that the beam starts at its
+static sag, default 0.3), and tables:
 
 * ``[trajectory]``: ``kind = "carry"`` (``waypoints``, ``durations``, ``dwell``), ``"quintic"``
   (``start``, ``goal``, ``duration``, ``t0``) or ``"sinusoid"`` (``centre``, ``amplitude``,
@@ -12,7 +13,8 @@ reference), and tables:
   ``kd``); ``gamma = "design"`` designs the switching gain for the scenario's trajectory over the
   uncertainty box of ``controllers.gains.ScalingBox`` (+-30 % on link masses, inertias, EI, rho A
   and a payload up to 0.5 kg), and ``layer_bandwidth`` (1/s) sets ``phi = gamma / layer_bandwidth``;
-* ``f2_source``, ``f2_blend``: how the controller uses the wrist wrench (``controllers.smc.Controller``);
+* ``f2_source``, ``f2_blend``: how the controller uses the wrist wrench, ``layer``: ``"joint"`` or
+  ``"vector"`` boundary layer (``controllers.smc.Controller``);
 * ``[observer]``: ``delay_ticks`` and per-channel noise standard deviations;
 * ``[model]``: ``ModelScaling`` factors, to make the controller's model wrong on purpose;
 * ``[beam]``, ``[arms]``, ``[plant]``: overrides of the preset's system parameters.
@@ -37,8 +39,22 @@ from controllers.params import ConfigError, SystemParams, load_preset
 
 SCENARIOS = ("paper", "point-to-point", "sinusoid", "soft-carry")
 _TOP_KEYS = {
-    "preset", "duration", "control_rate", "controller", "initial_error",
-    "trajectory", "gains", "observer", "model", "beam", "arms", "plant", "f2_source", "f2_blend",
+    "preset",
+    "duration",
+    "control_rate",
+    "controller",
+    "initial_error",
+    "trajectory",
+    "gains",
+    "observer",
+    "model",
+    "beam",
+    "arms",
+    "plant",
+    "f2_source",
+    "f2_blend",
+    "layer",
+    "settle_time",
 }
 _TRAJ_KEYS = {
     "carry": {"kind", "waypoints", "durations", "dwell"},
@@ -62,6 +78,7 @@ class Scenario:
     observer: dict[str, Any] = field(default_factory=dict)
     model: dict[str, Any] = field(default_factory=dict)
     controller_options: dict[str, Any] = field(default_factory=dict)
+    settle_time: float = 0.3
 
     def __post_init__(self) -> None:
         if not (isinstance(self.duration, (int, float)) and math.isfinite(self.duration) and self.duration > 0):
@@ -75,6 +92,9 @@ class Scenario:
                 f"control timestep {1.0 / rate:g} s (control_rate {rate:g} Hz) is not a multiple of the "
                 f"physics timestep {self.params.plant.timestep:g} s"
             )
+        st = self.settle_time
+        if not (isinstance(st, (int, float)) and math.isfinite(st) and st >= 0):
+            raise ConfigError(f"scenario.settle_time = {st!r}: expected a non-negative time in s")
         if len(self.initial_error) != 3:
             raise ConfigError(f"scenario.initial_error = {self.initial_error!r}: expected 3 numbers (m, m, rad)")
         self.trajectory()  # validates the trajectory table
@@ -106,8 +126,11 @@ class Scenario:
             if kind == "quintic":
                 return traj_mod.Quintic(spec["start"], spec["goal"], spec["duration"], t0=spec.get("t0", 0.0))
             return traj_mod.Sinusoid(
-                spec["centre"], spec["amplitude"], spec["frequency"],
-                phase=spec.get("phase", 0.0), ramp=spec.get("ramp", 0.0),
+                spec["centre"],
+                spec["amplitude"],
+                spec["frequency"],
+                phase=spec.get("phase", 0.0),
+                ramp=spec.get("ramp", 0.0),
             )
         except KeyError as exc:
             raise ConfigError(f"trajectory ({kind}) is missing the key {exc.args[0]!r}") from None
@@ -134,6 +157,7 @@ class Scenario:
             "control_rate": self.control_rate,
             "controller": self.controller,
             "initial_error": list(self.initial_error),
+            "settle_time": self.settle_time,
             "trajectory": self.trajectory_spec,
             "gains": self.gains,
             "observer": self.observer,
@@ -168,7 +192,8 @@ def _from_mapping(data: dict[str, Any], *, name: str, source: str) -> Scenario:
         gains=dict(data.get("gains", {})),
         observer=dict(data.get("observer", {})),
         model=dict(data.get("model", {})),
-        controller_options={k: data[k] for k in ("f2_source", "f2_blend") if k in data},
+        controller_options={k: data[k] for k in ("f2_source", "f2_blend", "layer") if k in data},
+        settle_time=data.get("settle_time", 0.3),
     )
 
 

@@ -132,9 +132,7 @@ def load_sweep_config(path: Path | None = None, **overrides: Any) -> SweepConfig
     top = dict(data.get("sweep", {}))
     bad = set(top) - _SWEEP_KEYS
     if bad:
-        raise ConfigError(
-            f"{source}: unknown key sweep.{sorted(bad)[0]}; expected one of {sorted(_SWEEP_KEYS)}"
-        )
+        raise ConfigError(f"{source}: unknown key sweep.{sorted(bad)[0]}; expected one of {sorted(_SWEEP_KEYS)}")
     top.update({k: v for k, v in overrides.items() if v is not None})
     if "controllers" in top:
         top["controllers"] = tuple(top["controllers"])
@@ -292,14 +290,10 @@ def check_ray_address(address: str) -> None:
         with socket.create_connection((host, int(port)), timeout=3.0):
             pass
     except OSError as exc:
-        raise ConfigError(
-            f"--address {address!r}: no Ray cluster reachable there ({exc.strerror or exc})"
-        ) from None
+        raise ConfigError(f"--address {address!r}: no Ray cluster reachable there ({exc.strerror or exc})") from None
 
 
-def run_ray(
-    tasks, *, workers: int, timeout: float, emit: Emit, task_fn=run_task, address: str | None = None
-) -> None:
+def run_ray(tasks, *, workers: int, timeout: float, emit: Emit, task_fn=run_task, address: str | None = None) -> None:
     """The same tasks as Ray tasks (``num_cpus=1``, no retries), at most ``workers`` in flight."""
     import ray
 
@@ -371,15 +365,11 @@ def run_sweep(
     table, meta = out_dir / sweep_table.TABLE, out_dir / "sweep.json"
     done_rows = sweep_table.read_rows(table)
     if done_rows and not resume:
-        raise ConfigError(
-            f"--out {str(out_dir)!r} already holds a sweep table: expected --resume or a new folder"
-        )
+        raise ConfigError(f"--out {str(out_dir)!r} already holds a sweep table: expected --resume or a new folder")
     if resume and meta.exists():
         before = json.loads(meta.read_text())
         if before != config.identity():
-            raise ConfigError(
-                f"--resume: {str(meta)!r} describes another sweep; expected the same configuration"
-            )
+            raise ConfigError(f"--resume: {str(meta)!r} describes another sweep; expected the same configuration")
     meta.write_text(json.dumps(config.identity(), indent=1))
     gains = None
     if config.gains == "designed":
@@ -415,9 +405,7 @@ def run_sweep(
         if backend == "local":
             run_local(tasks, workers=workers, timeout=config.timeout_s, emit=emit, task_fn=task_fn)
         else:
-            run_ray(
-                tasks, workers=workers, timeout=config.timeout_s, emit=emit, task_fn=task_fn, address=address
-            )
+            run_ray(tasks, workers=workers, timeout=config.timeout_s, emit=emit, task_fn=task_fn, address=address)
     finally:
         writer.close()
     rows = sorted(sweep_table.read_rows(table), key=sweep_table.key)

@@ -85,12 +85,8 @@ def summarise(rows: Iterable[dict[str, Any]]) -> dict[str, Any]:
             "statuses": statuses,
         }
         for err in ERRORS:
-            v = np.array(
-                [r["metrics"][err] for r in rs if r.get("metrics", {}).get(err) is not None], dtype=float
-            )
-            entry[err] = {
-                f"q{int(q * 100)}": (float(np.quantile(v, q)) if len(v) else None) for q in QUANTILES
-            }
+            v = np.array([r["metrics"][err] for r in rs if r.get("metrics", {}).get(err) is not None], dtype=float)
+            entry[err] = {f"q{int(q * 100)}": (float(np.quantile(v, q)) if len(v) else None) for q in QUANTILES}
         out[ctrl] = entry
     return out
 
@@ -126,9 +122,7 @@ def plot_errors(rows: list[dict[str, Any]], parameters: Iterable[str], out_dir: 
     for p in parameters:
         fig, axes = plt.subplots(2, 1, figsize=(6.5, 6), sharex=True)
         for c, ctrl in enumerate(ctrls):
-            rs = [
-                r for r in rows if r["controller"] == ctrl and r.get("metrics", {}).get(ERRORS[0]) is not None
-            ]
+            rs = [r for r in rows if r["controller"] == ctrl and r.get("metrics", {}).get(ERRORS[0]) is not None]
             for ax, err in zip(axes, ERRORS, strict=True):
                 for meets, face in ((True, f"C{c}"), (False, "none")):
                     sel = [r for r in rs if bool(r.get("meets_bound")) == meets]

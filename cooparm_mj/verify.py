@@ -127,9 +127,7 @@ def static_deflection(params: SystemParams, *, cantilever: bool = False) -> floa
     return -float(np.interp(target, s, w))
 
 
-def modal_analysis(
-    params: SystemParams, *, cantilever: bool = False, nmodes: int = 3
-) -> list[tuple[float, float]]:
+def modal_analysis(params: SystemParams, *, cantilever: bool = False, nmodes: int = 3) -> list[tuple[float, float]]:
     """(natural frequency Hz, damping ratio) of the first ``nmodes`` in-plane bending modes of the
     plant's beam, by central-difference linearisation of ``mj_step`` around static equilibrium."""
     case = "cantilever" if cantilever else "clamped-clamped"
@@ -207,9 +205,13 @@ def verification_rows(params: SystemParams) -> list[Row]:
         what = "tip" if cantilever else "midspan"
         if params.plant.gravity > 0:
             rows.append(
-                Row(case, f"static {what} sag [m]", exact_static(params, case),
+                Row(
+                    case,
+                    f"static {what} sag [m]",
+                    exact_static(params, case),
                     static_deflection(params, cantilever=cantilever),
-                    None if cantilever else model.get(f"static {what} sag [m]"))
+                    None if cantilever else model.get(f"static {what} sag [m]"),
+                )
             )
         exact = exact_frequencies(params, case)
         modes = modal_analysis(params, cantilever=cantilever)
@@ -248,9 +250,7 @@ METHOD = (
 )
 
 
-def _hold_and_carry(
-    params: SystemParams, *, carry: bool, duration: float = 1.0
-) -> tuple[float, float, float, float]:
+def _hold_and_carry(params: SystemParams, *, carry: bool, duration: float = 1.0) -> tuple[float, float, float, float]:
     """Drive the two-arm plant along the IK of a beam-pose path with a stiff joint PD plus MuJoCo's
     own bias forces (a privileged tracker used only for verification). Returns the largest grasp
     violation (m), clamp angle error (rad), |rod arc length - l| (m), and the largest axial force in

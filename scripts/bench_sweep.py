@@ -45,9 +45,7 @@ def main() -> None:
         print(f"  {leg[0]:<5} workers={leg[1]}  {m:7.2f} s")
     print(f"speed-up local 2 vs 1 workers: {med[('local', 1)] / med[('local', 2)]:.2f}x (target >= 1.8x)")
     if not args.no_ray:
-        print(
-            f"ray / local (2 workers):       {med[('ray', 2)] / med[('local', 2)]:.3f} (target within 15 %)"
-        )
+        print(f"ray / local (2 workers):       {med[('ray', 2)] / med[('local', 2)]:.3f} (target within 15 %)")
 
 
 if __name__ == "__main__":

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Set everything up in ./.venv (only python3 needed), then run the main job or the tests.
 
-    python3 scripts/quickstart.py run [--out DIR]   # the main job
+    python3 scripts/quickstart.py run [--out DIR]   # the main job: the paper scenario (cooparm run)
     python3 scripts/quickstart.py test [PYTEST ARGS] # the whole test suite
 
 Set-up is idempotent: the virtual environment is created once, and the project (with its test
@@ -26,8 +26,7 @@ def setup() -> None:
         print(f"creating {VENV}", flush=True)
         venv.EnvBuilder(with_pip=True).create(VENV)
     subprocess.run(
-        [str(BIN / "python"), "-m", "pip", "install", "--quiet", "--disable-pip-version-check",
-         "-e", f"{ROOT}[dev]"],
+        [str(BIN / "python"), "-m", "pip", "install", "--quiet", "--disable-pip-version-check", "-e", f"{ROOT}[dev]"],
         check=True,
     )
 
@@ -46,7 +45,7 @@ def main(argv: list[str]) -> int:
         i = rest.index("--out")
         out = rest[i + 1]
         rest = rest[:i] + rest[i + 2 :]
-    return subprocess.call([str(BIN / "cooparm"), "main", "--out", out, *rest], cwd=ROOT, env=env)
+    return subprocess.call([str(BIN / "cooparm"), "run", "--out", out, *rest], cwd=ROOT, env=env)
 
 
 if __name__ == "__main__":

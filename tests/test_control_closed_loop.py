@@ -81,9 +81,7 @@ def simulate(name, gains, truth, *, q0_offset=(0.0, 0.0, 0.0), f2_source="measur
         out = ctrl.compute(t, meas, ref)
         _, _, _, phidd, f2_now = _plant(truth, y, out.tau)
         r_dot = ctrl.lam * (ref.dphi - dphi) + ref.ddphi - phidd  # rd = Lambda ed + edd at the tick
-        rows.append(
-            (t, out.e, out.r, r_dot, out.saturated, f2_now, sliding_condition_held(out.r, r_dot, gains.phi))
-        )
+        rows.append((t, out.e, out.r, r_dot, out.saturated, f2_now, sliding_condition_held(out.r, r_dot, gains.phi)))
         for _ in range(SUBSTEPS):
             k1 = _plant(truth, y, out.tau)[0]
             k2 = _plant(truth, y + 0.5 * h * k1, out.tau)[0]

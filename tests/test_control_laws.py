@@ -79,9 +79,7 @@ def test_every_law_returns_a_control_output(name, rng):
     assert np.allclose(out.r, 20.0 * (ref.phi - m.phi) + (ref.dphi - m.dphi))
 
 
-@pytest.mark.parametrize(
-    "name, f2_source", [("smc", "measured"), ("smc-sat", "measured"), ("ct", "min-norm")]
-)
+@pytest.mark.parametrize("name, f2_source", [("smc", "measured"), ("smc-sat", "measured"), ("ct", "min-norm")])
 def test_model_based_laws_command_their_acceleration(name, f2_source, rng):
     """A_hat + B_hat tau equals the commanded acceleration (the laws invert the model exactly)."""
     m, ref = _meas(rng)

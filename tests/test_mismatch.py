@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import mujoco
 import numpy as np
 import pytest
 
@@ -11,12 +10,11 @@ from cooparm_mj.mismatch import (
     MismatchCase,
     SweepSpace,
     apply,
-    centre_vertices,
     load_cases,
     plant_hook,
 )
-from cooparm_mj.mismatch_run import MismatchPlant, plant_effects
-from cooparm_mj.plant import build_spec
+from cooparm_mj.physics import Plant
+from cooparm_mj.plant import build_spec, centre_vertices
 from cooparm_mj.scenario import load_scenario
 
 
@@ -33,7 +31,7 @@ def test_the_project_cases_load_and_one_exceeds_the_box():
         ({"beam_EI": -0.3}, "case 'x'.beam_EI = -0.3: expected a positive scale factor"),
         ({"delay_ticks": 1.5}, "delay_ticks = 1.5: expected a non-negative integer"),
         ({"payload": -1}, "payload = -1: expected a non-negative"),
-        ({"n_knot_intervals": 2}, "case 'x': ModelScaling.n_knot_intervals"),
+        ({"n_knot_intervals": 1}, "case 'x': ModelScaling.n_knot_intervals"),
     ],
 )
 def test_bad_cases_name_field_value_and_expectation(values, needle):
@@ -80,27 +78,23 @@ def test_plant_hook_adds_friction_and_payload_and_pushes(paper):
     )
     hook = plant_hook(case)
     assert hook.active
+    scenario = apply(load_scenario("paper"), case)
+    params = scenario.params
     nominal = build_spec(paper).compile()
-    spec = build_spec(paper)
-    hook.edit_spec(spec, paper)
-    model = spec.compile()
+    model = build_spec(params).compile()
     assert np.sum(model.body_mass) - np.sum(nominal.body_mass) == pytest.approx(0.5)
     (mid,) = centre_vertices(paper)
     bid = model.body(f"beam/v{mid}").id
     assert model.body_mass[bid] - nominal.body_mass[bid] == pytest.approx(0.5)
     j = model.joint("arm1/j2")
     assert model.dof_frictionloss[j.dofadr[0]] == 1.5 and model.dof_damping[j.dofadr[0]] == 2.0
-    with plant_effects(hook):
-        import cooparm_mj.loop as loop
-
-        plant = loop.Plant(paper)
-        assert isinstance(plant, MismatchPlant)
+    plant = Plant(params, model=model)
     forces = []
     for _ in range(6):
+        hook.on_step(plant, plant.time)
         plant.step(np.zeros(6), 10)  # 1 ms per call at the paper's 0.1 ms step
         forces.append(plant.data.xfrc_applied[bid, 2])
     assert forces == [0.0, 0.0, 20.0, 20.0, 0.0, 0.0]
-    assert mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"beam/v{mid}") == bid
 
 
 def test_a_nominal_hook_does_nothing():

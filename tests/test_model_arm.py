@@ -72,8 +72,7 @@ def test_property2_christoffel_coriolis(arm):
         assert np.max(np.abs(S + S.T)) < tol
         grad = np.array(
             [
-                (dphi @ arm.mass_matrix(phi + h * e) @ dphi - dphi @ arm.mass_matrix(phi - h * e) @ dphi)
-                / (2 * h)
+                (dphi @ arm.mass_matrix(phi + h * e) @ dphi - dphi @ arm.mass_matrix(phi - h * e) @ dphi) / (2 * h)
                 for e in np.eye(3)
             ]
         )
@@ -88,10 +87,7 @@ def test_gravity_is_potential_gradient(arm):
     for _ in range(10):
         phi, _ = _state(rng)
         grad = np.array(
-            [
-                (arm.potential_energy(phi + h * e) - arm.potential_energy(phi - h * e)) / (2 * h)
-                for e in np.eye(3)
-            ]
+            [(arm.potential_energy(phi + h * e) - arm.potential_energy(phi - h * e)) / (2 * h) for e in np.eye(3)]
         )
         assert np.allclose(arm.gravity_torque(phi), grad, rtol=0, atol=1e-7)
 
@@ -106,10 +102,7 @@ def test_kinematics_match_finite_differences(arm):
         assert np.allclose(arm.joint_positions(phi)[-1], pose[:2], atol=1e-14)
         assert pose[2] == pytest.approx(phi.sum())
         J_fd = np.column_stack(
-            [
-                (arm.forward_kinematics(phi + h * e) - arm.forward_kinematics(phi - h * e)) / (2 * h)
-                for e in np.eye(3)
-            ]
+            [(arm.forward_kinematics(phi + h * e) - arm.forward_kinematics(phi - h * e)) / (2 * h) for e in np.eye(3)]
         )
         J = arm.jacobian(phi)
         assert np.allclose(J, J_fd, atol=1e-8)  # truncation h^2 |x'''| ~ 1e-12, round-off ~ 1e-10

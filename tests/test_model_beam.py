@@ -155,10 +155,7 @@ def test_gravity_and_elastic_forces_are_potential_gradients():
     x, _ = _random_state(beam, rng)
     h = 1e-7
     grad = np.array(
-        [
-            (beam.potential_energy(x + h * e) - beam.potential_energy(x - h * e)) / (2 * h)
-            for e in np.eye(x.size)
-        ]
+        [(beam.potential_energy(x + h * e) - beam.potential_energy(x - h * e)) / (2 * h) for e in np.eye(x.size)]
     )
     force = beam.gravity_force(x) + beam.elastic_force(x)
     assert np.allclose(force, grad, rtol=1e-6, atol=1e-6 * np.max(np.abs(force)))

@@ -34,9 +34,7 @@ def _consistent_state(model: ClosedChainModel, rng: np.random.Generator):
     q_r = q0 + np.array([0.15, 0.15, 0.3]) * rng.uniform(-1, 1, 3)
     dq_r = np.array([0.5, 0.5, 1.0]) * rng.standard_normal(3)
     sag = model.beam.static_deflection()
-    q_f = sag * (1 + rng.standard_normal(model.n_flex)) + 1e-3 * np.max(np.abs(sag)) * rng.standard_normal(
-        model.n_flex
-    )
+    q_f = sag * (1 + rng.standard_normal(model.n_flex)) + 1e-3 * np.max(np.abs(sag)) * rng.standard_normal(model.n_flex)
     dq_f = 20 * np.max(np.abs(sag)) * rng.standard_normal(model.n_flex)
     phi, dphi = model.joint_state(q_r, dq_r)
     return q_r, dq_r, q_f, dq_f, phi, dphi
@@ -93,9 +91,7 @@ def test_reduction_matches_full_constrained_solve(name, scaling):
         # the readable eq. (9) matrices give the same answer as the expanded hot path
         js = model.joint_space(phi, dphi, q_f, dq_f)
         assert np.allclose(js.M_hat @ B, np.eye(6), atol=1e-10)
-        assert np.linalg.norm(
-            js.M_hat @ (A + B @ tau) + js.N_hat - tau - js.R_hat_T @ f2
-        ) <= 1e-9 * np.linalg.norm(tau)
+        assert np.linalg.norm(js.M_hat @ (A + B @ tau) + js.N_hat - tau - js.R_hat_T @ f2) <= 1e-9 * np.linalg.norm(tau)
 
 
 def test_B_is_symmetric_positive_definite():

@@ -180,8 +180,9 @@ def test_observer_delay_returns_the_sample_k_ticks_old(paper):
 def test_observer_noise_is_seeded(paper):
     plant = Plant(paper)
     model = ClosedChainModel(paper)
-    noise = NoiseSpec(joint_angle=1e-3, joint_rate=1e-2, force=0.1, torque=0.01, vertex_position=1e-6,
-                      vertex_velocity=1e-4)
+    noise = NoiseSpec(
+        joint_angle=1e-3, joint_rate=1e-2, force=0.1, torque=0.01, vertex_position=1e-6, vertex_velocity=1e-4
+    )
     a, b, c = (Observer(plant.view, model, noise=noise, seed=s).measure() for s in (1, 1, 2))
     clean = Observer(plant.view, model).measure()
     for x, y, z, w in zip(a[1:], b[1:], c[1:], clean[1:], strict=True):

@@ -19,9 +19,7 @@ def _hold_step(model: mujoco.MjModel, data: mujoco.MjData, nstep: int) -> None:
     joints = model.actuator_trnid[:, 0]
     qadr, dadr = model.jnt_qposadr[joints], model.jnt_dofadr[joints]
     for _ in range(nstep):
-        data.ctrl[:] = (
-            4000.0 * (model.qpos0[qadr] - data.qpos[qadr]) - 400.0 * data.qvel[dadr] + data.qfrc_bias[dadr]
-        )
+        data.ctrl[:] = 4000.0 * (model.qpos0[qadr] - data.qpos[qadr]) - 400.0 * data.qvel[dadr] + data.qfrc_bias[dadr]
         mujoco.mj_step(model, data)
 
 

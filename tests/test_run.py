@@ -14,9 +14,20 @@ from cooparm_mj.scenario import load_scenario, with_overrides
 
 RERUN = Path(sys.executable).parent / "rerun"
 EXPECTED_ENTITIES = {
-    "/world/arms", "/world/beam/plant", "/world/beam/model", "/magnified/plant", "/magnified/model",
-    "/series/pose/p_ox", "/series/pose/p_ox_ref", "/series/pose/theta", "/series/error/p_oy",
-    "/series/q_f/1", "/series/dq_f/3", "/series/tau/6", "/series/r/1", "/series/f2/m",
+    "/world/arms",
+    "/world/beam/plant",
+    "/world/beam/model",
+    "/magnified/plant",
+    "/magnified/model",
+    "/series/pose/p_ox",
+    "/series/pose/p_ox_ref",
+    "/series/pose/theta",
+    "/series/error/p_oy",
+    "/series/q_f/1",
+    "/series/dq_f/3",
+    "/series/tau/6",
+    "/series/r/1",
+    "/series/f2/m",
 }
 
 
@@ -74,7 +85,9 @@ def test_a_diverging_run_stops_and_keeps_its_recording(tmp_path):
     time) and a readable recording."""
     base = load_scenario("paper")
     scenario = with_overrides(
-        base, duration=1.0, gains={"lam": 5000.0, "gamma": 0.0, "phi": 1.0},
+        base,
+        duration=1.0,
+        gains={"lam": 5000.0, "gamma": 0.0, "phi": 1.0},
         params=base.params.replace(arms={"torque_limits": [1e9, 1e9, 1e9]}),
     )
     m = run_scenario(scenario, tmp_path, seed=0, progress=False)
@@ -88,9 +101,7 @@ def test_a_diverging_run_stops_and_keeps_its_recording(tmp_path):
 
 
 def cooparm(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "cooparm_mj.cli", *args], capture_output=True, text=True, timeout=300
-    )
+    return subprocess.run([sys.executable, "-m", "cooparm_mj.cli", *args], capture_output=True, text=True, timeout=300)
 
 
 @pytest.mark.parametrize(
@@ -110,16 +121,20 @@ def test_bad_run_arguments_are_one_line_and_status_2(args, needle, tmp_path):
 
 def test_control_rate_must_divide_the_physics_step(tmp_path):
     path = tmp_path / "s.toml"
-    path.write_text('preset = "paper"\ncontrol_rate = 1500.0\n[trajectory]\nkind = "quintic"\n'
-                    'start = [0.0, 2.0, 0.0]\ngoal = [0.1, 2.0, 0.0]\nduration = 1.0\n')
+    path.write_text(
+        'preset = "paper"\ncontrol_rate = 1500.0\n[trajectory]\nkind = "quintic"\n'
+        "start = [0.0, 2.0, 0.0]\ngoal = [0.1, 2.0, 0.0]\nduration = 1.0\n"
+    )
     res = cooparm("run", "--config", str(path), "--out", str(tmp_path / "o"), "--no-log")
     assert res.returncode == 2 and "not a multiple of the physics timestep" in res.stderr
 
 
 def test_trajectory_out_of_reach_is_refused(tmp_path):
     path = tmp_path / "s.toml"
-    path.write_text('preset = "paper"\n[trajectory]\nkind = "quintic"\nstart = [0.0, 2.0, 0.0]\n'
-                    'goal = [0.0, 3.5, 0.0]\nduration = 1.0\n')
+    path.write_text(
+        'preset = "paper"\n[trajectory]\nkind = "quintic"\nstart = [0.0, 2.0, 0.0]\n'
+        "goal = [0.0, 3.5, 0.0]\nduration = 1.0\n"
+    )
     res = cooparm("run", "--config", str(path), "--out", str(tmp_path / "o"), "--no-log")
     assert res.returncode == 2 and "out of reach" in res.stderr
     assert len(res.stderr.strip().splitlines()) == 1

@@ -23,7 +23,7 @@ from dm_control.rl import control
 from dm_control.utils import containers
 
 from controllers.params import PRESETS, ConfigError, SystemParams, load_preset
-from cooparm_mj.physics import ChordFrame, PlantView
+from cooparm_mj.physics import BeamSnapshot, ChordFrame, PlantView
 from cooparm_mj.plant import build_model
 from cooparm_mj.suite import tasks as _tasks
 
@@ -76,9 +76,7 @@ def _environment(
     nsub = n_sub_steps(params, control_timestep)
     limit = DEFAULT_TIME_LIMIT[name] if time_limit is None else time_limit
     physics = Physics.from_params(params)
-    task = task_cls(
-        control_timestep=nsub * params.plant.timestep, time_limit=limit, **task_kwargs
-    )
+    task = task_cls(control_timestep=nsub * params.plant.timestep, time_limit=limit, **task_kwargs)
     # The task ends the episode after an exact number of control steps (get_termination), so the
     # Environment's float time limit is not used. legacy_step=False: plain mj_step, so that every
     # sensor and accessor after a step describes one and the same state (the project loop's stepping).
@@ -93,63 +91,94 @@ def _environment(
 
 @SUITE.add("benchmarking")
 def track(
-    *, preset: str = "paper", time_limit: float | None = None, control_timestep: float = CONTROL_TIMESTEP,
-    random: Any = None, environment_kwargs: dict[str, Any] | None = None, **task_kwargs: Any,
+    *,
+    preset: str = "paper",
+    time_limit: float | None = None,
+    control_timestep: float = CONTROL_TIMESTEP,
+    random: Any = None,
+    environment_kwargs: dict[str, Any] | None = None,
+    **task_kwargs: Any,
 ) -> control.Environment:
     """Follow a reference beam trajectory drawn per episode (:class:`~cooparm_mj.suite.tasks.Track`)."""
     return _environment(
-        _tasks.Track, "track", preset=preset, time_limit=time_limit, control_timestep=control_timestep,
-        task_kwargs={"random": random, **task_kwargs}, environment_kwargs=environment_kwargs or {},
+        _tasks.Track,
+        "track",
+        preset=preset,
+        time_limit=time_limit,
+        control_timestep=control_timestep,
+        task_kwargs={"random": random, **task_kwargs},
+        environment_kwargs=environment_kwargs or {},
     )
 
 
 @SUITE.add("benchmarking")
 def carry(
-    *, preset: str = "paper", time_limit: float | None = None, control_timestep: float = CONTROL_TIMESTEP,
-    random: Any = None, environment_kwargs: dict[str, Any] | None = None, **task_kwargs: Any,
+    *,
+    preset: str = "paper",
+    time_limit: float | None = None,
+    control_timestep: float = CONTROL_TIMESTEP,
+    random: Any = None,
+    environment_kwargs: dict[str, Any] | None = None,
+    **task_kwargs: Any,
 ) -> control.Environment:
     """Move the beam to a random goal pose and stop it there (:class:`~cooparm_mj.suite.tasks.Carry`)."""
     return _environment(
-        _tasks.Carry, "carry", preset=preset, time_limit=time_limit, control_timestep=control_timestep,
-        task_kwargs={"random": random, **task_kwargs}, environment_kwargs=environment_kwargs or {},
+        _tasks.Carry,
+        "carry",
+        preset=preset,
+        time_limit=time_limit,
+        control_timestep=control_timestep,
+        task_kwargs={"random": random, **task_kwargs},
+        environment_kwargs=environment_kwargs or {},
     )
 
 
 @SUITE.add("benchmarking")
 def hold(
-    *, preset: str = "paper", time_limit: float | None = None, control_timestep: float = CONTROL_TIMESTEP,
-    random: Any = None, environment_kwargs: dict[str, Any] | None = None, **task_kwargs: Any,
+    *,
+    preset: str = "paper",
+    time_limit: float | None = None,
+    control_timestep: float = CONTROL_TIMESTEP,
+    random: Any = None,
+    environment_kwargs: dict[str, Any] | None = None,
+    **task_kwargs: Any,
 ) -> control.Environment:
     """Keep the beam still against random pushes (:class:`~cooparm_mj.suite.tasks.Hold`)."""
     return _environment(
-        _tasks.Hold, "hold", preset=preset, time_limit=time_limit, control_timestep=control_timestep,
-        task_kwargs={"random": random, **task_kwargs}, environment_kwargs=environment_kwargs or {},
+        _tasks.Hold,
+        "hold",
+        preset=preset,
+        time_limit=time_limit,
+        control_timestep=control_timestep,
+        task_kwargs={"random": random, **task_kwargs},
+        environment_kwargs=environment_kwargs or {},
     )
 
 
 # ----------------------------------------------------------------------------------- physics
 class _SnapshotView(PlantView):
-    """A :class:`PlantView` that computes the chord frame and the wrist wrenches once per physics
-    state (``stamp``), however many readers ask (the observer asks for the chord frame twice per
-    sample, the task once more). The owning :class:`Physics` bumps ``stamp`` whenever the state can
-    have changed (step, forward, reset)."""
+    """A :class:`PlantView` that computes the beam snapshot (grasps, chord frame, deflections) and the
+    wrist wrenches once per physics state, however many readers ask (the observer, the observation,
+    the reward). The owning :class:`Physics` bumps ``stamp`` whenever the state can have changed
+    (step, forward, reset). Cached arrays are returned as they are: callers must not modify them."""
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, params: SystemParams) -> None:
         super().__init__(model, data, params)
         self.stamp = 0
-        self._frame: tuple[int, ChordFrame] | None = None
-        self._wrench: tuple[int, np.ndarray] | None = None
+        self._cache: dict[Any, tuple[int, Any]] = {}
 
-    def chord_frame(self) -> ChordFrame:
-        if self._frame is None or self._frame[0] != self.stamp:
-            self._frame = (self.stamp, super().chord_frame())
-        f = self._frame[1]
-        return ChordFrame(f.pose.copy(), f.velocity.copy())
+    def _memo(self, key: Any, compute) -> Any:
+        hit = self._cache.get(key)
+        if hit is None or hit[0] != self.stamp:
+            hit = (self.stamp, compute())
+            self._cache[key] = hit
+        return hit[1]
 
-    def wrist_wrenches(self) -> np.ndarray:
-        if self._wrench is None or self._wrench[0] != self.stamp:
-            self._wrench = (self.stamp, super().wrist_wrenches())
-        return self._wrench[1].copy()
+    def beam_snapshot(self) -> BeamSnapshot:
+        return self._memo("snapshot", super().beam_snapshot)
+
+    def wrist_wrench(self, arm: int) -> np.ndarray:
+        return self._memo(("wrench", arm), lambda: super(_SnapshotView, self).wrist_wrench(arm))
 
 
 class Physics(_MjPhysics):
@@ -226,17 +255,22 @@ class Physics(_MjPhysics):
         """Encoder rates (6,), rad/s."""
         return self._view.joint_velocities()
 
+    def beam_snapshot(self) -> BeamSnapshot:
+        """Grasp poses and twists, chord frame, deflections and their rates (computed once per state;
+        do not modify the arrays)."""
+        return self._view.beam_snapshot()
+
+    def chord_frame(self) -> ChordFrame:
+        """Chord pose (p_ox, p_oy, theta) in (m, m, rad) and its rate (m/s, m/s, rad/s)."""
+        return self._view.beam_snapshot().frame
+
     def beam_pose(self) -> np.ndarray:
         """Chord pose (p_ox, p_oy, theta), (m, m, rad)."""
-        return self._view.chord_frame().pose
+        return self._view.beam_snapshot().frame.pose.copy()
 
     def beam_velocity(self) -> np.ndarray:
         """Chord pose rate (m/s, m/s, rad/s)."""
-        return self._view.chord_frame().velocity
-
-    def chord_frame(self) -> ChordFrame:
-        """Chord pose and its rate together (one computation)."""
-        return self._view.chord_frame()
+        return self._view.beam_snapshot().frame.velocity.copy()
 
     def wrist_wrenches(self) -> np.ndarray:
         """Wrench (f_x, f_y, m) each arm applies to the beam at its jaw face, (2, 3), N and N m."""
@@ -244,7 +278,7 @@ class Physics(_MjPhysics):
 
     def deflection_rates(self) -> np.ndarray:
         """Rates of the free vertices' deflections normal to the chord, (nfree,), m/s."""
-        return self._view.deflection_rates()
+        return self._view.beam_snapshot().dw.copy()
 
     def torque_limits(self) -> np.ndarray:
         """Torque limit of each of the six motors (arm 1 then arm 2), N m."""

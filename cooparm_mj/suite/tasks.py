@@ -11,7 +11,8 @@ Shared by every task (:class:`CoopArmTask`):
   controller uses (with its noise and delay, ticked once per control step); ``beam_pose`` (3,)
   (p_ox, p_oy, theta) in (m, m, rad) and ``beam_velocity`` (3,) (m/s, m/s, rad/s) of the chord frame;
   ``wrist_wrenches`` (2, 3) (f_x, f_y, m) in (N, N, N m) that each arm applies to the beam; the task's
-  target (``reference`` and ``reference_velocity`` for ``track``, ``goal`` otherwise), and
+  target (``reference`` and ``reference_velocity`` for ``track``, at the sensed time; ``goal``
+  otherwise), and
   ``time_remaining`` (1,) s. Plant quantities describe the state at the start of the last physics
   step (``mj_step`` semantics, as in the project loop): ``physics.sensed_time()``.
 * Episode: the plant starts in its ``qpos0`` (the closed-chain pose of ``arms.initial_beam_pose``, at
@@ -113,7 +114,9 @@ class CoopArmTask(base.Task):
         self.n_steps = max(1, math.ceil(time_limit / control_timestep - 1e-9))
         self.noise = NoiseSpec(**noise) if isinstance(noise, dict) else noise
         self.delay_ticks = delay_ticks
-        self.model_scaling = ModelScaling(**model_scaling) if isinstance(model_scaling, dict) else model_scaling
+        if isinstance(model_scaling, dict):
+            model_scaling = ModelScaling(**model_scaling)
+        self.model_scaling = model_scaling
         self.model: ClosedChainModel | None = None
         self.observer: Observer | None = None
         self._spec = specs.BoundedArray((6,), np.float64, -1.0, 1.0, name="torque")
@@ -143,9 +146,7 @@ class CoopArmTask(base.Task):
             self.model = ClosedChainModel(params, scaling)
             self.observer = None
         if self.observer is None or self.observer.view is not physics.view:
-            self.observer = Observer(
-                physics.view, self.model, noise=self.noise, delay_ticks=self.delay_ticks, seed=0
-            )
+            self.observer = Observer(physics.view, self.model, noise=self.noise, delay_ticks=self.delay_ticks, seed=0)
         self._limits = physics.torque_limits()
         self.initial_pose = np.asarray(params.arms.initial_beam_pose, dtype=float)
         self.length = params.beam.length
@@ -197,7 +198,7 @@ class CoopArmTask(base.Task):
         """The observer's output for the current physics state: ticks it once per state."""
         stamp = physics.view.stamp
         if self._meas is None or self._meas[0] != stamp:
-            self._meas = (stamp, self.observer.measure())
+            self._meas = (stamp, self.observer.measure(physics.beam_snapshot()))
         return self._meas[1]
 
     def get_observation(self, physics) -> collections.OrderedDict:
@@ -206,8 +207,8 @@ class CoopArmTask(base.Task):
         obs = collections.OrderedDict(
             joint_angles=m.phi,
             joint_velocities=m.dphi,
-            beam_pose=frame.pose,
-            beam_velocity=frame.velocity,
+            beam_pose=frame.pose.copy(),
+            beam_velocity=frame.velocity.copy(),
             q_f=m.q_f,
             dq_f=m.dq_f,
             wrist_wrenches=physics.wrist_wrenches(),
@@ -218,7 +219,7 @@ class CoopArmTask(base.Task):
 
     def tracking_error(self, physics) -> float:
         """Jaw-face error (m) of the beam to ``reference`` at the sensed time."""
-        return jaw_error(physics.beam_pose(), self.reference(physics.sensed_time()).q, self.length)
+        return jaw_error(physics.chord_frame().pose, self.reference(physics.sensed_time()).q, self.length)
 
 
 class Track(CoopArmTask):
@@ -237,9 +238,7 @@ class Track(CoopArmTask):
     target_keys = ("reference", "reference_velocity")
     KINDS = ("sinusoid", "quintic", "mixed")
 
-    def __init__(
-        self, *, trajectory: str = "mixed", box: Any = BOX, n_waypoints: int = 2, **kwargs: Any
-    ) -> None:
+    def __init__(self, *, trajectory: str = "mixed", box: Any = BOX, n_waypoints: int = 2, **kwargs: Any) -> None:
         if trajectory not in self.KINDS:
             raise ValueError(f"trajectory {trajectory!r} is unknown; expected one of {list(self.KINDS)}")
         if not (isinstance(n_waypoints, int) and n_waypoints >= 1):
@@ -247,6 +246,7 @@ class Track(CoopArmTask):
         super().__init__(**kwargs)
         self.kind, self.box, self.n_waypoints = trajectory, _box(box), n_waypoints
         self.trajectory = None
+        self._last: tuple[float, Sample] | None = None
 
     def draw_episode(self, physics) -> None:
         rnd, q0, box = self.random, self.initial_pose, self.box
@@ -254,24 +254,33 @@ class Track(CoopArmTask):
         if kind == "sinusoid":
             direction = rnd.uniform(0.0, 2.0 * math.pi)
             a = rnd.uniform(0.25, 0.75)
-            amplitude = [a * box[0] * math.cos(direction), a * box[1] * math.sin(direction),
-                         rnd.uniform(-0.75, 0.75) * box[2]]
+            amplitude = [
+                a * box[0] * math.cos(direction),
+                a * box[1] * math.sin(direction),
+                rnd.uniform(-0.75, 0.75) * box[2],
+            ]
             self.trajectory = Sinusoid(q0, amplitude, rnd.uniform(0.25, 0.75), ramp=0.5)
         else:
             points = [q0] + [q0 + rnd.uniform(-0.75, 0.75, 3) * box for _ in range(self.n_waypoints)]
             self.trajectory = carry(points, rnd.uniform(0.6, 1.0, self.n_waypoints).tolist())
+        self._last = None
         grid = np.arange(0.0, self.time_limit + 1e-9, 0.01)
         reach = check_reachable(self.trajectory, physics.params, grid)
         if not reach.ok:
-            raise ValueError(f"track: the drawn {kind} leaves the workspace ({reach.message}); box = "
-                             f"{self.box.tolist()} (m, m, rad) is too large")
+            raise ValueError(
+                f"track: the drawn {kind} leaves the workspace ({reach.message}); box = "
+                f"{self.box.tolist()} (m, m, rad) is too large"
+            )
 
     def reference(self, t: float) -> Sample:
-        return self.trajectory(t)
+        if self._last is None or self._last[0] != t:  # the observation and the reward share it
+            self._last = (t, self.trajectory(t))
+        return self._last[1]
 
     def targets(self, physics) -> dict[str, np.ndarray]:
-        s = self.trajectory(physics.time())
-        return {"reference": s.q, "reference_velocity": s.dq}
+        """The reference at the sensed time, so that ``beam_pose - reference`` is the tracking error."""
+        s = self.reference(physics.sensed_time())
+        return {"reference": s.q.copy(), "reference_velocity": s.dq.copy()}
 
     def get_reward(self, physics) -> float:
         """In [0, 1]: 1 while the jaw-face error is within 5 mm (class docstring)."""
@@ -283,9 +292,9 @@ def _calm(physics, length: float) -> float:
     """Product of the rest and vibration terms: the faster beam end's speed (m/s) within 1 cm/s and
     the RMS deflection rate of the free vertices (m/s) within 5 mm/s give 1; each term is 0.5 at 10x
     its bound."""
-    frame = physics.chord_frame()
-    v = end_speed(frame.pose, frame.velocity, length)
-    w = math.sqrt(float(np.mean(physics.deflection_rates() ** 2)))
+    snap = physics.beam_snapshot()
+    v = end_speed(snap.frame.pose, snap.frame.velocity, length)
+    w = math.sqrt(float(np.mean(snap.dw**2)))
     rest = rewards.tolerance(v, bounds=(0.0, REST_SPEED[0]), margin=REST_SPEED[1], value_at_margin=0.5)
     vib = rewards.tolerance(w, bounds=(0.0, VIBRATION[0]), margin=VIBRATION[1], value_at_margin=0.5)
     return rest * vib
@@ -314,8 +323,10 @@ class Carry(CoopArmTask):
         self.plan = Quintic(self.initial_pose, self.goal, self.move_time)
         reach = check_reachable(self.plan, physics.params, np.linspace(0.0, self.move_time, 21))
         if not reach.ok:
-            raise ValueError(f"carry: the drawn goal leaves the workspace ({reach.message}); box = "
-                             f"{self.box.tolist()} (m, m, rad) is too large")
+            raise ValueError(
+                f"carry: the drawn goal leaves the workspace ({reach.message}); box = "
+                f"{self.box.tolist()} (m, m, rad) is too large"
+            )
 
     def reference(self, t: float) -> Sample:
         return self.plan(t)
@@ -325,9 +336,10 @@ class Carry(CoopArmTask):
 
     def get_reward(self, physics) -> float:
         """In [0, 1]: 1 at rest within 5 mm of the goal, without vibration (class docstring)."""
-        e = jaw_error(physics.beam_pose(), self.goal, self.length)
-        r = rewards.tolerance(e, bounds=(0.0, CARRY_ERROR[0]), margin=CARRY_ERROR[1],
-                              sigmoid="long_tail", value_at_margin=0.1)
+        e = jaw_error(physics.chord_frame().pose, self.goal, self.length)
+        r = rewards.tolerance(
+            e, bounds=(0.0, CARRY_ERROR[0]), margin=CARRY_ERROR[1], sigmoid="long_tail", value_at_margin=0.1
+        )
         return r * _calm(physics, self.length)
 
 
@@ -380,8 +392,14 @@ class Hold(CoopArmTask):
         self.pushes = []
         for t in starts:
             mag, ang = rnd.uniform(*self.push_force), rnd.uniform(0.0, 2.0 * math.pi)
-            self.pushes.append(Push(int(free[rnd.randint(len(free))]),
-                                    (mag * math.cos(ang), mag * math.sin(ang)), float(t), self.push_duration))
+            self.pushes.append(
+                Push(
+                    int(free[rnd.randint(len(free))]),
+                    (mag * math.cos(ang), mag * math.sin(ang)),
+                    float(t),
+                    self.push_duration,
+                )
+            )
         self._active: frozenset[int] = frozenset()
 
     def before_step(self, action, physics) -> None:
@@ -406,6 +424,6 @@ class Hold(CoopArmTask):
 
     def get_reward(self, physics) -> float:
         """In [0, 1]: 1 at rest within 2 mm of the initial pose, without vibration (class docstring)."""
-        e = jaw_error(physics.beam_pose(), self.goal, self.length)
+        e = jaw_error(physics.chord_frame().pose, self.goal, self.length)
         r = rewards.tolerance(e, bounds=(0.0, HOLD_ERROR[0]), margin=HOLD_ERROR[1], value_at_margin=0.1)
         return r * _calm(physics, self.length)

@@ -1,0 +1,143 @@
+"""Project controllers as dm_control policies: ``policy(time_step) -> action``.
+
+``make_policy(name, env)`` wraps the controller ``name`` (``"smc-sat"``, ``"ct"``, ``"pd"``, built by the
+project's ``make_controller`` on the task's own model ``env.task.model``) or the zero-torque baseline
+``"zero"``. At each call, at time ``t = env.physics.time()``:
+
+* the measurement is the task's observer output for the current state (``env.task.measure``), the
+  very one the observation was built from;
+* the reference is the task's beam-pose reference ``env.task.reference(t)`` (the trajectory of
+  ``track``, the minimum-jerk plan to the goal of ``carry``, the initial pose of ``hold``) mapped to
+  joint space by ``controllers.trajectory.beam_to_joint`` (nominal parameters, paper eq. 8);
+* the action is the controller's torque (already saturated to the limits by the controller) divided
+  by the torque limits, so it lies in the action spec [-1, 1].
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import dm_env
+import numpy as np
+
+from controllers.trajectory import beam_to_joint
+
+CONTROLLER_POLICIES = ("smc-sat", "ct", "pd")
+POLICIES = ("zero", *CONTROLLER_POLICIES)
+
+Policy = Callable[[dm_env.TimeStep], np.ndarray]
+
+
+def _control_laws():
+    """``(make_controller, Gains)`` of the project's control laws, or None when they are missing."""
+    for module in ("controllers.control_laws", "controllers.smc"):
+        try:
+            mod = __import__(module, fromlist=["make_controller", "Gains"])
+        except ImportError:
+            continue
+        if hasattr(mod, "make_controller") and hasattr(mod, "Gains"):
+            return mod.make_controller, mod.Gains
+    return None
+
+
+def controllers_available() -> bool:
+    """Whether ``controllers`` provides ``make_controller`` (and its ``Gains``)."""
+    return _control_laws() is not None
+
+
+class ControllerPolicy:
+    """The project controller ``name`` driving ``env`` (see the module docstring). ``gains``: a
+    ``Gains`` or a dict of its fields (default gains when None); ``options`` go to ``make_controller``.
+    The controller is rebuilt whenever the task's model changes (a new preset)."""
+
+    def __init__(self, name: str, env: Any, *, gains: Any = None, **options: Any) -> None:
+        laws = _control_laws()
+        if laws is None:
+            raise ImportError("controllers has no make_controller: the controller policies need it")
+        if name not in CONTROLLER_POLICIES:
+            raise ValueError(f"policy {name!r} is unknown; expected one of {list(POLICIES)}")
+        self._make, gains_cls = laws
+        self.gains = gains_cls(**gains) if isinstance(gains, dict) else (gains or gains_cls())
+        self.name, self.env, self.options = name, env, options
+        self.controller = None
+        self._model = None
+        self.last_output = None
+
+    def __call__(self, time_step: dm_env.TimeStep) -> np.ndarray:
+        task, physics = self.env.task, self.env.physics
+        if task.model is None:
+            raise RuntimeError("the environment has not been reset: call env.reset() first")
+        if self.controller is None or self._model is not task.model:
+            self.controller = self._make(self.name, task.model, gains=self.gains, **self.options)
+            self._model = task.model
+        t = physics.time()
+        meas = task.measure(physics)
+        ref = beam_to_joint(task.reference(t), physics.params, t=t)
+        self.last_output = self.controller.compute(t, meas, ref)
+        return np.clip(self.last_output.tau / physics.torque_limits(), -1.0, 1.0)
+
+
+def zero_policy(time_step: dm_env.TimeStep) -> np.ndarray:
+    """Zero torque on every motor: the arms fall under gravity."""
+    return np.zeros(6)
+
+
+def make_policy(name: str, env: Any, **kwargs: Any) -> Policy:
+    """The policy ``name`` (one of :data:`POLICIES`) for ``env``."""
+    if name == "zero":
+        return zero_policy
+    if name not in CONTROLLER_POLICIES:
+        raise ValueError(f"policy {name!r} is unknown; expected one of {list(POLICIES)}")
+    return ControllerPolicy(name, env, **kwargs)
+
+
+class EpisodeStats(dict):
+    """``return`` (sum of rewards), ``mean_reward`` (return / steps, in [0, 1]), ``rms_error`` and
+    ``max_error`` (m, jaw-face error to the task's reference), ``steps``."""
+
+
+def run_episode(env: Any, policy: Policy) -> EpisodeStats:
+    """Run one episode of ``env`` under ``policy``; statistics of rewards and tracking error."""
+    ts = env.reset()
+    total, n, errors = 0.0, 0, []
+    while not ts.last():
+        ts = env.step(policy(ts))
+        total += ts.reward
+        n += 1
+        errors.append(env.task.tracking_error(env.physics))
+    err = np.asarray(errors)
+    return EpisodeStats(
+        {
+            "return": total,
+            "mean_reward": total / max(n, 1),
+            "rms_error": float(np.sqrt(np.mean(err**2))),
+            "max_error": float(err.max()),
+            "steps": n,
+        }
+    )
+
+
+class Evaluation(dict):
+    """Means over episodes of :class:`EpisodeStats` for one (task, policy) pair, plus ``episodes``."""
+
+
+def evaluate(
+    task: str,
+    policy: str,
+    *,
+    preset: str = "paper",
+    episodes: int = 3,
+    seed: int = 0,
+    task_kwargs: dict[str, Any] | None = None,
+) -> Evaluation:
+    """Run ``episodes`` seeded episodes of ``policy`` on ``task`` (one environment seeded with
+    ``seed``: episode k is the k-th draw of that seed) and average their statistics."""
+    from cooparm_mj import suite
+
+    env = suite.load(task, preset=preset, task_kwargs={"random": seed, **(task_kwargs or {})})
+    pol = make_policy(policy, env)
+    runs = [run_episode(env, pol) for _ in range(episodes)]
+    out = Evaluation({k: float(np.mean([r[k] for r in runs])) for k in runs[0]})
+    out["episodes"] = episodes
+    return out

@@ -1,0 +1,78 @@
+"""The closed loop against theory and the issue's targets, on short versions of the scenarios."""
+
+import math
+
+import numpy as np
+import pytest
+
+from cooparm_mj.loop import run_closed_loop
+from cooparm_mj.report import compute_metrics
+from cooparm_mj.scenario import SCENARIOS, load_scenario, with_overrides
+
+DEG = math.pi / 180
+
+
+def _run(name: str, duration: float, controller: str | None = None):
+    scenario = with_overrides(load_scenario(name), duration=duration)
+    result = run_closed_loop(scenario, controller=controller, progress=False)
+    phi = result.gains.vector("phi")
+    return result, compute_metrics(result, scenario=name, seed=0, phi_layer=phi)
+
+
+@pytest.fixture(scope="module")
+def paper_nominal():
+    return _run("paper", 1.5)
+
+
+def test_paper_scenario_meets_the_tracking_targets(paper_nominal):
+    """Issue targets with the nominal model, after the reaching phase: position RMS < 0.1 mm, theta
+    RMS < 0.01 deg, grasp violation < 0.1 um, no torque saturation."""
+    _, m = paper_nominal
+    assert m["status"] == "ok", m["reason"]
+    assert m["reached"]
+    assert m["rms_position_error_m"] < 1e-4
+    assert m["rms_theta_error_rad"] < 0.01 * DEG
+    assert m["max_grasp_violation_m"] < 1e-7
+    assert m["saturated_fraction"] == 0.0
+
+
+def test_sliding_condition_holds_outside_the_layer(paper_nominal):
+    """The paper starts 1 mm / 0.2 deg off, so r begins outside its boundary layer: at every tick
+    there, r . rdot < 0 (vector form, which the vector boundary layer guarantees) and each
+    component outside its layer shrinks (the per-joint form the metric reports)."""
+    result, m = paper_nominal
+    r = result.signals["r"]
+    phi = result.gains.vector("phi")
+    rdot = np.diff(r, axis=0) / 1e-3
+    outside = np.any(np.abs(r[1:]) > phi, axis=1)
+    assert outside.sum() >= 5  # the reaching phase is there to be checked
+    assert np.all(np.sum(r[1:] * rdot, axis=1)[outside] < 0)
+    assert m["sliding_condition_fraction"] == 1.0
+
+
+def test_once_inside_the_layer_the_joint_error_obeys_phi_over_lambda(paper_nominal):
+    """|r_i| <= Phi_i for all later ticks implies |e_i| <= Phi_i / Lambda_i (plus the decay of the
+    error present on entry, exp(-Lambda t)); checked 0.1 s after reaching."""
+    result, m = paper_nominal
+    t = result.signals["t"]
+    after = t >= m["reaching_time_s"] + 0.1
+    bound = result.gains.error_bound()
+    assert np.all(np.abs(result.signals["e"][after]) <= bound)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", [n for n in SCENARIOS if n != "paper"])
+def test_other_scenarios_track_within_a_millimetre(name):
+    _, m = _run(name, 1.0)
+    assert m["status"] == "ok", m["reason"]
+    assert m["rms_position_error_m"] < 1e-3
+    assert m["rms_theta_error_rad"] < 0.1 * DEG
+
+
+@pytest.mark.slow
+def test_pure_sign_law_runs_to_the_end_and_chatters_more():
+    """smc (sign) must not diverge; its torque total variation exceeds smc-sat's."""
+    _, sign = _run("paper", 1.0, controller="smc")
+    _, sat = _run("paper", 1.0, controller="smc-sat")
+    assert sign["status"] in ("ok", "torque_saturated"), sign["reason"]
+    assert sign["chattering_Nm_per_s"] > 2 * sat["chattering_Nm_per_s"]

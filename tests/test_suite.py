@@ -1,0 +1,302 @@
+"""The dm_control environment (cooparm_mj.suite): the dm_env contract for every task, seeding,
+bad input, the physics accessors, rewards of the baselines, rendering."""
+
+import math
+import pickle
+
+import numpy as np
+import pytest
+from absl.testing import absltest
+from dm_env import test_utils
+
+from controllers.params import PRESETS
+from cooparm_mj import suite
+from cooparm_mj.physics import PlantView
+from cooparm_mj.suite import policies
+
+FAST = {"preset": "fast"}
+SHORT = 0.05  # s: 50 control steps, enough for the contract tests
+
+
+def _env(task="track", *, preset="fast", **task_kwargs):
+    task_kwargs.setdefault("time_limit", SHORT)
+    return suite.load(task, preset=preset, task_kwargs=task_kwargs)
+
+
+def _episode(env, actions):
+    """Observations and rewards of one episode driven by ``actions`` (cycled)."""
+    ts = env.reset()
+    obs, rew = [ts.observation], []
+    k = 0
+    while not ts.last():
+        ts = env.step(actions[k % len(actions)])
+        obs.append(ts.observation)
+        rew.append(ts.reward)
+        k += 1
+    return obs, rew
+
+
+# ------------------------------------------------------------------------ dm_env contract
+def _contract_case(task_name):
+    class Case(test_utils.EnvironmentTestMixin, absltest.TestCase):
+        def make_object_under_test(self):
+            return _env(task_name, random=0)
+
+        def make_action_sequence(self):
+            rng = np.random.default_rng(0)
+            for _ in range(int(SHORT / 1e-3) + 5):  # runs past one episode end
+                yield rng.uniform(-0.3, 0.3, 6)
+
+    Case.__name__ = Case.__qualname__ = f"TestContract_{task_name}"
+    return Case
+
+
+for _name in suite.TASKS:
+    globals()[f"TestContract_{_name}"] = _contract_case(_name)
+
+
+def test_tasks_listed():
+    assert suite.TASKS == ("track", "carry", "hold")
+    assert suite.ALL_TASKS == tuple(("cooparm", t) for t in suite.TASKS)
+
+
+@pytest.mark.parametrize("task", suite.TASKS)
+def test_spec_and_observation(task):
+    env = _env(task, random=0)
+    spec = env.action_spec()
+    assert spec.shape == (6,) and np.all(spec.minimum == -1) and np.all(spec.maximum == 1)
+    ts = env.reset()
+    obs = ts.observation
+    common = ["joint_angles", "joint_velocities", "beam_pose", "beam_velocity", "q_f", "dq_f", "wrist_wrenches"]
+    target = ["reference", "reference_velocity"] if task == "track" else ["goal"]
+    assert list(obs) == [*common, *target, "time_remaining"]
+    assert obs["wrist_wrenches"].shape == (2, 3)
+    assert obs["time_remaining"][0] == pytest.approx(SHORT)
+    # the plant starts in its closed-chain qpos0: the beam at the preset's initial pose, at rest
+    np.testing.assert_allclose(obs["beam_pose"], env.physics.params.arms.initial_beam_pose, atol=1e-9)
+    np.testing.assert_allclose(obs["joint_velocities"], 0.0, atol=1e-12)
+    # the flexible coordinates are the observer's, the one a controller would use
+    np.testing.assert_array_equal(obs["q_f"], env.task.measurement.q_f)
+    assert obs["q_f"].shape == (env.task.model.n_flex,)
+
+
+def test_episode_length_and_control_step():
+    env = _env("hold", random=0, time_limit=0.02, control_timestep=2e-3)
+    assert env.control_timestep() == pytest.approx(2e-3)
+    _, rewards = _episode(env, [np.zeros(6)])
+    assert len(rewards) == 10
+    assert env.physics.time() == pytest.approx(0.02)
+    paper = suite.load("hold", preset="paper", task_kwargs={"time_limit": 0.003})
+    assert paper.control_timestep() == pytest.approx(1e-3)  # 10 physics steps of 0.1 ms
+    _, rewards = _episode(paper, [np.zeros(6)])
+    assert len(rewards) == 3 and paper.physics.time() == pytest.approx(0.003)
+
+
+def test_action_scales_to_torque_limits():
+    env = _env("track", random=0)
+    env.reset()
+    a = np.array([1.0, -1.0, 0.5, -0.5, 0.25, 0.0])
+    env.step(a)
+    limits = np.tile(env.physics.params.arms.torque_limits, 2)
+    np.testing.assert_allclose(env.physics.data.ctrl, a * limits)
+
+
+# ---------------------------------------------------------------------------------- seeding
+@pytest.mark.parametrize("task", suite.TASKS)
+def test_same_seed_same_episode_different_seed_different(task):
+    actions = list(np.random.default_rng(1).uniform(-0.2, 0.2, (7, 6)))
+    kw = {"time_limit": 0.03}
+    if task == "hold":
+        kw.update(push_duration=0.01)  # pushes fall inside the short episode
+    a_obs, a_rew = _episode(_env(task, random=7, **kw), actions)
+    b_obs, b_rew = _episode(_env(task, random=7, **kw), actions)
+    assert a_rew == b_rew
+    for x, y in zip(a_obs, b_obs, strict=True):
+        for key in x:
+            np.testing.assert_array_equal(x[key], y[key], err_msg=key)
+    c_obs, c_rew = _episode(_env(task, random=8, **kw), actions)
+    key = {"track": "reference", "carry": "goal", "hold": "beam_pose"}[task]
+    assert any(not np.array_equal(x[key], y[key]) for x, y in zip(a_obs, c_obs, strict=True))
+
+
+def test_successive_episodes_differ():
+    env = _env("carry", random=3)
+    goals = [env.reset().observation["goal"] for _ in range(3)]
+    assert not np.array_equal(goals[0], goals[1]) and not np.array_equal(goals[1], goals[2])
+
+
+def test_hold_pushes_a_vertex():
+    env = _env("hold", random=2, n_pushes=1, push_force=(10.0, 10.0), push_duration=0.05, time_limit=0.1)
+    env.reset()
+    push = env.task.pushes[0]
+    applied = []
+    for _ in range(100):
+        env.step(np.zeros(6))
+        applied.append(np.linalg.norm(env.physics.data.xfrc_applied[:, [0, 2]], axis=1).sum())
+    applied = np.array(applied)
+    assert applied.max() == pytest.approx(10.0)
+    assert np.sum(applied > 0) in (49, 50, 51)  # 50 ms at 1 ms control steps
+    assert push.vertex in env.physics.free_vertices()
+
+
+def test_track_references_stay_in_the_box():
+    env = _env("track", random=0, time_limit=2.0)
+    box = np.array(suite.cooparm._tasks.BOX)
+    q0 = np.asarray(env.physics.params.arms.initial_beam_pose)
+    for _ in range(6):
+        env.reset()
+        q = np.array([env.task.reference(t).q for t in np.linspace(0, 2.0, 201)])
+        assert np.all(np.abs(q - q0) <= box + 1e-12)
+        s0 = env.task.reference(0.0)
+        np.testing.assert_allclose(s0.q, q0, atol=1e-12)
+        np.testing.assert_allclose(s0.dq, 0.0, atol=1e-12)
+
+
+# -------------------------------------------------------------------------------- bad input
+def test_unknown_task_or_preset():
+    with pytest.raises(ValueError, match=r"task 'swing' is unknown.*\['track', 'carry', 'hold'\]"):
+        suite.load("swing")
+    with pytest.raises(ValueError, match=rf"preset 'slow' is unknown.*{list(PRESETS)!r}".replace("[", r"\[")):
+        suite.load("track", preset="slow")
+    with pytest.raises(ValueError, match="trajectory 'spiral' is unknown"):
+        _env("track", trajectory="spiral")
+
+
+def test_control_timestep_must_be_a_multiple():
+    msg = r"control timestep 0.0015 s is not a multiple of the physics timestep 0.001 s"
+    with pytest.raises(ValueError, match=msg):
+        _env("track", control_timestep=1.5e-3)
+    with pytest.raises(ValueError, match="time_limit"):
+        _env("track", time_limit=-1.0)
+
+
+@pytest.mark.parametrize(
+    "action, what",
+    [
+        (np.zeros(5), r"shape \(5,\)"),
+        (np.zeros((2, 3)), r"shape \(2, 3\)"),
+        (np.array([0, 0, 1.01, 0, 0, 0]), "outside the bounds"),
+        (np.array([0, 0, 0, -2, 0, 0]), "outside the bounds"),
+        (np.array([0, 0, np.nan, 0, 0, 0]), "not finite"),
+        (np.array([0, 0, np.inf, 0, 0, 0]), "not finite"),
+        (["a"] * 6, "not numeric"),
+    ],
+)
+def test_bad_action_is_an_error(action, what):
+    env = _env("track", random=0)
+    env.reset()
+    ctrl = env.physics.data.ctrl.copy()
+    expected = r"expected shape \(6,\) with finite values in \[-1.0, 1.0\]"
+    with pytest.raises(ValueError, match=rf"{what}.*{expected}"):
+        env.step(action)
+    np.testing.assert_array_equal(env.physics.data.ctrl, ctrl)  # nothing was applied
+
+
+# --------------------------------------------------------------------------------- physics
+def test_physics_delegates_to_plant_view():
+    env = _env("track", random=0)
+    env.reset()
+    ph = env.physics
+    assert isinstance(ph.view, PlantView)
+    assert ph.view.model is ph.model.ptr and ph.view.data is ph.data.ptr
+    env.step(np.zeros(6))
+    fresh = PlantView(ph.model.ptr, ph.data.ptr, ph.params)
+    np.testing.assert_array_equal(ph.beam_pose(), fresh.chord_frame().pose)
+    np.testing.assert_array_equal(ph.wrist_wrenches(), fresh.wrist_wrenches())
+    np.testing.assert_array_equal(ph.joint_angles(), fresh.joint_angles())
+    assert ph.sensed_time() == pytest.approx(ph.time() - ph.timestep())
+
+
+def test_physics_copy_and_pickle():
+    env = _env("track", random=0)
+    env.reset()
+    env.step(np.full(6, 0.1))
+    ph = env.physics
+    for other in (ph.copy(), pickle.loads(pickle.dumps(ph))):
+        assert other.view.data is other.data.ptr and other.view.data is not ph.data.ptr
+        np.testing.assert_array_equal(other.data.qpos, ph.data.qpos)
+        # dm_control runs mj_forward on the copy: its sensors describe the current state
+        np.testing.assert_array_equal(other.joint_angles(), ph.data.qpos[other.view.layout.qpos_arm])
+
+
+def test_model_is_the_compiled_plant():
+    from cooparm_mj.plant import build_model
+
+    env = suite.load("track", preset="paper", task_kwargs={"time_limit": SHORT})
+    ref = build_model(env.physics.params)
+    np.testing.assert_array_equal(env.physics.model.ptr.body_mass, ref.body_mass)  # full precision
+    np.testing.assert_array_equal(env.physics.model.ptr.qpos0, ref.qpos0)
+    assert env.physics.timestep() == ref.opt.timestep
+
+
+# ---------------------------------------------------------------------------------- rewards
+@pytest.mark.slow
+def test_zero_torque_scores_low_on_track():
+    env = suite.load("track", preset="paper", task_kwargs={"random": 0})
+    stats = [policies.run_episode(env, policies.zero_policy) for _ in range(2)]
+    assert all(0.0 <= s["mean_reward"] < 0.1 for s in stats), stats
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not policies.controllers_available(), reason="controllers has no make_controller yet")
+def test_smc_sat_scores_high_on_track():
+    env = suite.load("track", preset="paper", task_kwargs={"random": 0})
+    policy = policies.make_policy("smc-sat", env)
+    stats = [policies.run_episode(env, policy) for _ in range(2)]
+    assert all(s["mean_reward"] > 0.9 for s in stats), stats
+
+
+@pytest.mark.skipif(not policies.controllers_available(), reason="controllers has no make_controller yet")
+@pytest.mark.parametrize("task", suite.TASKS)
+def test_controller_policies_act_within_spec(task):
+    env = _env(task, random=0, time_limit=0.02)
+    spec = env.action_spec()
+    for name in policies.CONTROLLER_POLICIES:
+        policy = policies.make_policy(name, env)
+        ts = env.reset()
+        while not ts.last():
+            action = policy(ts)
+            spec.validate(action)
+            ts = env.step(action)
+            assert 0.0 <= ts.reward <= 1.0
+
+
+def test_unknown_policy():
+    with pytest.raises(ValueError, match=r"policy 'lqr' is unknown.*'smc-sat'"):
+        policies.make_policy("lqr", _env())
+
+
+# -------------------------------------------------------------------------------- rendering
+def _gl_unavailable() -> str:
+    """Why rendering cannot work here, or '' when an OpenGL context can be made."""
+    from dm_control import _render
+
+    if _render.BACKEND is None:
+        return "no OpenGL backend (set MUJOCO_GL=egl or osmesa with its library installed)"
+    try:
+        ctx = _render.Renderer(max_width=32, max_height=32)
+    except Exception as exc:  # noqa: BLE001 - any failure to make a GL context means no rendering
+        return f"MUJOCO_GL={_render.BACKEND} cannot create a context: {exc}"
+    ctx.free()
+    return ""
+
+
+def test_render():
+    reason = _gl_unavailable()
+    if reason:
+        pytest.skip(reason)
+    env = _env("track", random=0)
+    env.reset()
+    img = env.physics.render(height=60, width=80)
+    assert img.shape == (60, 80, 3) and img.dtype == np.uint8
+    assert img.std() > 0  # not a blank frame
+
+
+def test_jaw_error_units():
+    from cooparm_mj.suite.tasks import jaw_error
+
+    q = np.array([0.0, 2.0, 0.0])
+    assert jaw_error(q + [0.01, 0, 0], q, 0.5) == pytest.approx(0.01)
+    # a pure rotation by a moves each end by 2 (l/2) sin(a/2)
+    a = 0.1
+    assert jaw_error(q + [0, 0, a], q, 0.5) == pytest.approx(2 * 0.25 * math.sin(a / 2))
