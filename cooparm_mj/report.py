@@ -96,12 +96,20 @@ def make_figures(result: RunResult, out_dir: Path, *, title: str) -> list[Path]:
     s = result.signals
     t = s["t"]
     paths = []
-    fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
-    for i, (ax, name, unit) in enumerate(zip(axes, ("p_ox", "p_oy", "theta"), ("m", "m", "rad"), strict=True)):
+    fig, axes = plt.subplots(4, 1, figsize=(7, 8.5), sharex=True)
+    for i, (ax, name, unit) in enumerate(zip(axes[:3], ("p_ox", "p_oy", "theta"), ("m", "m", "rad"), strict=True)):
         ax.plot(t, s["q_r_d"][:, i], "k--", lw=1.2, label="reference")
         ax.plot(t, s["q_r"][:, i], lw=1.0, label="plant")
         ax.set_ylabel(f"{name} [{unit}]")
         ax.grid(alpha=0.3)
+    err = s["q_r_d"] - s["q_r"]
+    ax = axes[3]
+    ax.plot(t, 1e3 * err[:, 0], lw=0.8, label="p_ox error [mm]")
+    ax.plot(t, 1e3 * err[:, 1], lw=0.8, label="p_oy error [mm]")
+    ax.plot(t, 1e3 * err[:, 2], lw=0.8, label="theta error [mrad]")
+    ax.set_ylabel("error [mm, mrad]")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
     axes[0].legend(loc="best")
     axes[0].set_title(f"Position tracking of p_ox, p_oy and theta ({title})")
     axes[-1].set_xlabel("time [s]")
@@ -111,14 +119,15 @@ def make_figures(result: RunResult, out_dir: Path, *, title: str) -> list[Path]:
     plt.close(fig)
     paths.append(p)
 
-    fig, ax = plt.subplots(figsize=(7, 3.8))
-    for k in range(min(3, s["dq_f"].shape[1])):
-        ax.plot(t, s["dq_f"][:, k], lw=0.9, label=f"dq_f{k + 1}")
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("rate of flexible coordinate [m/s]")
-    ax.set_title(f"Rates of the first three flexible coordinates ({title})")
-    ax.grid(alpha=0.3)
-    ax.legend(loc="best")
+    nshow = min(3, s["dq_f"].shape[1])
+    fig, axes = plt.subplots(nshow, 1, figsize=(7, 2.0 + 1.6 * nshow), sharex=True, squeeze=False)
+    for k in range(nshow):
+        ax = axes[k, 0]
+        ax.plot(t, 1e3 * s["dq_f"][:, k], lw=0.8, color=f"C{k}")
+        ax.set_ylabel(f"dq_f{k + 1} [mm/s]")
+        ax.grid(alpha=0.3)
+    axes[0, 0].set_title(f"Rates of the first three flexible coordinates ({title})")
+    axes[-1, 0].set_xlabel("time [s]")
     fig.tight_layout()
     p = out_dir / "flex_rates.png"
     fig.savefig(p, dpi=120)

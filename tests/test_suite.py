@@ -80,6 +80,24 @@ def test_spec_and_observation(task):
     assert obs["q_f"].shape == (env.task.model.n_flex,)
 
 
+@pytest.mark.parametrize("task", suite.TASKS)
+@pytest.mark.parametrize("flat", [False, True])
+def test_observation_spec_before_reset(task, flat):
+    env = suite.load(
+        task,
+        preset="fast",
+        task_kwargs={"time_limit": SHORT, "random": 0},
+        environment_kwargs={"flat_observation": flat},
+    )
+    spec = env.observation_spec()  # before any reset
+    ts = env.reset()
+    assert list(spec) == list(ts.observation)
+    for key, s in spec.items():
+        s.validate(ts.observation[key])
+    if flat:
+        assert list(spec) == ["observations"]
+
+
 def test_episode_length_and_control_step():
     env = _env("hold", random=0, time_limit=0.02, control_timestep=2e-3)
     assert env.control_timestep() == pytest.approx(2e-3)

@@ -137,3 +137,43 @@ def test_ray_and_local_give_identical_rows(uninterrupted, tmp_path):
     pytest.importorskip("ray")
     run_sweep(load_sweep_config(**TINY), tmp_path, backend="ray", workers=2, plots=False)
     assert _rows(tmp_path) == _rows(uninterrupted)
+
+
+def test_killing_the_sweep_and_resuming_gives_the_same_table(uninterrupted, tmp_path):
+    """A real interruption: the `cooparm sweep` process group is killed (SIGKILL) once some rows are
+    on disk, then `--resume` finishes it; the table equals the uninterrupted one."""
+    import signal
+
+    args = [
+        sys.executable,
+        "-m",
+        "cooparm_mj.cli",
+        "sweep",
+        "--samples",
+        "3",
+        "--duration",
+        "0.05",
+        "--controllers",
+        "smc-sat,ct",
+        "--workers",
+        "2",
+        "--out",
+        str(tmp_path),
+        "--quiet",
+    ]
+    table = tmp_path / sweep_table.TABLE
+    proc = subprocess.Popen(args, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline and proc.poll() is None:
+        if table.exists() and len(table.read_text().splitlines()) >= 2:
+            break
+        time.sleep(0.05)
+    killed = proc.poll() is None
+    if killed:
+        os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=60)
+    assert killed, "the sweep finished before it could be interrupted"
+    assert len(_rows(tmp_path)) < 6
+    res = subprocess.run([*args, "--resume"], capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr
+    assert _rows(tmp_path) == _rows(uninterrupted)

@@ -86,6 +86,7 @@ def _environment(
                 f"environment_kwargs[{key!r}] is set by the task (pass time_limit and control_timestep "
                 "in task_kwargs; legacy_step is always False)"
             )
+    task.flat_observation = bool(environment_kwargs.get("flat_observation", False))
     return control.Environment(physics, task, n_sub_steps=nsub, legacy_step=False, **environment_kwargs)
 
 
@@ -223,18 +224,19 @@ class Physics(_MjPhysics):
     # -- state changes: invalidate the view's per-state cache ---------------------------------
     def step(self, nstep: int = 1) -> None:
         super().step(nstep)
-        self._view.stamp += 1
-        self._sensed_time = float(self.data.time) - float(self.model.opt.timestep)
+        view = self._view
+        view.stamp += 1
+        self._sensed_time = view.data.time - view.model.opt.timestep
 
     def forward(self) -> None:
         super().forward()
         self._view.stamp += 1
-        self._sensed_time = float(self.data.time)
+        self._sensed_time = self._view.data.time
 
     def reset(self, keyframe_id: int | None = None) -> None:
         super().reset(keyframe_id)
         self._view.stamp += 1
-        self._sensed_time = float(self.data.time)
+        self._sensed_time = self._view.data.time
 
     def sensed_time(self) -> float:
         """Time (s) of the state that the sensors and accessors describe: after ``mj_step`` they were

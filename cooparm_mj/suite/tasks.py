@@ -31,6 +31,7 @@ import math
 from typing import Any
 
 import numpy as np
+from dm_control.rl import control
 from dm_control.suite import base
 from dm_control.utils import rewards
 from dm_env import specs
@@ -117,6 +118,7 @@ class CoopArmTask(base.Task):
         if isinstance(model_scaling, dict):
             model_scaling = ModelScaling(**model_scaling)
         self.model_scaling = model_scaling
+        self.flat_observation = False  # set by the loader from environment_kwargs
         self.model: ClosedChainModel | None = None
         self.observer: Observer | None = None
         self._spec = specs.BoundedArray((6,), np.float64, -1.0, 1.0, name="torque")
@@ -137,9 +139,8 @@ class CoopArmTask(base.Task):
         raise NotImplementedError
 
     # -- episode --------------------------------------------------------------------------------
-    def initialize_episode(self, physics) -> None:
-        """Start from ``qpos0`` at rest (the physics was just reset), draw the episode, reset the
-        observer with a seed drawn from ``self.random``."""
+    def bind(self, physics) -> None:
+        """Build the controller model and the observer for ``physics`` (once per plant)."""
         params = physics.params
         if self.model is None or self.model.params != params:
             scaling = self.model_scaling or default_model_scaling(len(physics.free_vertices()))
@@ -150,12 +151,32 @@ class CoopArmTask(base.Task):
         self._limits = physics.torque_limits()
         self.initial_pose = np.asarray(params.arms.initial_beam_pose, dtype=float)
         self.length = params.beam.length
+
+    def initialize_episode(self, physics) -> None:
+        """Start from ``qpos0`` at rest (the physics was just reset), draw the episode, reset the
+        observer with a seed drawn from ``self.random``."""
+        self.bind(physics)
         physics.clear_pushes()
         self._steps = 0
         self._meas = None
         self.draw_episode(physics)
         self.observer.reset(seed=int(self.random.randint(2**31 - 1)))
         super().initialize_episode(physics)
+
+    def observation_spec(self, physics) -> collections.OrderedDict:
+        """Shapes of :meth:`get_observation` (float64), known before the first reset; a single
+        ``observations`` vector when the environment flattens them (``flat_observation=True``)."""
+        self.bind(physics)
+        n = self.model.n_flex
+        shapes = {
+            "joint_angles": (6,), "joint_velocities": (6,), "beam_pose": (3,), "beam_velocity": (3,),
+            "q_f": (n,), "dq_f": (n,), "wrist_wrenches": (2, 3),
+            **{k: (3,) for k in self.target_keys}, "time_remaining": (1,),
+        }  # fmt: skip
+        if self.flat_observation:
+            size = sum(int(np.prod(s)) for s in shapes.values())
+            shapes = {control.FLAT_OBSERVATION_KEY: (size,)}
+        return collections.OrderedDict((k, specs.Array(s, np.float64, name=k)) for k, s in shapes.items())
 
     def action_spec(self, physics) -> specs.BoundedArray:
         """Torques over limits, shape (6,), in [-1, 1]."""
