@@ -331,6 +331,8 @@ class Carry(CoopArmTask):
     Reward ``r_goal * r_rest * r_vib``: ``r_goal = tolerance(e, (0, 5 mm), margin=10 cm,
     sigmoid="long_tail", value_at_margin=0.1)`` of the jaw-face error to the goal (m), times the
     calm terms of :func:`_calm` (end speed within 1 cm/s, RMS deflection rate within 5 mm/s).
+    The reward is earned only at the goal: a controller following the plan scores about
+    (time_limit - move_time) / time_limit per step (0.6 with the defaults, 2 s and 1 s).
     """
 
     def __init__(self, *, box: Any = BOX, move_time: float = 1.0, **kwargs: Any) -> None:
