@@ -94,17 +94,13 @@ def loop_rows(quick: bool = False) -> list[BenchRow]:
         mujoco.mj_step(model, data, nstep)
 
     walls: dict[str, list[float]] = {"bare": [], "loop": [], "logged": []}
-    reference = scenario.trajectory()
     for _ in range(repeats):  # interleaved, so that a slow spell of the machine hits all three alike
         walls["bare"].append(median_time(bare, repeats=1, warmup=0))
         walls["loop"].append(run_closed_loop(scenario, progress=False).wall_time_s)
         with tempfile.TemporaryDirectory() as tmp:
             rec = Recorder(Path(tmp) / "b.rrd", model=ClosedChainModel(scenario.params), params=scenario.params)
 
-            def on_tick(t, plant, meas, ref, out, rec=rec):
-                rec.tick(t, plant, meas, ref, out, reference(t).q)
-
-            walls["logged"].append(run_closed_loop(scenario, progress=False, on_tick=on_tick).wall_time_s)
+            walls["logged"].append(run_closed_loop(scenario, progress=False, on_tick=rec.tick).wall_time_s)
             rec.close()
     med = {k: statistics.median(v) for k, v in walls.items()}
     return [

@@ -130,11 +130,11 @@ def run_closed_loop(
     *,
     controller: str | None = None,
     seed: int = 0,
-    on_tick: Callable[[float, Plant, Any, Any, Any], None] | None = None,
+    on_tick: Callable[[float, Plant, Any, Any, Any, np.ndarray], None] | None = None,
     progress: bool | None = None,
     plant_hook=None,
 ) -> RunResult:
-    """Run ``scenario`` to its end (or to divergence). ``on_tick(t, plant, meas, ref, out)`` is
+    """Run ``scenario`` to its end (or to divergence). ``on_tick(t, plant, meas, ref, out, q_r_d)`` is
     called after each control tick (for logging)."""
     plant, observer, law, model, reference = build_loop(
         scenario, controller=controller, seed=seed, plant_hook=plant_hook
@@ -227,7 +227,7 @@ def run_closed_loop(
             rod_stretch=view.rod_length() - length,
         )
         if on_tick is not None:
-            on_tick(t, plant, meas, ref, out)
+            on_tick(t, plant, meas, ref, out, sample.q)
         pose_err = np.abs(frame.pose - sample.q)
         if not np.all(np.isfinite(plant.data.qpos)) or not np.all(np.isfinite(out.tau)):
             status, reason, t_div = "diverged", "non-finite state or torque", t

@@ -211,11 +211,22 @@ class PlantView:
 
     def beam_snapshot(self) -> BeamSnapshot:
         """Grasp poses and twists, chord frame, and the free vertices' deflections and their rates
-        in that frame, computed once for the current state."""
+        in that frame, computed once for the current state (the same quantities as
+        :meth:`chord_frame`, :meth:`deflections` and :meth:`deflection_rates`, in one pass)."""
         g, gd = self.grasp_poses(), self.grasp_velocities()
         frame = self.chord_frame(g, gd)
-        s, w = self.deflections(frame)
-        return BeamSnapshot(g, gd, frame, s, w, self.deflection_rates(frame))
+        th, thd = frame.pose[2], frame.velocity[2]
+        c, sn = math.cos(th), math.sin(th)
+        sd = self.data.sensordata
+        lay = self.layout
+        rel_x = sd[lay.sens_vpos[:, 0]] - frame.pose[0]
+        rel_y = sd[lay.sens_vpos[:, 2]] - frame.pose[1]
+        vx = sd[lay.sens_vvel[:, 0]] - frame.velocity[0]
+        vy = sd[lay.sens_vvel[:, 2]] - frame.velocity[1]
+        s = c * rel_x + sn * rel_y
+        w = -sn * rel_x + c * rel_y
+        dw = -sn * vx + c * vy - thd * s
+        return BeamSnapshot(g, gd, frame, s, w, dw)
 
     def rod_length(self) -> float:
         """Arc length of the rod between the two jaw faces (the middles of the clamped edges), m:
@@ -249,17 +260,16 @@ class PlantView:
         """How far each clamp is from rigid: the largest distance (m) between a jaw face and the
         midpoint of the rod edge it clamps, and the largest angle (rad) between that edge and the
         gripper's beam axis."""
-        x = self.vertex_positions()
-        g = self.grasp_poses() if poses is None else poses
+        lay = self.layout
+        x = self.data.flexvert_xpos[[lay.vert0, lay.vert0 + 1, lay.vert0 + lay.nvert - 2, lay.vert0 + lay.nvert - 1]]
+        g = (self.grasp_poses() if poses is None else poses).tolist()
         a = self.params.arms.grasp_angle
         dist = ang = 0.0
-        for j, (i0, i1) in enumerate(((0, 1), (len(x) - 2, len(x) - 1))):
-            mid = 0.5 * (x[i0] + x[i1])
-            dist = max(dist, float(np.linalg.norm(mid - g[j, :2])))
-            e = x[i1] - x[i0]
-            th_edge = math.atan2(e[1], e[0])
-            th_grip = g[j, 2] - a if j == 0 else g[j, 2] - math.pi + a
-            ang = max(ang, abs(math.remainder(th_edge - th_grip, 2 * math.pi)))
+        for j, (p0, p1) in enumerate(((x[0], x[1]), (x[2], x[3]))):
+            x0, z0, x1, z1 = float(p0[0]), float(p0[2]), float(p1[0]), float(p1[2])
+            dist = max(dist, math.hypot(0.5 * (x0 + x1) - g[j][0], 0.5 * (z0 + z1) - g[j][1]))
+            th_grip = g[j][2] - (a if j == 0 else math.pi - a)
+            ang = max(ang, abs(math.remainder(math.atan2(z1 - z0, x1 - x0) - th_grip, 2 * math.pi)))
         return dist, ang
 
 

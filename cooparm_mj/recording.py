@@ -10,8 +10,10 @@ Entities (the paper's plane (x, y) is drawn as Rerun's (x, z), y = 0):
 * ``series/pose/{p_ox,p_oy,theta}`` and ``.../{...}_ref``, ``series/error/...``, ``series/q_f/k``,
   ``series/dq_f/k``, ``series/tau/j``, ``series/r/j``, ``series/f2/{fx,fy,m}``.
 
-3D entities are logged every ``decimation`` ticks; the time series are buffered and sent as
-columns every ``flush_every`` ticks (``send_columns``), which keeps logging cheap. The file is
+3D entities are logged every ``decimation`` ticks (default 20: 50 Hz at 1 kHz control), the time
+series every ``series_decimation`` ticks (default 5: 200 Hz; ``timeseries.npz`` keeps every tick),
+buffered and sent as columns every ``flush_every`` samples (``send_columns``), which keeps logging
+cheap. The file is
 written as the run goes (``RecordingStream.save``), so a run that stops early leaves its partial
 recording.
 """
@@ -65,17 +67,19 @@ class Recorder:
         *,
         model,
         params,
-        decimation: int = 10,
-        flush_every: int = 200,
+        decimation: int = 20,
+        series_decimation: int = 5,
+        flush_every: int = 500,
         magnify: float | None = None,
         n_flex_shown: int = 3,
     ) -> None:
-        if decimation < 1:
-            raise ValueError(f"decimation = {decimation!r}: expected an integer >= 1")
+        for name, value in (("decimation", decimation), ("series_decimation", series_decimation)):
+            if not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name} = {value!r}: expected an integer >= 1")
         self.rec = rr.RecordingStream("cooparm", recording_id=None)
         self.rec.save(str(path), default_blueprint=blueprint(n_flex_shown))
         self.model, self.params = model, params
-        self.decimation, self.flush_every = decimation, flush_every
+        self.decimation, self.series_decimation, self.flush_every = decimation, series_decimation, flush_every
         length = params.beam.length
         sag = params.beam.rho_A * max(params.plant.gravity, 1.0) * length**4 / (384 * params.beam.EI)
         self.magnify = magnify if magnify is not None else 0.03 / sag
@@ -83,69 +87,87 @@ class Recorder:
         self.basis_draw = model.beam.basis(self.v_draw)  # (41, n)
         self.n_flex_shown = min(n_flex_shown, model.n_flex)
         self._k = 0
-        self._buf: dict[str, list] = {}
+        n = self.n_flex_shown
+        self._series = (
+            [f"series/pose/{nm}" for nm in POSE_NAMES]
+            + [f"series/pose/{nm}_ref" for nm in POSE_NAMES]
+            + [f"series/error/{nm}" for nm in POSE_NAMES]
+            + [f"series/q_f/{k + 1}" for k in range(n)]
+            + [f"series/dq_f/{k + 1}" for k in range(n)]
+            + [f"series/tau/{j + 1}" for j in range(6)]
+            + [f"series/r/{j + 1}" for j in range(6)]
+            + [f"series/f2/{nm}" for nm in ("fx", "fy", "m")]
+        )
+        self._rows: list[np.ndarray] = []
         self._times: list[float] = []
         self.rec.set_time("sim_time", duration=0.0)
         self.rec.log("magnified", rr.TextDocument(f"deflection x {self.magnify:.3g}"), static=True)
-
-    def _push(self, name: str, value: float) -> None:
-        self._buf.setdefault(name, []).append(float(value))
+        self._log_style()
 
     def tick(self, t: float, plant, meas, ref, out, q_r_d) -> None:
         view = plant.view
-        frame = view.chord_frame()
-        self._times.append(t)
-        for i, nm in enumerate(POSE_NAMES):
-            self._push(f"series/pose/{nm}", frame.pose[i])
-            self._push(f"series/pose/{nm}_ref", q_r_d[i])
-            self._push(f"series/error/{nm}", q_r_d[i] - frame.pose[i])
-        for k in range(self.n_flex_shown):
-            self._push(f"series/q_f/{k + 1}", meas.q_f[k])
-            self._push(f"series/dq_f/{k + 1}", meas.dq_f[k])
-        for j in range(6):
-            self._push(f"series/tau/{j + 1}", out.tau[j])
-            self._push(f"series/r/{j + 1}", out.r[j])
-        for i, nm in enumerate(("fx", "fy", "m")):
-            self._push(f"series/f2/{nm}", meas.f2[i])
-        if self._k % self.decimation == 0:
-            self._log_scene(t, view, frame, meas, q_r_d)
+        k = self._k
         self._k += 1
+        scene = k % self.decimation == 0
+        if k % self.series_decimation and not scene:
+            return
+        frame = view.chord_frame()
+        if k % self.series_decimation == 0:
+            n = self.n_flex_shown
+            self._times.append(t)
+            self._rows.append(
+                np.concatenate(
+                    [frame.pose, q_r_d, q_r_d - frame.pose, meas.q_f[:n], meas.dq_f[:n], out.tau, out.r, meas.f2]
+                )
+            )
+        if scene:
+            self._log_scene(t, view, frame, meas, q_r_d)
         if len(self._times) >= self.flush_every:
             self.flush()
+
+    # entity: (radius m, colour); logged once as static, so that each tick sends only the strips
+    STYLE = {
+        "world/arms": (0.02, [140, 150, 180]),
+        "world/beam/plant": (0.004, [220, 140, 50]),
+        "world/beam/model": (0.002, [60, 160, 230]),
+        "world/beam/reference": (0.001, [90, 200, 90]),
+        "magnified/plant": (0.003, [220, 140, 50]),
+        "magnified/model": (0.002, [60, 160, 230]),
+    }
+
+    def _log_style(self) -> None:
+        for path, (radius, colour) in self.STYLE.items():
+            self.rec.log(path, rr.LineStrips3D.from_fields(radii=radius, colors=colour), static=True)
 
     def _log_scene(self, t, view, frame, meas, q_r_d) -> None:
         rec = self.rec
         rec.set_time("sim_time", duration=t)
-        arms = view.arm_points()
-        rec.log("world/arms", rr.LineStrips3D(_xz(arms), radii=0.02, colors=[[140, 150, 180], [140, 150, 180]]))
-        rec.log(
-            "world/beam/plant", rr.LineStrips3D([_xz(view.vertex_positions())], radii=0.004, colors=[[220, 140, 50]])
-        )
+        strips = rr.LineStrips3D.from_fields
+        rec.log("world/arms", strips(strips=_xz(view.arm_points())))
+        rec.log("world/beam/plant", strips(strips=[_xz(view.vertex_positions())]))
         th = frame.pose[2]
         t_hat, n_hat = np.array([np.cos(th), np.sin(th)]), np.array([-np.sin(th), np.cos(th)])
         eps = self.basis_draw @ meas.q_f
         model_pts = frame.pose[:2] + np.outer(self.v_draw, t_hat) + np.outer(eps, n_hat)
-        rec.log("world/beam/model", rr.LineStrips3D([_xz(model_pts)], radii=0.002, colors=[[60, 160, 230]]))
+        rec.log("world/beam/model", strips(strips=[_xz(model_pts)]))
         thd = q_r_d[2]
         td = np.array([np.cos(thd), np.sin(thd)])
-        ends = np.array(
-            [q_r_d[:2] - 0.5 * self.params.beam.length * td, q_r_d[:2] + 0.5 * self.params.beam.length * td]
-        )
-        rec.log("world/beam/reference", rr.LineStrips3D([_xz(ends)], radii=0.001, colors=[[90, 200, 90]]))
+        half = 0.5 * self.params.beam.length
+        ends = np.array([q_r_d[:2] - half * td, q_r_d[:2] + half * td])
+        rec.log("world/beam/reference", strips(strips=[_xz(ends)]))
         # magnified deflection in the chord frame, drawn about the origin
-        s, w = view.deflections()
-        plant_m = np.stack([s, self.magnify * w], axis=-1)
-        model_m = np.stack([self.v_draw, self.magnify * eps], axis=-1)
-        rec.log("magnified/plant", rr.LineStrips3D([_xz(plant_m)], radii=0.003, colors=[[220, 140, 50]]))
-        rec.log("magnified/model", rr.LineStrips3D([_xz(model_m)], radii=0.002, colors=[[60, 160, 230]]))
+        s, w = view.deflections(frame)
+        rec.log("magnified/plant", strips(strips=[_xz(np.stack([s, self.magnify * w], axis=-1))]))
+        rec.log("magnified/model", strips(strips=[_xz(np.stack([self.v_draw, self.magnify * eps], axis=-1))]))
 
     def flush(self) -> None:
         if not self._times:
             return
         times = rr.TimeColumn("sim_time", duration=np.asarray(self._times))
-        for name, values in self._buf.items():
-            self.rec.send_columns(name, indexes=[times], columns=rr.Scalars.columns(scalars=np.asarray(values)))
-        self._buf.clear()
+        values = np.asarray(self._rows)
+        for i, name in enumerate(self._series):
+            self.rec.send_columns(name, indexes=[times], columns=rr.Scalars.columns(scalars=values[:, i]))
+        self._rows.clear()
         self._times.clear()
 
     def close(self) -> None:

@@ -50,7 +50,7 @@ def run_scenario(
     controller: str | None = None,
     seed: int = 0,
     log: bool = True,
-    log_decimation: int = 10,
+    log_decimation: int = 20,
     figures: bool = True,
     progress: bool | None = None,
     plant_hook=None,
@@ -64,7 +64,6 @@ def run_scenario(
     (out_dir / "config.toml").write_text(tomli_w.dumps(_toml_safe(config)))
     recorder = None
     on_tick = None
-    reference = scenario.trajectory()
     if log:
         from controllers.closed_chain import ClosedChainModel
         from cooparm_mj.recording import Recorder
@@ -76,8 +75,7 @@ def run_scenario(
             decimation=log_decimation,
         )
 
-        def on_tick(t, plant, meas, ref, out):
-            recorder.tick(t, plant, meas, ref, out, reference(t).q)
+        on_tick = recorder.tick
 
     result: RunResult | None = None
     try:
@@ -163,5 +161,5 @@ def add_parser(sub) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", type=Path, default=Path("runs/paper"))
     p.add_argument("--no-log", action="store_true", help="no Rerun recording")
-    p.add_argument("--log-decimation", type=int, default=10, help="log the 3D scene every K control ticks")
+    p.add_argument("--log-decimation", type=int, default=20, help="log the 3D scene every K control ticks")
     p.set_defaults(func=cmd_run)

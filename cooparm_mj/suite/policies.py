@@ -15,6 +15,7 @@ project's ``make_controller`` on the task's own model ``env.task.model``) or the
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from typing import Any
 
@@ -41,6 +42,24 @@ def _control_laws():
     return None
 
 
+# What the closed-loop scenarios use (cooparm_mj/scenarios/*.toml): the wrist wrench drawn 10 % toward
+# the least-norm load distribution, and the vector boundary layer.
+SCENARIO_OPTIONS = {"f2_source": "measured", "f2_blend": 0.1, "layer": "vector"}
+
+
+@functools.cache
+def scenario_gains():
+    """The paper scenario's gains, with its switching gain designed once (Lambda = 80 1/s, Gamma over
+    the +-30 % box, Phi = Gamma / 300 1/s, kp = Lambda^2, kd = 2 Lambda): the same controllers that
+    ``cooparm run`` uses, so that the policies are scored as the project runs them."""
+    from controllers.closed_chain import ClosedChainModel
+    from cooparm_mj.loop import resolve_gains
+    from cooparm_mj.scenario import load_scenario
+
+    scenario = load_scenario("paper")
+    return resolve_gains(scenario, ClosedChainModel(scenario.params))
+
+
 def controllers_available() -> bool:
     """Whether ``controllers`` provides ``make_controller`` (and its ``Gains``)."""
     return _control_laws() is not None
@@ -58,7 +77,8 @@ class ControllerPolicy:
         if name not in CONTROLLER_POLICIES:
             raise ValueError(f"policy {name!r} is unknown; expected one of {list(POLICIES)}")
         self._make, gains_cls = laws
-        self.gains = gains_cls(**gains) if isinstance(gains, dict) else (gains or gains_cls())
+        self.gains = gains_cls(**gains) if isinstance(gains, dict) else (gains or scenario_gains())
+        options = {**SCENARIO_OPTIONS, **options}
         self.name, self.env, self.options = name, env, options
         self.controller = None
         self._model = None
