@@ -294,12 +294,18 @@ def check_ray_address(address: str) -> None:
 
 
 def run_ray(tasks, *, workers: int, timeout: float, emit: Emit, task_fn=run_task, address: str | None = None) -> None:
-    """The same tasks as Ray tasks (``num_cpus=1``, no retries), at most ``workers`` in flight."""
+    """The same tasks as Ray tasks (``num_cpus=1``, no retries), at most ``workers`` in flight.
+
+    Ray's usage statistics are off unless the user turned them on, and a local cluster listens on the
+    loopback address only."""
+    import os
+
+    os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
     import ray
 
     started = not ray.is_initialized()
     if started:
-        kw: dict[str, Any] = {"address": address} if address else {"num_cpus": workers}
+        kw: dict[str, Any] = {"address": address} if address else {"num_cpus": workers, "_node_ip_address": "127.0.0.1"}
         ray.init(include_dashboard=False, log_to_driver=False, **kw)
     remote = ray.remote(num_cpus=1, max_retries=0)(task_fn)
     pending = deque(tasks)

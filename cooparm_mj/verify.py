@@ -90,15 +90,16 @@ def exact_static(params: SystemParams, case: str) -> float:
     return STATIC_COEFF[case] * b.rho_A * params.plant.gravity * b.length**4 / b.EI
 
 
-def _deflection_profile(model: mujoco.MjModel, data: mujoco.MjData, params: SystemParams, cantilever: bool):
-    """Vertex coordinates along the chord and deflections normal to it (paper plane), per vertex."""
+def _deflection_profile(data: mujoco.MjData, params: SystemParams):
+    """Every vertex's coordinate along the undeformed beam axis, measured from the first jaw face,
+    and its deflection normal to it (paper plane), m. The fixed grippers keep that axis the chord."""
     x = data.flexvert_xpos[:, [0, 2]]
     g1 = data.site("fixed1/grasp").xpos[[0, 2]]
     th = params.arms.initial_beam_pose[2]
     t = np.array([math.cos(th), math.sin(th)])
     nrm = np.array([-t[1], t[0]])
     rel = x - g1
-    return rel @ t - 0.5 * params.beam.length * (0 if cantilever else 0), rel @ nrm
+    return rel @ t, rel @ nrm
 
 
 def _settle(model: mujoco.MjModel, data: mujoco.MjData, *, t_max: float, vtol: float = 1e-9) -> None:
@@ -122,7 +123,7 @@ def static_deflection(params: SystemParams, *, cantilever: bool = False) -> floa
     model = plant_mod.fixed_beam_spec(damped, cantilever=cantilever).compile()
     data = mujoco.MjData(model)
     _settle(model, data, t_max=60.0 / omega1)
-    s, w = _deflection_profile(model, data, params, cantilever)
+    s, w = _deflection_profile(data, params)
     target = params.beam.length if cantilever else 0.5 * params.beam.length
     return -float(np.interp(target, s, w))
 

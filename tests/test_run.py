@@ -3,7 +3,6 @@
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,7 +11,6 @@ from controllers.params import ConfigError
 from cooparm_mj.run import run_scenario
 from cooparm_mj.scenario import load_scenario, with_overrides
 
-RERUN = Path(sys.executable).parent / "rerun"
 EXPECTED_ENTITIES = {
     "/world/arms",
     "/world/beam/plant",
@@ -96,8 +94,10 @@ def test_a_diverging_run_stops_and_keeps_its_recording(tmp_path):
     assert m["n_ticks"] == int(round(m["diverged_at_s"] / 1e-3)) + 1
     on_disk = json.loads((tmp_path / "metrics.json").read_text())
     assert on_disk["status"] == "diverged" and on_disk["reason"]
-    res = subprocess.run([str(RERUN), "rrd", "verify", str(tmp_path / "run.rrd")], capture_output=True, timeout=120)
-    assert res.returncode == 0, res.stderr
+    import rerun.chunk as chunk
+
+    paths = set(chunk.RrdReader(str(tmp_path / "run.rrd")).store().schema().entity_paths())
+    assert {"/world/beam/plant", "/series/pose/p_ox"} <= paths
 
 
 def cooparm(*args):
