@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from controllers.arm import PlanarArm
-from cooparm_mj.plant import ARMS, ARMS_XML, _configure_arms
 from cooparm_mj.geometry import closed_chain_ik
+from cooparm_mj.plant import ARMS, ARMS_XML, _configure_arms
 
 
 @pytest.fixture(scope="module")

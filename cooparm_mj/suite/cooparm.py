@@ -90,70 +90,37 @@ def _environment(
     return control.Environment(physics, task, n_sub_steps=nsub, legacy_step=False, **environment_kwargs)
 
 
-@SUITE.add("benchmarking")
-def track(
-    *,
-    preset: str = "paper",
-    time_limit: float | None = None,
-    control_timestep: float = CONTROL_TIMESTEP,
-    random: Any = None,
-    environment_kwargs: dict[str, Any] | None = None,
-    **task_kwargs: Any,
-) -> control.Environment:
-    """Follow a reference beam trajectory drawn per episode (:class:`~cooparm_mj.suite.tasks.Track`)."""
-    return _environment(
-        _tasks.Track,
-        "track",
-        preset=preset,
-        time_limit=time_limit,
-        control_timestep=control_timestep,
-        task_kwargs={"random": random, **task_kwargs},
-        environment_kwargs=environment_kwargs or {},
-    )
+def _task_factory(name: str, task_cls: type, doc: str):
+    """Register the environment factory ``name`` for ``task_cls`` (dm_control's suite registry keys
+    factories by ``__name__``)."""
+
+    def factory(
+        *,
+        preset: str = "paper",
+        time_limit: float | None = None,
+        control_timestep: float = CONTROL_TIMESTEP,
+        random: Any = None,
+        environment_kwargs: dict[str, Any] | None = None,
+        **task_kwargs: Any,
+    ) -> control.Environment:
+        return _environment(
+            task_cls,
+            name,
+            preset=preset,
+            time_limit=time_limit,
+            control_timestep=control_timestep,
+            task_kwargs={"random": random, **task_kwargs},
+            environment_kwargs=environment_kwargs or {},
+        )
+
+    factory.__name__ = factory.__qualname__ = name
+    factory.__doc__ = doc
+    return SUITE.add("benchmarking")(factory)
 
 
-@SUITE.add("benchmarking")
-def carry(
-    *,
-    preset: str = "paper",
-    time_limit: float | None = None,
-    control_timestep: float = CONTROL_TIMESTEP,
-    random: Any = None,
-    environment_kwargs: dict[str, Any] | None = None,
-    **task_kwargs: Any,
-) -> control.Environment:
-    """Move the beam to a random goal pose and stop it there (:class:`~cooparm_mj.suite.tasks.Carry`)."""
-    return _environment(
-        _tasks.Carry,
-        "carry",
-        preset=preset,
-        time_limit=time_limit,
-        control_timestep=control_timestep,
-        task_kwargs={"random": random, **task_kwargs},
-        environment_kwargs=environment_kwargs or {},
-    )
-
-
-@SUITE.add("benchmarking")
-def hold(
-    *,
-    preset: str = "paper",
-    time_limit: float | None = None,
-    control_timestep: float = CONTROL_TIMESTEP,
-    random: Any = None,
-    environment_kwargs: dict[str, Any] | None = None,
-    **task_kwargs: Any,
-) -> control.Environment:
-    """Keep the beam still against random pushes (:class:`~cooparm_mj.suite.tasks.Hold`)."""
-    return _environment(
-        _tasks.Hold,
-        "hold",
-        preset=preset,
-        time_limit=time_limit,
-        control_timestep=control_timestep,
-        task_kwargs={"random": random, **task_kwargs},
-        environment_kwargs=environment_kwargs or {},
-    )
+track = _task_factory("track", _tasks.Track, "Follow a reference beam trajectory drawn per episode (tasks.Track).")
+carry = _task_factory("carry", _tasks.Carry, "Move the beam to a random goal pose and stop it there (tasks.Carry).")
+hold = _task_factory("hold", _tasks.Hold, "Keep the beam still against random pushes (tasks.Hold).")
 
 
 # ----------------------------------------------------------------------------------- physics
