@@ -40,7 +40,7 @@
             <joint name="arm1/j3" ref="1.44124"/>
             <geom name="arm1/link3" size="0.03 0.5" pos="0.5 0 0" quat="0.707107 0 -0.707107 0"/>
             <body name="arm1/gripper" pos="1 0 0">
-              <inertial pos="0 0 -0.0166667" mass="0.01356" diaginertia="1.017e-06 1.25556e-06 1.25556e-06"/>
+              <inertial pos="0 0 -0.0166667" mass="0.01356" diaginertia="2.27256e-06 1.28381e-06 2.27256e-06"/>
               <geom size="0.02 0.02 0.01" pos="-0.02 0 0" type="box" rgba="0.3 0.3 0.35 1"/>
               <site name="arm1/grasp"/>
             </body>
@@ -63,7 +63,7 @@
             <joint name="arm2/j3" ref="-1.44124"/>
             <geom name="arm2/link3" size="0.03 0.5" pos="0.5 0 0" quat="0.707107 0 -0.707107 0"/>
             <body name="arm2/gripper" pos="1 0 0">
-              <inertial pos="0 0 0.0166667" mass="0.01356" diaginertia="1.017e-06 1.25556e-06 1.25556e-06"/>
+              <inertial pos="0 0 0.0166667" mass="0.01356" diaginertia="2.27256e-06 1.28381e-06 2.27256e-06"/>
               <geom size="0.02 0.02 0.01" pos="-0.02 0 0" type="box" rgba="0.3 0.3 0.35 1"/>
               <site name="arm2/grasp"/>
             </body>

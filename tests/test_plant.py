@@ -54,6 +54,8 @@ def test_exported_paper_mjcf_is_the_builder_output(paper):
     filed = mujoco.MjModel.from_xml_path(str(Path(MODELS[0]).parent / "cooparm_paper.xml"))
     assert (built.nq, built.nv, built.nbody, built.nsensordata) == (filed.nq, filed.nv, filed.nbody, filed.nsensordata)
     np.testing.assert_allclose(built.body_mass, filed.body_mass, rtol=1e-6)
+    np.testing.assert_allclose(built.body_inertia, filed.body_inertia, rtol=1e-5, atol=1e-12)
+    np.testing.assert_allclose(built.flex_vert, filed.flex_vert, atol=1e-6)
     # MjSpec.to_xml writes 6 significant digits: the filed model agrees to that precision
     np.testing.assert_allclose(built.qpos0, filed.qpos0, atol=1e-5)
 
