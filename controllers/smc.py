@@ -187,16 +187,26 @@ class Controller:
         """``(A_hat, B_hat)`` at the measured state. With ``f2_source="min-norm"`` the wrench is
         ``f_2 = argmin |M_hat accel + N_hat - R_hat^T f_2|`` (the least-norm torque that produces the
         commanded ``accel``); ``A_hat`` is linear in ``f_2``, so this is one 6x3 least-squares solve."""
-        m = self.model
+        A, est = self._model(meas, accel)
+        return A, est.B
+
+    def _model(self, meas: Any, accel: np.ndarray):
+        """``A_hat`` (6,) for the wrench this controller uses, and the model's ``AffineEstimate``."""
+        est = self.model.estimate_affine(meas.phi, meas.dphi, meas.q_f, meas.dq_f)
         if self.f2_source == "measured" and self.f2_blend == 0.0:
-            return m.estimate(meas.phi, meas.dphi, meas.q_f, meas.dq_f, meas.f2)
-        est = m.estimate_affine(meas.phi, meas.dphi, meas.q_f, meas.dq_f)
-        f2 = least_norm_wrench(est, accel)
-        if self.f2_source == "measured":
-            # internal-force regulation: move the wrench used in A_hat a fraction f2_blend of the
-            # way from the sensed one toward the least-norm load distribution
-            f2 = meas.f2 + self.f2_blend * (f2 - np.asarray(meas.f2, dtype=float))
-        return est.A0 + est.G @ f2, est.B
+            f2 = np.asarray(meas.f2, dtype=float)
+        else:
+            f2 = least_norm_wrench(est, accel)
+            if self.f2_source == "measured":
+                # internal-force regulation: move the wrench used in A_hat a fraction f2_blend of the
+                # way from the sensed one toward the least-norm load distribution
+                f2 = meas.f2 + self.f2_blend * (f2 - np.asarray(meas.f2, dtype=float))
+        return est.A0 + est.G @ f2, est
+
+    def _torque_for(self, meas: Any, accel: np.ndarray) -> np.ndarray:
+        """``tau = B_hat^-1 (accel - A_hat) = M_hat (accel - A_hat)`` (6,)."""
+        A, est = self._model(meas, accel)
+        return est.M_hat @ (accel - A)
 
     def limit(self, tau: np.ndarray) -> tuple[np.ndarray, bool]:
         """Elementwise saturation to ``+-torque_limits``; returns the torque and whether it clipped."""
@@ -235,8 +245,7 @@ class SlidingMode(Controller):
     def torque(self, meas, ref, e, de, r):
         s = self.switch(r)
         accel = np.asarray(ref.ddphi, dtype=float) + self.lam * de + self.gamma * s
-        A, B = self.model_terms(meas, accel)
-        return np.linalg.solve(B, accel - A), s
+        return self._torque_for(meas, accel), s
 
 
 class SlidingModeSat(SlidingMode):
@@ -256,8 +265,7 @@ class ComputedTorque(Controller):
     def torque(self, meas, ref, e, de, r):
         g = self.gains
         accel = np.asarray(ref.ddphi, dtype=float) + g.vector("kd") * de + g.vector("kp") * e
-        A, B = self.model_terms(meas, accel)
-        return np.linalg.solve(B, accel - A), np.zeros(N_JOINTS)
+        return self._torque_for(meas, accel), np.zeros(N_JOINTS)
 
 
 class PDGravity(Controller):

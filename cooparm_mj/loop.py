@@ -21,7 +21,7 @@ import numpy as np
 
 from controllers.closed_chain import ClosedChainModel, ModelScaling
 from controllers.params import ConfigError
-from controllers.smc import Gains, make_controller, sliding_condition_held
+from controllers.smc import Gains, make_controller
 from controllers.trajectory import beam_to_joint
 from cooparm_mj.observer import NoiseSpec, Observer
 from cooparm_mj.physics import Plant
@@ -66,6 +66,22 @@ class RunResult:
     sim_time_s: float
     controller: str
     gains: Gains
+
+
+def _sliding_record(signals: dict[str, np.ndarray], phi_b: np.ndarray, dt: float) -> None:
+    """Fill ``outside_layer`` (some |r_i| > Phi_i) and ``sliding_ok`` (at such a tick, r_i rdot_i < 0
+    for every component outside its layer, rdot by backward difference; NaN elsewhere and at the
+    first tick), tick by tick, from the recorded r."""
+    r = signals["r"]
+    outside = np.abs(r) > phi_b
+    any_out = np.any(outside, axis=1)
+    ok = np.full(len(r), np.nan)
+    if len(r) > 1:
+        rdot = np.diff(r, axis=0) / dt
+        held = np.all((r[1:] * rdot < 0) | ~outside[1:], axis=1)
+        ok[1:] = np.where(any_out[1:], held.astype(float), np.nan)
+    signals["outside_layer"][:] = np.where(np.arange(len(r)) > 0, any_out, False)
+    signals["sliding_ok"][:] = ok
 
 
 def resolve_gains(scenario: Scenario, model: ClosedChainModel) -> Gains:
@@ -184,7 +200,7 @@ def run_closed_loop(
 
         bar = tqdm(total=nticks, desc=f"{scenario.name}/{law.name}", unit="tick", leave=False)
     status, reason, t_div = "ok", "", None
-    r_prev = None
+    D = sig.data
     view_has_warnings = plant.has_warnings
     length = scenario.params.beam.length
     t0 = time.perf_counter()
@@ -197,35 +213,25 @@ def run_closed_loop(
         frame, w = snap.frame, snap.w
         viol, _ = view.grasp_violation(snap.grasp_poses)
         sample = ref_samples[k]
-        if r_prev is None:
-            ok, outside = np.nan, 0.0
-        else:
-            r_dot = (out.r - r_prev) / dt
-            outside = float(np.any(np.abs(out.r) > phi_b))
-            ok = float(sliding_condition_held(out.r, r_dot, phi_b)) if outside else np.nan
-        r_prev = out.r
-        sig.append(
-            t=t,
-            q_r=frame.pose,
-            dq_r=frame.velocity,
-            q_r_d=sample.q,
-            dq_r_d=sample.dq,
-            phi=meas.phi,
-            phi_d=ref.phi,
-            e=out.e,
-            r=out.r,
-            tau=out.tau,
-            tau_unsat=out.tau_unsat,
-            saturated=float(out.saturated),
-            q_f=meas.q_f,
-            dq_f=meas.dq_f,
-            f2=meas.f2,
-            sliding_ok=ok,
-            outside_layer=outside,
-            max_deflection=float(np.max(np.abs(w))),
-            grasp_violation=viol,
-            rod_stretch=view.rod_length() - length,
-        )
+        D["t"][k] = t
+        D["q_r"][k] = frame.pose
+        D["dq_r"][k] = frame.velocity
+        D["q_r_d"][k] = sample.q
+        D["dq_r_d"][k] = sample.dq
+        D["phi"][k] = meas.phi
+        D["phi_d"][k] = ref.phi
+        D["e"][k] = out.e
+        D["r"][k] = out.r
+        D["tau"][k] = out.tau
+        D["tau_unsat"][k] = out.tau_unsat
+        D["saturated"][k] = out.saturated
+        D["q_f"][k] = meas.q_f
+        D["dq_f"][k] = meas.dq_f
+        D["f2"][k] = meas.f2
+        D["max_deflection"][k] = np.max(np.abs(w))
+        D["grasp_violation"][k] = viol
+        D["rod_stretch"][k] = view.rod_length() - length
+        sig.count = k + 1
         if on_tick is not None:
             on_tick(t, plant, meas, ref, out, sample.q)
         pose_err = np.abs(frame.pose - sample.q)
@@ -249,6 +255,7 @@ def run_closed_loop(
     if bar is not None:
         bar.close()
     signals = sig.trimmed()
+    _sliding_record(signals, phi_b, dt)
     if status == "ok" and np.nanmax(signals["saturated"], initial=0.0) > 0:
         status, reason = "torque_saturated", "the torque limits were reached (torques saturated and recorded)"
     return RunResult(

@@ -231,8 +231,11 @@ class PlantView:
     def rod_length(self) -> float:
         """Arc length of the rod between the two jaw faces (the middles of the clamped edges), m:
         equals l when the rod does not stretch, whatever it bends (bending shortens the chord)."""
-        e = np.linalg.norm(np.diff(self.vertex_positions(), axis=0), axis=1)
-        return float(0.5 * e[0] + e[1:-1].sum() + 0.5 * e[-1])
+        lay = self.layout
+        x = self.data.flexvert_xpos[lay.vert0 : lay.vert0 + lay.nvert]
+        e = np.diff(x, axis=0)
+        n = np.sqrt(np.einsum("ij,ij->i", e, e))
+        return float(n.sum() - 0.5 * (n[0] + n[-1]))
 
     def deflections(self, frame: ChordFrame | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Free vertices in the chord frame: coordinates ``s`` along the chord from its centre and
