@@ -47,7 +47,8 @@ class ArmTerms(NamedTuple):
     Jd_phid: np.ndarray
 
 
-def _vec(name: str, value: np.ndarray, n: int) -> np.ndarray:
+def check_vector(name: str, value: np.ndarray, n: int) -> np.ndarray:
+    """``value`` as a float array of shape (n,), else ValueError "name has shape (m,), expected (n,)"."""
     out = np.asarray(value, dtype=float)
     if out.shape != (n,):
         raise ValueError(f"{name} has shape {out.shape}, expected ({n},)")
@@ -66,10 +67,10 @@ class PlanarArm:
         *,
         gravity: float = 9.81,
     ) -> None:
-        self.L = _vec("link_lengths", link_lengths, 3)
-        self.m = _vec("link_masses", link_masses, 3)
-        self.I = _vec("link_inertias", link_inertias, 3)
-        self.base = _vec("base", base, 2)
+        self.L = check_vector("link_lengths", link_lengths, 3)
+        self.m = check_vector("link_masses", link_masses, 3)
+        self.I = check_vector("link_inertias", link_inertias, 3)
+        self.base = check_vector("base", base, 2)
         if min(self.L.min(), self.m.min(), self.I.min()) <= 0:
             raise ValueError("link lengths, masses and inertias must be positive")
         self.gravity = float(gravity)
@@ -87,18 +88,18 @@ class PlanarArm:
     # ------------------------------------------------------------------ kinematics
     def forward_kinematics(self, phi: np.ndarray) -> np.ndarray:
         """Gripper pose ``(x, y, psi)`` (m, m, rad) in the world frame, shape (3,)."""
-        a = np.cumsum(_vec("phi", phi, 3))
+        a = np.cumsum(check_vector("phi", phi, 3))
         return np.array([self.base[0] + self.L @ np.cos(a), self.base[1] + self.L @ np.sin(a), a[2]])
 
     def joint_positions(self, phi: np.ndarray) -> np.ndarray:
         """Base, elbow, wrist and gripper origin, shape (4, 2) in m (for drawing)."""
-        a = np.cumsum(_vec("phi", phi, 3))
+        a = np.cumsum(check_vector("phi", phi, 3))
         seg = self.L[:, None] * np.stack([np.cos(a), np.sin(a)], axis=1)
         return np.vstack([self.base, self.base + np.cumsum(seg, axis=0)])
 
     def jacobian(self, phi: np.ndarray) -> np.ndarray:
         """``J = d(x, y, psi)/d phi``, shape (3, 3): column j sums the links i >= j."""
-        a = np.cumsum(_vec("phi", phi, 3))
+        a = np.cumsum(check_vector("phi", phi, 3))
         J = np.ones((3, 3))
         J[0] = -np.cumsum((self.L * np.sin(a))[::-1])[::-1]
         J[1] = np.cumsum((self.L * np.cos(a))[::-1])[::-1]
@@ -106,8 +107,8 @@ class PlanarArm:
 
     def jacobian_dot(self, phi: np.ndarray, dphi: np.ndarray) -> np.ndarray:
         """``dJ/dt`` along ``dphi``, shape (3, 3)."""
-        a = np.cumsum(_vec("phi", phi, 3))
-        ad = np.cumsum(_vec("dphi", dphi, 3))
+        a = np.cumsum(check_vector("phi", phi, 3))
+        ad = np.cumsum(check_vector("dphi", dphi, 3))
         Lc, Ls = self.L * np.cos(a) * ad, self.L * np.sin(a) * ad
         out = np.zeros((3, 3))
         out[0] = -np.cumsum(Lc[::-1])[::-1]
@@ -122,7 +123,7 @@ class PlanarArm:
         ``phi_3 = psi - phi_1 - phi_2``. ``phi_1`` and ``phi_3`` are wrapped to (-pi, pi].
         Raises :class:`WorkspaceError` out of reach or when ``|sin phi_2| < margin``.
         """
-        x, y, psi = _vec("pose", pose, 3)
+        x, y, psi = check_vector("pose", pose, 3)
         if elbow not in (1, -1):
             raise ValueError(f"elbow = {elbow!r}: expected 1 or -1")
         L1, L2, L3 = self.L
@@ -155,8 +156,8 @@ class PlanarArm:
         :meth:`mass_matrix`, :meth:`coriolis_matrix`, :meth:`gravity_torque`, :meth:`jacobian`,
         :meth:`jacobian_dot`, which the tests compare against this method.
         """
-        p1, p2, p3 = _vec("phi", phi, 3).tolist()
-        d1, d2, d3 = _vec("dphi", dphi, 3).tolist()
+        p1, p2, p3 = check_vector("phi", phi, 3).tolist()
+        d1, d2, d3 = check_vector("dphi", dphi, 3).tolist()
         a1, a2, a3 = p1, p1 + p2, p1 + p2 + p3
         w1, w2, w3 = d1, d1 + d2, d1 + d2 + d3  # absolute rates
         c1, c2, c3 = math.cos(a1), math.cos(a2), math.cos(a3)
@@ -200,30 +201,30 @@ class PlanarArm:
 
     def mass_matrix(self, phi: np.ndarray) -> np.ndarray:
         """``M_j(phi)`` of eq. (2), symmetric positive definite, shape (3, 3), kg m^2."""
-        a = np.cumsum(_vec("phi", phi, 3))
+        a = np.cumsum(check_vector("phi", phi, 3))
         return self._T.T @ (self._C * np.cos(a[:, None] - a[None, :])) @ self._T
 
     def coriolis_matrix(self, phi: np.ndarray, dphi: np.ndarray) -> np.ndarray:
         """Christoffel-consistent ``N_j(phi, dphi)`` of eq. (2), shape (3, 3), so that
         ``dM/dt - 2 N`` is skew-symmetric (paper Property 2)."""
-        a = np.cumsum(_vec("phi", phi, 3))
-        ad = np.cumsum(_vec("dphi", dphi, 3))
+        a = np.cumsum(check_vector("phi", phi, 3))
+        ad = np.cumsum(check_vector("dphi", dphi, 3))
         Na = self._C * np.sin(a[:, None] - a[None, :]) * ad[None, :]
         return self._T.T @ Na @ self._T
 
     def gravity_torque(self, phi: np.ndarray) -> np.ndarray:
         """``G_j(phi) = dV/dphi`` of eq. (2), shape (3,), N m."""
-        a = np.cumsum(_vec("phi", phi, 3))
+        a = np.cumsum(check_vector("phi", phi, 3))
         return self._T.T @ (self.gravity * self._w * np.cos(a))
 
     def kinetic_energy(self, phi: np.ndarray, dphi: np.ndarray) -> float:
         """``1/2 phid^T M phid`` (J)."""
-        dphi = _vec("dphi", dphi, 3)
+        dphi = check_vector("dphi", dphi, 3)
         return 0.5 * float(dphi @ self.mass_matrix(phi) @ dphi)
 
     def potential_energy(self, phi: np.ndarray) -> float:
         """Gravity potential ``g sum_k m_k y_ck`` relative to the base height (J)."""
-        a = np.cumsum(_vec("phi", phi, 3))
+        a = np.cumsum(check_vector("phi", phi, 3))
         return float(self.gravity * self._w @ np.sin(a))
 
     def forward_dynamics(
@@ -231,7 +232,7 @@ class PlanarArm:
     ) -> np.ndarray:
         """``phidd = M^-1 (tau - J^T f - N phid - G)`` from eq. (2), shape (3,)."""
         t = self.terms(phi, dphi)
-        rhs = _vec("tau", tau, 3) - t.n - t.G
+        rhs = check_vector("tau", tau, 3) - t.n - t.G
         if wrench is not None:
-            rhs = rhs - t.J.T @ _vec("wrench", wrench, 3)
+            rhs = rhs - t.J.T @ check_vector("wrench", wrench, 3)
         return np.linalg.solve(t.M, rhs)

@@ -44,6 +44,7 @@ from typing import NamedTuple
 import numpy as np
 
 from controllers.arm import ArmTerms, PlanarArm, WorkspaceError
+from controllers.arm import check_vector as _check
 from controllers.bspline_beam import BSplineBeam
 from controllers.params import ConfigError, SystemParams
 
@@ -167,13 +168,6 @@ class JointSpaceModel(NamedTuple):
     M_hat: np.ndarray
     N_hat: np.ndarray
     R_hat_T: np.ndarray
-
-
-def _check(name: str, value: np.ndarray, n: int) -> np.ndarray:
-    out = np.asarray(value, dtype=float)
-    if out.shape != (n,):
-        raise ValueError(f"{name} has shape {out.shape}, expected ({n},)")
-    return out
 
 
 def _inv3_sym(a: np.ndarray) -> np.ndarray:

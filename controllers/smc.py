@@ -108,6 +108,19 @@ class Gains:
         return self.vector("phi") / self.vector("lam")
 
 
+class Measurement(NamedTuple):
+    """What a controller is given each tick (the observer in ``cooparm_mj`` produces it): sample time
+    ``t`` (s), ``phi``, ``dphi`` (6,) rad and rad/s, ``q_f``, ``dq_f`` (n,) m and m/s (the model's
+    flexible coordinates), ``f2`` (3,) N, N, N m (the wrench arm 2 applies to the beam)."""
+
+    t: float
+    phi: np.ndarray
+    dphi: np.ndarray
+    q_f: np.ndarray
+    dq_f: np.ndarray
+    f2: np.ndarray
+
+
 class ControlOutput(NamedTuple):
     """One control tick. ``tau`` (6,) applied (saturated) torque, N m; ``tau_unsat`` (6,) before the
     limits; ``r`` (6,) sliding variable, rad/s; ``saturated`` True when any joint hit its limit;

@@ -184,7 +184,8 @@ def carry(
 
 
 @lru_cache(maxsize=16)
-def _arms(params: SystemParams) -> tuple[PlanarArm, PlanarArm]:
+def arms_of(params: SystemParams) -> tuple[PlanarArm, PlanarArm]:
+    """The two nominal arms of ``params`` (cached per parameter set)."""
     a = params.arms
     return tuple(
         PlanarArm(a.link_lengths, a.link_masses, a.link_inertias, a.base_positions[j], gravity=params.plant.gravity)
@@ -202,7 +203,7 @@ def beam_to_joint(sample: Sample, params: SystemParams, *, t: float | None = Non
     a, length = params.arms, params.beam.length
     phi, dphi, ddphi = np.zeros(6), np.zeros(6), np.zeros(6)
     for j in (1, 2):
-        arm = _arms(params)[j - 1]
+        arm = arms_of(params)[j - 1]
         try:
             pj = arm.inverse_kinematics(
                 grasp_pose(j, q, length, a.grasp_angle), elbow=a.elbow[j - 1], margin=a.singularity_margin

@@ -49,12 +49,12 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 
 from controllers.bspline_beam import BSplineBeam, DeflectionProjector
 from controllers.closed_chain import ClosedChainModel
+from controllers.smc import Measurement
 from cooparm_mj.physics import BeamSnapshot, PlantView
 
 __all__ = ["Measurement", "NoiseSpec", "Observer"]
@@ -94,18 +94,6 @@ class NoiseSpec:
         return not any(
             (self.joint_angle, self.joint_rate, self.force, self.torque, self.vertex_position, self.vertex_velocity)
         )
-
-
-class Measurement(NamedTuple):
-    """One observer output: sample time ``t`` (s), ``phi``, ``dphi`` (6,) rad and rad/s, ``q_f``,
-    ``dq_f`` (n,) m and m/s (model's flexible coordinates), ``f2`` (3,) N, N, N m."""
-
-    t: float
-    phi: np.ndarray
-    dphi: np.ndarray
-    q_f: np.ndarray
-    dq_f: np.ndarray
-    f2: np.ndarray
 
 
 class Observer:

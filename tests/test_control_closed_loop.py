@@ -21,7 +21,7 @@ from test_model_closed_chain import _solve_full_constrained
 from controllers.closed_chain import ClosedChainModel, ModelScaling, grasp_jacobian
 from controllers.gains import design_gamma
 from controllers.params import load_preset
-from controllers.smc import Gains, make_controller, min_norm_wrench, sliding_condition_held
+from controllers.smc import Gains, Measurement, make_controller, min_norm_wrench, sliding_condition_held
 from controllers.trajectory import Quintic, beam_to_joint
 
 DT, SUBSTEPS, T_END, LAM = 1e-3, 4, 1.2, 20.0
@@ -31,15 +31,6 @@ BASIS = ModelScaling(n_knot_intervals=4)
 TRAJ = Quintic((0.0, 2.0, 0.0), (0.2, 2.1, 0.2), 1.0)
 # a true model inside the default design box (+-30 % masses, inertias, EI, rho A; payload <= 0.5 kg)
 TRUTH = dict(link_mass=1.2, link_inertia=0.8, beam_EI=0.8, beam_rhoA=1.3, payload_mass=0.4)
-
-
-class Measurement(NamedTuple):
-    t: float
-    phi: np.ndarray
-    dphi: np.ndarray
-    q_f: np.ndarray
-    dq_f: np.ndarray
-    f2: np.ndarray
 
 
 class Log(NamedTuple):

@@ -2,15 +2,13 @@
 
 from __future__ import annotations
 
-from typing import NamedTuple
-
 import numpy as np
 import pytest
 
 from controllers.closed_chain import ClosedChainModel, ModelScaling
 from controllers.gains import ScalingBox, design_gamma
 from controllers.params import load_preset
-from controllers.smc import CONTROLLERS, Gains, make_controller, min_norm_wrench, sliding_condition_held
+from controllers.smc import CONTROLLERS, Gains, Measurement, make_controller, min_norm_wrench, sliding_condition_held
 from controllers.trajectory import JointSample, Quintic, beam_to_joint
 
 PARAMS = load_preset("paper")
@@ -18,19 +16,10 @@ MODEL = ClosedChainModel(PARAMS, ModelScaling(n_knot_intervals=4))
 TRAJ = Quintic((0.0, 2.0, 0.0), (0.2, 2.1, 0.2), 1.0)
 
 
-class Meas(NamedTuple):
-    t: float
-    phi: np.ndarray
-    dphi: np.ndarray
-    q_f: np.ndarray
-    dq_f: np.ndarray
-    f2: np.ndarray
-
-
 def _meas(rng, *, offset=0.01):
     ref = beam_to_joint(TRAJ(0.4), PARAMS)
     sag = MODEL.beam.static_deflection()
-    m = Meas(
+    m = Measurement(
         0.4,
         ref.phi + offset * rng.standard_normal(6),
         ref.dphi + offset * rng.standard_normal(6),
@@ -107,7 +96,7 @@ def test_min_norm_wrench_minimises_the_torque(rng):
 def test_pd_gravity_holds_the_arms_and_half_the_beam(rng):
     ref = beam_to_joint(TRAJ(0.0), PARAMS)
     sag = MODEL.beam.static_deflection()
-    m = Meas(0.0, ref.phi, ref.dphi, sag, 0 * sag, np.zeros(3))
+    m = Measurement(0.0, ref.phi, ref.dphi, sag, 0 * sag, np.zeros(3))
     tau = make_controller("pd", MODEL, gains=Gains(), beam_share=False).compute(0.0, m, ref).tau
     G = np.concatenate([MODEL.arms[0].gravity_torque(ref.phi[:3]), MODEL.arms[1].gravity_torque(ref.phi[3:])])
     assert np.allclose(tau, G)
