@@ -152,12 +152,20 @@ class PlanarArm:
     def terms(self, phi: np.ndarray, dphi: np.ndarray) -> ArmTerms:
         """All state-dependent terms of eq. (2) and the gripper kinematics at ``(phi, dphi)``.
 
-        Scalar arithmetic (a 3-link arm is too small for numpy to pay off); the same formulas as
-        :meth:`mass_matrix`, :meth:`coriolis_matrix`, :meth:`gravity_torque`, :meth:`jacobian`,
-        :meth:`jacobian_dot`, which the tests compare against this method.
+        The same formulas as :meth:`mass_matrix`, :meth:`coriolis_matrix`, :meth:`gravity_torque`,
+        :meth:`jacobian`, :meth:`jacobian_dot`, which the tests compare against this method.
         """
-        p1, p2, p3 = check_vector("phi", phi, 3).tolist()
-        d1, d2, d3 = check_vector("dphi", dphi, 3).tolist()
+        p = check_vector("phi", phi, 3).tolist()
+        d = check_vector("dphi", dphi, 3).tolist()
+        M, n, G, pose, J, Jd = self.scalar_terms(p, d)
+        return ArmTerms(np.array(M), np.array(n), np.array(G), np.array(pose), np.array(J), np.array(Jd))
+
+    def scalar_terms(self, phi: list[float], dphi: list[float]) -> tuple:
+        """:meth:`terms` as nested tuples of Python floats (``M``, ``n``, ``G``, ``pose``, ``J``,
+        ``Jd_phid``), from lists of three floats: the control tick's hot path, where a 3-link arm is
+        too small for numpy's per-call cost to pay off. No input check."""
+        p1, p2, p3 = phi
+        d1, d2, d3 = dphi
         a1, a2, a3 = p1, p1 + p2, p1 + p2 + p3
         w1, w2, w3 = d1, d1 + d2, d1 + d2 + d3  # absolute rates
         c1, c2, c3 = math.cos(a1), math.cos(a2), math.cos(a3)
@@ -185,19 +193,17 @@ class PlanarArm:
         G1 = G2 + g * w[0] * c1
         Lc1, Lc2, Lc3 = L[0] * c1, L[1] * c2, L[2] * c3
         Ls1, Ls2, Ls3 = L[0] * s1, L[1] * s2, L[2] * s3
-        M = np.array([[M11, M12, M13], [M12, M22, M23], [M13, M23, M33]])
-        n = np.array([v1 + v2 + v3, v2 + v3, v3])
-        G = np.array([G1, G2, G3])
-        pose = np.array([self._bx + Lc1 + Lc2 + Lc3, self._by + Ls1 + Ls2 + Ls3, a3])
-        J = np.array(
-            [
-                [-(Ls1 + Ls2 + Ls3), -(Ls2 + Ls3), -Ls3],
-                [Lc1 + Lc2 + Lc3, Lc2 + Lc3, Lc3],
-                [1.0, 1.0, 1.0],
-            ]
+        M = ((M11, M12, M13), (M12, M22, M23), (M13, M23, M33))
+        n = (v1 + v2 + v3, v2 + v3, v3)
+        G = (G1, G2, G3)
+        pose = (self._bx + Lc1 + Lc2 + Lc3, self._by + Ls1 + Ls2 + Ls3, a3)
+        J = (
+            (-(Ls1 + Ls2 + Ls3), -(Ls2 + Ls3), -Ls3),
+            (Lc1 + Lc2 + Lc3, Lc2 + Lc3, Lc3),
+            (1.0, 1.0, 1.0),
         )
-        Jd = np.array([-(Lc1 * q1 + Lc2 * q2 + Lc3 * q3), -(Ls1 * q1 + Ls2 * q2 + Ls3 * q3), 0.0])
-        return ArmTerms(M, n, G, pose, J, Jd)
+        Jd = (-(Lc1 * q1 + Lc2 * q2 + Lc3 * q3), -(Ls1 * q1 + Ls2 * q2 + Ls3 * q3), 0.0)
+        return M, n, G, pose, J, Jd
 
     def mass_matrix(self, phi: np.ndarray) -> np.ndarray:
         """``M_j(phi)`` of eq. (2), symmetric positive definite, shape (3, 3), kg m^2."""

@@ -43,7 +43,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from controllers.arm import ArmTerms, PlanarArm, WorkspaceError
+from controllers.arm import PlanarArm, WorkspaceError
 from controllers.arm import check_vector as _check
 from controllers.bspline_beam import BSplineBeam
 from controllers.params import ConfigError, SystemParams
@@ -170,7 +170,7 @@ class JointSpaceModel(NamedTuple):
     R_hat_T: np.ndarray
 
 
-def _inv3_sym(a: np.ndarray) -> np.ndarray:
+def inv3_sym(a: np.ndarray) -> np.ndarray:
     """Inverse of a symmetric 3x3 matrix by cofactors (no LAPACK call overhead)."""
     (a00, a01, a02), (_, a11, a12), (_, _, a22) = a.tolist()
     c00 = a11 * a22 - a12 * a12
@@ -181,6 +181,19 @@ def _inv3_sym(a: np.ndarray) -> np.ndarray:
     c22 = a00 * a11 - a01 * a01
     r = 1.0 / (a00 * c00 + a01 * c01 + a02 * c02)
     return np.array([[c00, c01, c02], [c01, c11, c12], [c02, c12, c22]]) * r
+
+
+def solve3(a, b) -> tuple[float, float, float]:
+    """``x`` with ``a x = b`` for a 3x3 ``a`` (nested sequences of floats) by Cramer's rule: the hot
+    paths' 3x3 solves, where a LAPACK call costs more in overhead than the arithmetic."""
+    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a
+    b0, b1, b2 = b
+    c00, c01, c02 = a11 * a22 - a12 * a21, a12 * a20 - a10 * a22, a10 * a21 - a11 * a20
+    r = 1.0 / (a00 * c00 + a01 * c01 + a02 * c02)
+    x0 = (b0 * c00 + a01 * (a12 * b2 - b1 * a22) + a02 * (b1 * a21 - a11 * b2)) * r
+    x1 = (a00 * (b1 * a22 - a12 * b2) + b0 * c01 + a02 * (a10 * b2 - b1 * a20)) * r
+    x2 = (a00 * (a11 * b2 - b1 * a21) + a01 * (b1 * a20 - a10 * b2) + b0 * c02) * r
+    return x0, x1, x2
 
 
 class ClosedChainModel:
@@ -234,6 +247,8 @@ class ClosedChainModel:
         # One matrix-vector product per call: rows b, P Phi, P K, Phi.
         self._stack = np.vstack([I.b, P @ I.Phi, P @ I.K, I.Phi])
         self._b = I.b.copy()
+        self._G2_scalars = (float(self._G2[0, 0]), float(self._G2[0, 1]), float(self._G2[1, 1]))
+        self._Pb_scalars = (float(self._Pb[0]), float(self._Pb[1]))
 
     # ------------------------------------------------------------------ kinematics
     def beam_state(self, phi: np.ndarray, dphi: np.ndarray) -> BeamState:
@@ -315,80 +330,130 @@ class ClosedChainModel:
         ``M_hat``, ``R_hat^T`` themselves (for load distribution).
 
         Inputs are the measured state: ``phi``, ``dphi`` (6,), ``q_f``, ``dq_f`` (n,), the wrench
-        ``f_2`` (3,) that arm 2 applies to the beam (N, N, N m, world frame). Same equations as
-        :meth:`joint_space`, with the beam terms expanded through the constant integrals.
+        ``f_2`` (3,) that arm 2 applies to the beam (N, N, N m, world frame). ``M_hat``, ``N_hat``
+        and ``R_hat^T`` come from :meth:`inverse_dynamics`; ``M_hat`` is block diagonal, so ``B``
+        is two 3x3 inverses.
+        """
+        js = self.inverse_dynamics(phi, dphi, q_f, dq_f)
+        B = np.zeros((6, 6))
+        B[:3, :3] = inv3_sym(js.M_hat[:3, :3])
+        B[3:, 3:] = inv3_sym(js.M_hat[3:, 3:])
+        return AffineEstimate(-(B @ js.N_hat), B @ js.R_hat_T, B, js.M_hat, js.R_hat_T)
+
+    def inverse_dynamics(self, phi: np.ndarray, dphi: np.ndarray, q_f: np.ndarray, dq_f: np.ndarray) -> JointSpaceModel:
+        """``M_hat``, ``N_hat``, ``R_hat^T`` of paper eq. (9) at the measured state, so that the torque
+        for a joint acceleration ``phidd`` and a wrench ``f_2`` is ``M_hat phidd + N_hat - R_hat^T f_2``
+        (no inverse needed). The same quantities as :meth:`joint_space`, with the beam terms expanded
+        through the constant integrals and the 3x3 kinematics in scalar arithmetic: this is the
+        control tick's hot path.
+
+        Inputs: ``phi``, ``dphi`` (6,) rad, rad/s; ``q_f``, ``dq_f`` (n,) m, m/s.
         """
         phi, dphi = _check("phi", phi, 6), _check("dphi", dphi, 6)
         n = self.n_flex
         q_f, dq_f = _check("q_f", q_f, n), _check("dq_f", dq_f, n)
-        t1: ArmTerms = self.arms[0].terms(phi[:3], dphi[:3])
-        t2: ArmTerms = self.arms[1].terms(phi[3:], dphi[3:])
+        p, dp = phi.tolist(), dphi.tolist()
+        M1, n1, G1, pose1, J, Jd = self.arms[0].scalar_terms(p[:3], dp[:3])
+        M2, n2, G2, _, J2, _ = self.arms[1].scalar_terms(p[3:], dp[3:])
         I = self.beam.integrals
         g, hl = self.beam.gravity, 0.5 * self.length
-        th = float(t1.pose[2]) - self.grasp_angle
+        th = pose1[2] - self.grasp_angle
         c, s = math.cos(th), math.sin(th)
         # flexible-coordinate scalars: b.q, P Phi q (2), P K q (2), Phi q (n)
         y = self._stack @ q_f
-        bq = float(y[0])
-        PPhiq0, PPhiq1, PKq0, PKq1 = y[1:5].tolist()
+        bq, PPhiq0, PPhiq1, PKq0, PKq1 = y[:5].tolist()
         Phiq = y[5:]
         qPhiq = float(Phiq @ q_f)
         qPhidq = float(Phiq @ dq_f)
         bdq = float(self._b @ dq_f)
         # qd_r = W phid_1, W = R01^-1 J_1 with R01^-1 = [[1, 0, -a], [0, 1, -bb], [0, 0, 1]]
         a, bb = hl * s, -hl * c
-        J = t1.J
-        W = J.copy()
-        W[0] -= a * J[2]
-        W[1] -= bb * J[2]
-        dq_r = W @ dphi[:3]
-        dth = float(dq_r[2])
+        (j00, j01, j02), (j10, j11, j12), (w20, w21, w22) = J
+        w00, w01, w02 = j00 - a * w20, j01 - a * w21, j02 - a * w22
+        w10, w11, w12 = j10 - bb * w20, j11 - bb * w21, j12 - bb * w22
+        d0, d1, d2 = dp[:3]
+        dth = w20 * d0 + w21 * d1 + w22 * d2
         # k = R01^-1 (Jd_1 phid_1 - Rd01 qd_r), Rd01 qd_r = thetad^2 (hl c, hl s, 0)
-        k0 = float(t1.Jd_phid[0]) - dth * dth * hl * c
-        k1 = float(t1.Jd_phid[1]) - dth * dth * hl * s
-        k2 = float(t1.Jd_phid[2])
-        k = np.array([k0 - a * k2, k1 - bb * k2, k2])
-        # M0 = M_rr - E G2 E^T, E = [[-s, 0], [c, 0], [0, 1]]
-        G2 = self._G2
+        dth2 = dth * dth
+        k2 = Jd[2]
+        k0, k1 = Jd[0] - dth2 * hl * c - a * k2, Jd[1] - dth2 * hl * s - bb * k2
+        # M0 = M_rr - E G2 E^T, E = [[-s, 0], [c, 0], [0, 1]] (symmetric)
         s1, m = I.s1, I.mass
         u0, u1 = -c * bq - s * s1, -s * bq + c * s1
-        g00, g01, g11 = float(G2[0, 0]), float(G2[0, 1]), float(G2[1, 1])
-        M0 = np.array(
-            [
-                [m - s * s * g00, s * c * g00, u0 + s * g01],
-                [s * c * g00, m - c * c * g00, u1 - c * g01],
-                [u0 + s * g01, u1 - c * g01, I.J + qPhiq - g11],
-            ]
-        )
+        g00, g01, g11 = self._G2_scalars
+        m00, m01, m02 = m - s * s * g00, s * c * g00, u0 + s * g01
+        m11, m12, m22 = m - c * c * g00, u1 - c * g01, I.J + qPhiq - g11
         # h0 = h_r + c_r - E z,  z = P (h_f + c_f + K q) = -thd^2 P Phi q + g c P b + P K q
-        z0 = -dth * dth * PPhiq0 + g * c * float(self._Pb[0]) + PKq0
-        z1 = -dth * dth * PPhiq1 + g * c * float(self._Pb[1]) + PKq1
-        hp0 = -dth * dth * s1 - 2.0 * dth * bdq
-        hp1 = -dth * dth * bq
-        h0 = np.array(
+        Pb0, Pb1 = self._Pb_scalars
+        z0 = -dth2 * PPhiq0 + g * c * Pb0 + PKq0
+        z1 = -dth2 * PPhiq1 + g * c * Pb1 + PKq1
+        hp0 = -dth2 * s1 - 2.0 * dth * bdq
+        hp1 = -dth2 * bq
+        h00 = c * hp0 - s * hp1 + s * z0
+        h01 = s * hp0 + c * hp1 + g * m - c * z0
+        h02 = 2.0 * dth * qPhidq + g * (s1 * c - s * bq) - z1
+        # arm 1 with the beam: M1 + W^T M0 W and n1 + G1 + W^T (M0 k + h0), unrolled (3x3 is too
+        # small for numpy's per-call cost): T = M0 W, v = M0 k + h0
+        t00, t01, t02 = (
+            m00 * w00 + m01 * w10 + m02 * w20,
+            m00 * w01 + m01 * w11 + m02 * w21,
+            m00 * w02 + m01 * w12 + m02 * w22,
+        )
+        t10, t11, t12 = (
+            m01 * w00 + m11 * w10 + m12 * w20,
+            m01 * w01 + m11 * w11 + m12 * w21,
+            m01 * w02 + m11 * w12 + m12 * w22,
+        )
+        t20, t21, t22 = (
+            m02 * w00 + m12 * w10 + m22 * w20,
+            m02 * w01 + m12 * w11 + m22 * w21,
+            m02 * w02 + m12 * w12 + m22 * w22,
+        )
+        v0 = m00 * k0 + m01 * k1 + m02 * k2 + h00
+        v1 = m01 * k0 + m11 * k1 + m12 * k2 + h01
+        v2 = m02 * k0 + m12 * k1 + m22 * k2 + h02
+        (a00, a01, a02), (_, a11, a12), (_, _, a22) = M1
+        M00 = a00 + w00 * t00 + w10 * t10 + w20 * t20
+        M01 = a01 + w00 * t01 + w10 * t11 + w20 * t21
+        M02 = a02 + w00 * t02 + w10 * t12 + w20 * t22
+        M11 = a11 + w01 * t01 + w11 * t11 + w21 * t21
+        M12 = a12 + w01 * t02 + w11 * t12 + w21 * t22
+        M22 = a22 + w02 * t02 + w12 * t12 + w22 * t22
+        (b00, b01, b02), (_, b11, b12), (_, _, b22) = M2
+        M_hat = np.array(
             [
-                c * hp0 - s * hp1 + s * z0,
-                s * hp0 + c * hp1 + g * m - c * z0,
-                2.0 * dth * qPhidq + g * (s1 * c - s * bq) - z1,
+                [M00, M01, M02, 0.0, 0.0, 0.0],
+                [M01, M11, M12, 0.0, 0.0, 0.0],
+                [M02, M12, M22, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, b00, b01, b02],
+                [0.0, 0.0, 0.0, b01, b11, b12],
+                [0.0, 0.0, 0.0, b02, b12, b22],
             ]
         )
-        WT = W.T
-        Mh1 = t1.M + WT @ M0 @ W
-        Nh1 = t1.n + t1.G + WT @ (M0 @ k + h0)
-        # R_hat^T (6, 3): rows of arm 1 W^T R02^T, rows of arm 2 -J_2^T
-        R02T = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-hl * s, hl * c, 1.0]])
-        RhT = np.vstack([WT @ R02T, -t2.J.T])
-        B1 = _inv3_sym(Mh1)
-        B2 = _inv3_sym(t2.M)
-        B = np.zeros((6, 6))
-        B[:3, :3] = B1
-        B[3:, 3:] = B2
-        A0 = np.concatenate([-(B1 @ Nh1), -(B2 @ (t2.n + t2.G))])
-        G = np.vstack([B1 @ RhT[:3], B2 @ RhT[3:]])
-        M_hat = np.zeros((6, 6))
-        M_hat[:3, :3] = Mh1
-        M_hat[3:, 3:] = t2.M
-        return AffineEstimate(A0, G, B, M_hat, RhT)
+        N_hat = np.array(
+            [
+                n1[0] + G1[0] + w00 * v0 + w10 * v1 + w20 * v2,
+                n1[1] + G1[1] + w01 * v0 + w11 * v1 + w21 * v2,
+                n1[2] + G1[2] + w02 * v0 + w12 * v1 + w22 * v2,
+                n2[0] + G2[0],
+                n2[1] + G2[1],
+                n2[2] + G2[2],
+            ]
+        )
+        # R_hat^T (6, 3): rows of arm 1 W^T R02^T, R02^T = [[1, 0, 0], [0, 1, 0], [-hl s, hl c, 1]]
+        # = [[1, 0, 0], [0, 1, 0], [-a, -bb, 1]]; rows of arm 2 -J_2^T
+        (e00, e01, e02), (e10, e11, e12), (e20, e21, e22) = J2
+        R_hat_T = np.array(
+            [
+                [w00 - a * w20, w10 - bb * w20, w20],
+                [w01 - a * w21, w11 - bb * w21, w21],
+                [w02 - a * w22, w12 - bb * w22, w22],
+                [-e00, -e10, -e20],
+                [-e01, -e11, -e21],
+                [-e02, -e12, -e22],
+            ]
+        )
+        return JointSpaceModel(M_hat, N_hat, R_hat_T)
 
     # ------------------------------------------------------------------ full system, eq. (3)
     def full_mass_matrix(self, x: np.ndarray) -> np.ndarray:

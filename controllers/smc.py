@@ -37,7 +37,7 @@ from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
-from controllers.closed_chain import ClosedChainModel
+from controllers.closed_chain import ClosedChainModel, inv3_sym
 from controllers.params import ConfigError
 
 __all__ = [
@@ -200,31 +200,35 @@ class Controller:
         """``(A_hat, B_hat)`` at the measured state. With ``f2_source="min-norm"`` the wrench is
         ``f_2 = argmin |M_hat accel + N_hat - R_hat^T f_2|`` (the least-norm torque that produces the
         commanded ``accel``); ``A_hat`` is linear in ``f_2``, so this is one 6x3 least-squares solve."""
-        A, est = self._model(meas, accel)
-        return A, est.B
-
-    def _model(self, meas: Any, accel: np.ndarray):
-        """``A_hat`` (6,) for the wrench this controller uses, and the model's ``AffineEstimate``."""
         est = self.model.estimate_affine(meas.phi, meas.dphi, meas.q_f, meas.dq_f)
+        f2 = self._wrench(meas, est.R_hat_T, est.M_hat @ (np.asarray(accel, dtype=float) - est.A0))
+        return est.A0 + est.G @ f2, est.B
+
+    def _wrench(self, meas: Any, RT: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+        """The wrench ``f_2`` this controller puts in ``A_hat``, given ``R_hat^T`` and ``rhs = M_hat accel
+        + N_hat`` (the torque that ``accel`` needs with no wrench)."""
         if self.f2_source == "measured" and self.f2_blend == 0.0:
-            f2 = np.asarray(meas.f2, dtype=float)
-        else:
-            f2 = least_norm_wrench(est, accel)
-            if self.f2_source == "measured":
-                # internal-force regulation: move the wrench used in A_hat a fraction f2_blend of the
-                # way from the sensed one toward the least-norm load distribution
-                f2 = meas.f2 + self.f2_blend * (f2 - np.asarray(meas.f2, dtype=float))
-        return est.A0 + est.G @ f2, est
+            return np.asarray(meas.f2, dtype=float)
+        f2 = _least_squares_wrench(RT, rhs)
+        if self.f2_source == "measured":
+            # internal-force regulation: move the wrench used in A_hat a fraction f2_blend of the
+            # way from the sensed one toward the least-norm load distribution
+            f2_meas = np.asarray(meas.f2, dtype=float)
+            f2 = f2_meas + self.f2_blend * (f2 - f2_meas)
+        return f2
 
     def _torque_for(self, meas: Any, accel: np.ndarray) -> np.ndarray:
-        """``tau = B_hat^-1 (accel - A_hat) = M_hat (accel - A_hat)`` (6,)."""
-        A, est = self._model(meas, accel)
-        return est.M_hat @ (accel - A)
+        """``tau = B_hat^-1 (accel - A_hat)``, evaluated without inverses as ``M_hat accel + N_hat -
+        R_hat^T f_2`` (paper eq. 9: ``A_hat = M_hat^-1 (R_hat^T f_2 - N_hat)``, ``B_hat = M_hat^-1``) (6,)."""
+        js = self.model.inverse_dynamics(meas.phi, meas.dphi, meas.q_f, meas.dq_f)
+        rhs = js.M_hat @ accel
+        rhs += js.N_hat
+        return rhs - js.R_hat_T @ self._wrench(meas, js.R_hat_T, rhs)
 
     def limit(self, tau: np.ndarray) -> tuple[np.ndarray, bool]:
         """Elementwise saturation to ``+-torque_limits``; returns the torque and whether it clipped."""
-        out = np.clip(tau, -self.torque_limits, self.torque_limits)
-        return out, bool(np.any(out != tau))
+        out = np.minimum(np.maximum(tau, -self.torque_limits), self.torque_limits)
+        return out, bool((out != tau).any())
 
     def compute(self, t: float, meas: Any, ref: Any) -> ControlOutput:
         """One control tick at time ``t`` (s): the law's torque, saturated."""
@@ -327,11 +331,13 @@ def sliding_condition_held(r: np.ndarray, r_dot: np.ndarray, phi_boundary: Any) 
 
 def least_norm_wrench(est, accel: np.ndarray) -> np.ndarray:
     """``f_2 = argmin |M_hat accel + N_hat - R_hat^T f_2|`` from an ``AffineEstimate`` (see
-    :func:`min_norm_wrench`): with ``N_hat = -M_hat A0`` this is ``R_hat^T f_2 ~ M_hat (accel - A0)``,
-    solved by the 3x3 normal equations."""
-    RT = est.R_hat_T
-    rhs = est.M_hat @ (np.asarray(accel, dtype=float) - est.A0)
-    return np.linalg.solve(RT.T @ RT, RT.T @ rhs)
+    :func:`min_norm_wrench`): with ``N_hat = -M_hat A0`` this is ``R_hat^T f_2 ~ M_hat (accel - A0)``."""
+    return _least_squares_wrench(est.R_hat_T, est.M_hat @ (np.asarray(accel, dtype=float) - est.A0))
+
+
+def _least_squares_wrench(RT: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """``argmin_f |R^T f - rhs|`` for ``R^T`` (6, 3) of full column rank, by the 3x3 normal equations."""
+    return inv3_sym(RT.T @ RT) @ (RT.T @ rhs)
 
 
 def min_norm_wrench(

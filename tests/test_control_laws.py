@@ -68,21 +68,29 @@ def test_every_law_returns_a_control_output(name, rng):
     assert np.allclose(out.r, 20.0 * (ref.phi - m.phi) + (ref.dphi - m.dphi))
 
 
-@pytest.mark.parametrize("name, f2_source", [("smc", "measured"), ("smc-sat", "measured"), ("ct", "min-norm")])
-def test_model_based_laws_command_their_acceleration(name, f2_source, rng):
-    """A_hat + B_hat tau equals the commanded acceleration (the laws invert the model exactly)."""
+@pytest.mark.parametrize(
+    "name, f2_source, blend",
+    [("smc", "measured", 0.0), ("smc-sat", "measured", 0.0), ("smc-sat", "measured", 0.3), ("ct", "min-norm", 0.0)],
+)
+def test_model_based_laws_command_their_acceleration(name, f2_source, blend, rng):
+    """A_hat(f_2) + B_hat tau equals the commanded acceleration (the laws invert the model exactly),
+    with f_2 the wrench the law is documented to use: sensed, least-norm, or blended between them."""
     m, ref = _meas(rng)
     g = Gains(gamma=5.0, phi=0.2)
-    ctrl = make_controller(name, MODEL, gains=g, f2_source=f2_source)
+    ctrl = make_controller(name, MODEL, gains=g, f2_source=f2_source, f2_blend=blend)
     out = ctrl.compute(0.4, m, ref)
     if name == "ct":
         accel = ref.ddphi + 40.0 * out.de + 400.0 * out.e
     else:
         s = np.sign(out.r) if name == "smc" else np.clip(out.r / 0.2, -1, 1)
         accel = ref.ddphi + 20.0 * out.de + 5.0 * s
-    f2 = m.f2 if f2_source == "measured" else min_norm_wrench(MODEL, m.phi, m.dphi, m.q_f, m.dq_f, accel)
+    f2_ln = min_norm_wrench(MODEL, m.phi, m.dphi, m.q_f, m.dq_f, accel)
+    f2 = f2_ln if f2_source == "min-norm" else m.f2 + blend * (f2_ln - m.f2)
     A, B = MODEL.estimate(m.phi, m.dphi, m.q_f, m.dq_f, f2)
     assert np.allclose(A + B @ out.tau_unsat, accel, rtol=1e-9, atol=1e-9)
+    # model_terms reports the same A_hat, B_hat as the torque used
+    A_law, B_law = ctrl.model_terms(m, accel)
+    assert np.allclose(A_law, A, rtol=1e-9, atol=1e-9) and np.allclose(B_law, B)
 
 
 def test_min_norm_wrench_minimises_the_torque(rng):

@@ -92,6 +92,10 @@ def test_reduction_matches_full_constrained_solve(name, scaling):
         js = model.joint_space(phi, dphi, q_f, dq_f)
         assert np.allclose(js.M_hat @ B, np.eye(6), atol=1e-10)
         assert np.linalg.norm(js.M_hat @ (A + B @ tau) + js.N_hat - tau - js.R_hat_T @ f2) <= 1e-9 * np.linalg.norm(tau)
+        # the scalar hot path (inverse_dynamics) is the same eq. (9), term by term
+        fast = model.inverse_dynamics(phi, dphi, q_f, dq_f)
+        for got, want in zip(fast, js, strict=True):
+            assert np.allclose(got, want, rtol=1e-12, atol=1e-12 * np.max(np.abs(want)))
 
 
 def test_B_is_symmetric_positive_definite():
@@ -238,3 +242,20 @@ def test_estimate_is_deterministic():
     a = model.estimate(phi, dphi, q_f, dq_f, np.ones(3))
     b = model.estimate(phi, dphi, q_f, dq_f, np.ones(3))
     assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+
+
+def test_small_solves_match_lapack():
+    """The hot paths' 3x3 helpers (Cramer's rule, cofactor inverse) agree with LAPACK to round-off
+    on well-conditioned random matrices (condition number below 1e3, so 1e-12 relative is loose)."""
+    from controllers.closed_chain import inv3_sym, solve3
+
+    rng = np.random.default_rng(14)
+    for _ in range(50):
+        a = rng.standard_normal((3, 3))
+        if np.linalg.cond(a) > 1e3:
+            continue
+        b = rng.standard_normal(3)
+        x = np.linalg.solve(a, b)
+        assert np.allclose(solve3(a.tolist(), b.tolist()), x, rtol=0, atol=1e-12 * np.linalg.norm(x))
+        s = a @ a.T + np.eye(3)
+        assert np.allclose(inv3_sym(s) @ s, np.eye(3), atol=1e-12)
