@@ -144,8 +144,11 @@ class Observer:
         x = (np.asarray(lay.v_ref)[lay.free_vertices] + 0.5 * length) / length  # 0 .. 1 along the span
         # Hermite cubics with zero end values and unit slope at v = -l/2 (H_1) and v = +l/2 (H_2), (2, m)
         self._hermite = length * np.stack([x - 2.0 * x**2 + x**3, x**3 - x**2])
+        # the projection of both channels at once: (q_f, qd_f) = (w, dw)^T P^T - (delta, ddelta)^T (P H^T)^T
+        self._PT = np.ascontiguousarray(self.projector.pinv.T)  # (m, n)
+        self._HPT = self._hermite @ self._PT  # (2, n)
         grasp = plant_view.params.arms.grasp_angle
-        self._gamma = np.array([grasp, math.pi - grasp])
+        self._gamma = (grasp, math.pi - grasp)
         self._buffer: deque[Measurement] = deque(maxlen=delay_ticks + 1)
 
     @property
@@ -160,23 +163,24 @@ class Observer:
         snap = snapshot if snapshot is not None else view.beam_snapshot()
         phi, dphi = view.joint_angles(), view.joint_velocities()
         f2 = view.wrist_wrench(1)
-        w, dw = snap.w, snap.dw
-        if self.end_slopes:
-            frame = snap.frame
-            delta = snap.grasp_poses[:, 2] - self._gamma - frame.pose[2]
-            delta = np.remainder(delta + math.pi, 2.0 * math.pi) - math.pi
-            ddelta = snap.grasp_velocities[:, 2] - frame.velocity[2]
-            w = w - delta @ self._hermite
-            dw = dw - ddelta @ self._hermite
+        wdw = np.vstack((snap.w, snap.dw))  # (2, m)
         nz = self.noise
         if nz is not None:
             r = self.rng
             phi = phi + nz.joint_angle * r.standard_normal(6)
             dphi = dphi + nz.joint_rate * r.standard_normal(6)
             f2 = f2 + np.array([nz.force, nz.force, nz.torque]) * r.standard_normal(3)
-            w = w + nz.vertex_position * r.standard_normal(w.shape)
-            dw = dw + nz.vertex_velocity * r.standard_normal(dw.shape)
-        return Measurement(float(view.data.time), phi, dphi, self.projector(w), self.projector(dw), f2)
+            wdw[0] += nz.vertex_position * r.standard_normal(wdw.shape[1])
+            wdw[1] += nz.vertex_velocity * r.standard_normal(wdw.shape[1])
+        q = wdw @ self._PT  # (2, n): q_f, qd_f of the plain projection
+        if self.end_slopes:
+            (_, _, psi1), (_, _, psi2) = snap.grasp_poses.tolist()
+            (_, _, om1), (_, _, om2) = snap.grasp_velocities.tolist()
+            th, thd = float(snap.frame.pose[2]), float(snap.frame.velocity[2])
+            d1 = math.remainder(psi1 - self._gamma[0] - th, 2.0 * math.pi)
+            d2 = math.remainder(psi2 - self._gamma[1] - th, 2.0 * math.pi)
+            q -= ((d1, d2), (om1 - thd, om2 - thd)) @ self._HPT
+        return Measurement(float(view.data.time), phi, dphi, q[0], q[1], f2)
 
     def measure(self, snapshot: BeamSnapshot | None = None) -> Measurement:
         """One tick: take a sample and return the one taken ``delay_ticks`` ticks ago (the oldest

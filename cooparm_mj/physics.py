@@ -14,6 +14,7 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
+from controllers.closed_chain import solve3
 from controllers.params import SystemParams
 from cooparm_mj.plant import ARMS, FLEX_NAME, build_model, centre_vertices, rod_vertex_coordinates
 
@@ -36,6 +37,9 @@ class Layout(NamedTuple):
     v_ref: np.ndarray  # (nvert,) undeformed coordinates of the vertices along the beam, m
     arm_bodies: np.ndarray  # (2, 4) body ids: link1, link2, link3, gripper of each arm
     centre_bodies: np.ndarray  # body ids of the free vertex (or two) at the beam centre
+    q_rows: slice  # sens_q as a slice of sensordata (the builder makes each sensor group contiguous)
+    dq_rows: slice  # sens_dq
+    vertex_rows: slice  # sens_vpos and sens_vvel together: (nfree, 6) = (x, y, z, vx, vy, vz) per vertex
 
     @classmethod
     def of(cls, model: mujoco.MjModel, params: SystemParams) -> Layout:
@@ -47,17 +51,22 @@ class Layout(NamedTuple):
         fid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_FLEX, FLEX_NAME)
         vert0, nvert = int(model.flex_vertadr[fid]), int(model.flex_vertnum[fid])
         free = [i for i in range(nvert) if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"beam/v{i}") >= 0]
+        sens_q = np.concatenate([sens(f"{a}/q{k}") for a in ARMS for k in (1, 2, 3)])
+        sens_dq = np.concatenate([sens(f"{a}/dq{k}") for a in ARMS for k in (1, 2, 3)])
+        sens_vpos = np.stack([sens(f"beam/v{i}_pos") for i in free])
+        sens_vvel = np.stack([sens(f"beam/v{i}_vel") for i in free])
+        vertex_rows = np.stack([sens_vpos, sens_vvel], axis=1).ravel()
         return cls(
             qpos_arm=np.array([j.qposadr[0] for j in joints]),
             dof_arm=np.array([j.dofadr[0] for j in joints]),
-            sens_q=np.concatenate([sens(f"{a}/q{k}") for a in ARMS for k in (1, 2, 3)]),
-            sens_dq=np.concatenate([sens(f"{a}/dq{k}") for a in ARMS for k in (1, 2, 3)]),
+            sens_q=sens_q,
+            sens_dq=sens_dq,
             sens_force=np.stack([sens(f"{a}/wrist_force") for a in ARMS]),
             sens_torque=np.stack([sens(f"{a}/wrist_torque") for a in ARMS]),
             sites=np.array([model.site(f"{a}/grasp").id for a in ARMS]),
             free_vertices=np.array(free),
-            sens_vpos=np.stack([sens(f"beam/v{i}_pos") for i in free]),
-            sens_vvel=np.stack([sens(f"beam/v{i}_vel") for i in free]),
+            sens_vpos=sens_vpos,
+            sens_vvel=sens_vvel,
             vert0=vert0,
             nvert=nvert,
             v_ref=rod_vertex_coordinates(params),
@@ -65,7 +74,18 @@ class Layout(NamedTuple):
             arm_bodies=np.array(
                 [[model.body(f"{a}/{b}").id for b in ("link1", "link2", "link3", "gripper")] for a in ARMS]
             ),
+            q_rows=_as_slice("joint angle sensors", sens_q),
+            dq_rows=_as_slice("joint rate sensors", sens_dq),
+            vertex_rows=_as_slice("vertex position and velocity sensors", vertex_rows),
         )
+
+
+def _as_slice(what: str, addresses: np.ndarray) -> slice:
+    """``addresses`` as a slice of ``sensordata``; the hot paths read sensor groups as views."""
+    start = int(addresses[0])
+    if not np.array_equal(addresses, np.arange(start, start + len(addresses))):
+        raise RuntimeError(f"the {what} are not contiguous in sensordata (addresses {addresses.tolist()})")
+    return slice(start, start + len(addresses))
 
 
 class ChordFrame(NamedTuple):
@@ -94,15 +114,23 @@ class PlantView:
         self.model, self.data, self.params = model, data, params
         self.layout = Layout.of(model, params)
         self._jacp, self._jacr = np.empty((3, model.nv)), np.empty((3, model.nv))
+        self._site_ids = [int(i) for i in self.layout.sites]
+        dof = self.layout.dof_arm
+        self._arm_dofs = [
+            slice(int(dof[3 * j]), int(dof[3 * j]) + 3)
+            if np.array_equal(np.diff(dof[3 * j : 3 * j + 3]), [1, 1])
+            else dof[3 * j : 3 * j + 3]
+            for j in range(2)
+        ]
 
     # -- arms --------------------------------------------------------------------------------
     def joint_angles(self) -> np.ndarray:
         """Encoder readings phi = (phi_1, phi_2), rad, shape (6,)."""
-        return self.data.sensordata[self.layout.sens_q].copy()
+        return self.data.sensordata[self.layout.q_rows].copy()
 
     def joint_velocities(self) -> np.ndarray:
         """Encoder rates, rad/s, shape (6,)."""
-        return self.data.sensordata[self.layout.sens_dq].copy()
+        return self.data.sensordata[self.layout.dq_rows].copy()
 
     def set_joint_state(self, phi, dphi=None) -> None:
         """Write arm joint angles (and rates) into qpos/qvel (no forward pass)."""
@@ -168,15 +196,20 @@ class PlantView:
     def wrist_wrench(self, arm: int) -> np.ndarray:
         """Row ``arm`` (0 or 1) of :meth:`wrist_wrenches`, shape (3,)."""
         lay, m, d = self.layout, self.model, self.data
-        sid = lay.sites[arm]
-        R = d.site_xmat[sid].reshape(3, 3)
-        f = R @ d.sensordata[lay.sens_force[arm]]
-        t = R @ d.sensordata[lay.sens_torque[arm]]
-        dofs = lay.dof_arm[3 * arm : 3 * arm + 3]
+        sid = self._site_ids[arm]
+        R = d.site_xmat[sid].tolist()  # row-major 3x3: world = R local
+        f = d.sensordata[lay.sens_force[arm]].tolist()
+        t = d.sensordata[lay.sens_torque[arm]].tolist()
+        fx = R[0] * f[0] + R[1] * f[1] + R[2] * f[2]
+        fz = R[6] * f[0] + R[7] * f[1] + R[8] * f[2]
+        ty = R[3] * t[0] + R[4] * t[1] + R[5] * t[2]
+        dofs = self._arm_dofs[arm]
         mujoco.mj_jacSite(m, d, self._jacp, self._jacr, sid)
-        J = np.stack([self._jacp[0, dofs], self._jacp[2, dofs], -self._jacr[1, dofs]])
-        rod_on_gripper = np.linalg.solve(J.T, d.qfrc_spring[dofs] + d.qfrc_constraint[dofs])
-        return np.array([f[0], f[2], -t[1]]) - rod_on_gripper
+        # J^T (rows: the arm's dofs; columns: x, y of the jaw face and its plane angle)
+        JT = np.column_stack([self._jacp[0, dofs], self._jacp[2, dofs], -self._jacr[1, dofs]]).tolist()
+        Q = (d.qfrc_spring[dofs] + d.qfrc_constraint[dofs]).tolist()
+        r0, r1, r2 = solve3(JT, Q)  # the rod's wrench on the gripper
+        return np.array([fx - r0, fz - r1, -ty - r2])
 
     # -- beam -------------------------------------------------------------------------------
     def vertex_positions(self) -> np.ndarray:
@@ -212,30 +245,35 @@ class PlantView:
     def beam_snapshot(self) -> BeamSnapshot:
         """Grasp poses and twists, chord frame, and the free vertices' deflections and their rates
         in that frame, computed once for the current state (the same quantities as
-        :meth:`chord_frame`, :meth:`deflections` and :meth:`deflection_rates`, in one pass)."""
+        :meth:`chord_frame`, :meth:`deflections` and :meth:`deflection_rates`, in one pass: the
+        sensor block ``(x, y, z, vx, vy, vz)`` per free vertex times one 6x3 matrix)."""
         g, gd = self.grasp_poses(), self.grasp_velocities()
-        frame = self.chord_frame(g, gd)
-        th, thd = frame.pose[2], frame.velocity[2]
+        (x0, y0, _), (x1, y1, _) = g.tolist()
+        (u0, v0, _), (u1, v1, _) = gd.tolist()
+        dx, dy, ddx, ddy = x1 - x0, y1 - y0, u1 - u0, v1 - v0
+        px, py, th = 0.5 * (x0 + x1), 0.5 * (y0 + y1), math.atan2(dy, dx)
+        vx, vy, thd = 0.5 * (u0 + u1), 0.5 * (v0 + v1), (dx * ddy - dy * ddx) / (dx * dx + dy * dy)
+        frame = ChordFrame(np.array([px, py, th]), np.array([vx, vy, thd]))
         c, sn = math.cos(th), math.sin(th)
-        sd = self.data.sensordata
-        lay = self.layout
-        rel_x = sd[lay.sens_vpos[:, 0]] - frame.pose[0]
-        rel_y = sd[lay.sens_vpos[:, 2]] - frame.pose[1]
-        vx = sd[lay.sens_vvel[:, 0]] - frame.velocity[0]
-        vy = sd[lay.sens_vvel[:, 2]] - frame.velocity[1]
-        s = c * rel_x + sn * rel_y
-        w = -sn * rel_x + c * rel_y
-        dw = -sn * vx + c * vy - thd * s
+        # plane point (x, z) of MuJoCo; s = t.(x - p), w = n.(x - p), dw = n.(xd - pd) - thd s
+        A = (
+            (c, -sn, -thd * c),
+            (0.0, 0.0, 0.0),
+            (sn, c, -thd * sn),
+            (0.0, 0.0, -sn),
+            (0.0, 0.0, 0.0),
+            (0.0, 0.0, c),
+        )
+        sp = c * px + sn * py
+        swd = self.data.sensordata[self.layout.vertex_rows].reshape(-1, 6) @ A
+        swd += (-sp, sn * px - c * py, thd * sp + sn * vx - c * vy)
+        s, w, dw = swd.T
         return BeamSnapshot(g, gd, frame, s, w, dw)
 
     def rod_length(self) -> float:
         """Arc length of the rod between the two jaw faces (the middles of the clamped edges), m:
         equals l when the rod does not stretch, whatever it bends (bending shortens the chord)."""
-        lay = self.layout
-        x = self.data.flexvert_xpos[lay.vert0 : lay.vert0 + lay.nvert]
-        e = np.diff(x, axis=0)
-        n = np.sqrt(np.einsum("ij,ij->i", e, e))
-        return float(n.sum() - 0.5 * (n[0] + n[-1]))
+        return float(rod_arc_length(self.rod_vertices()))
 
     def deflections(self, frame: ChordFrame | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Free vertices in the chord frame: coordinates ``s`` along the chord from its centre and
@@ -264,16 +302,30 @@ class PlantView:
         midpoint of the rod edge it clamps, and the largest angle (rad) between that edge and the
         gripper's beam axis."""
         lay = self.layout
-        x = self.data.flexvert_xpos[[lay.vert0, lay.vert0 + 1, lay.vert0 + lay.nvert - 2, lay.vert0 + lay.nvert - 1]]
+        xv = self.data.flexvert_xpos
+        ends = (xv[lay.vert0 : lay.vert0 + 2].tolist(), xv[lay.vert0 + lay.nvert - 2 : lay.vert0 + lay.nvert].tolist())
         g = (self.grasp_poses() if poses is None else poses).tolist()
         a = self.params.arms.grasp_angle
         dist = ang = 0.0
-        for j, (p0, p1) in enumerate(((x[0], x[1]), (x[2], x[3]))):
-            x0, z0, x1, z1 = float(p0[0]), float(p0[2]), float(p1[0]), float(p1[2])
+        for j, (p0, p1) in enumerate(ends):
+            x0, z0, x1, z1 = p0[0], p0[2], p1[0], p1[2]
             dist = max(dist, math.hypot(0.5 * (x0 + x1) - g[j][0], 0.5 * (z0 + z1) - g[j][1]))
             th_grip = g[j][2] - (a if j == 0 else math.pi - a)
             ang = max(ang, abs(math.remainder(math.atan2(z1 - z0, x1 - x0) - th_grip, 2 * math.pi)))
         return dist, ang
+
+    def rod_vertices(self) -> np.ndarray:
+        """All rod vertices, MuJoCo world coordinates, shape (N+1, 3), m (a view of ``mjData``: copy to keep)."""
+        lay = self.layout
+        return self.data.flexvert_xpos[lay.vert0 : lay.vert0 + lay.nvert]
+
+
+def rod_arc_length(vertices: np.ndarray) -> np.ndarray:
+    """Arc length (m) between the middles of the first and last edges of a rod's vertex chain
+    ``(..., N+1, 3)`` (one length per chain, so a run's recorded vertices give one per tick)."""
+    e = np.diff(vertices, axis=-2)
+    n = np.sqrt(np.einsum("...ij,...ij->...i", e, e))
+    return n.sum(axis=-1) - 0.5 * (n[..., 0] + n[..., -1])
 
 
 class Plant:
