@@ -14,7 +14,7 @@ import math
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -24,7 +24,7 @@ from controllers.params import ConfigError
 from controllers.smc import Gains, make_controller
 from controllers.trajectory import beam_to_joint
 from cooparm_mj.observer import NoiseSpec, Observer
-from cooparm_mj.physics import Plant
+from cooparm_mj.physics import Plant, rod_arc_length
 from cooparm_mj.plant import build_spec
 from cooparm_mj.scenario import Scenario
 
@@ -32,28 +32,29 @@ GRASP_BOUND = 1e-4  # m: a clamp this far off is no longer a rigid grasp
 ERROR_BOUND = 0.5  # m or rad: a beam this far from its reference has been lost
 
 
-@dataclass
 class Signals:
-    """Per-tick signals of a run, each an array with the tick along axis 0 (SI units)."""
+    """Per-tick signals of a run, packed one tick per row of a single array (one write per tick);
+    ``trimmed()`` returns each signal as its own array with the tick along axis 0 (SI units)."""
 
-    names: dict[str, tuple[int, ...]]
-    n: int
-    data: dict[str, np.ndarray] = field(default_factory=dict)
-    count: int = 0
+    def __init__(self, names: dict[str, tuple[int, ...]], n: int) -> None:
+        self.columns: dict[str, tuple[slice, tuple[int, ...]]] = {}
+        start = 0
+        for name, shape in names.items():
+            size = math.prod(shape)
+            self.columns[name] = (slice(start, start + size), shape)
+            start += size
+        self.rows = np.full((n, start), np.nan)
+        self.count = 0
 
-    def __post_init__(self) -> None:
-        for name, shape in self.names.items():
-            self.data[name] = np.full((self.n, *shape), np.nan)
-
-    def append(self, **values: Any) -> None:
-        k = self.count
-        for name, v in values.items():
-            self.data[name][k] = v
+    def append(self, row: np.ndarray) -> None:
+        """One tick: ``row`` is the concatenation of the signals, flattened, in the order of ``names``."""
+        self.rows[self.count] = row
         self.count += 1
 
     def trimmed(self) -> dict[str, np.ndarray]:
-        """The ticks recorded so far."""
-        return {k: v[: self.count] for k, v in self.data.items()}
+        """The ticks recorded so far, one array per signal."""
+        rows = self.rows[: self.count]
+        return {k: rows[:, sl].reshape(-1, *shape) for k, (sl, shape) in self.columns.items()}
 
 
 @dataclass
@@ -141,6 +142,38 @@ def build_loop(scenario: Scenario, *, controller: str | None = None, seed: int =
     return plant, observer, law, model, scenario.trajectory()
 
 
+def _derived_signals(packed, times, ref_samples, ref_joint, law, length) -> dict[str, np.ndarray]:
+    """The run's signals (see ``run_closed_loop``) from the packed per-tick rows: the reference and
+    time from the precomputed samples, ``e = phi_d - phi`` and the saturated torque ``tau`` as the
+    law computed them (``Controller.limit`` is elementwise, so it applies row by row), the peak
+    deflection and the rod's arc-length stretch from the recorded vertices."""
+    k = len(packed["phi"])
+    phi_d = np.array([r.phi for r in ref_joint[:k]]).reshape(k, 6)
+    tau, _ = law.limit(packed["tau_unsat"])
+    return {
+        "t": np.asarray(times[:k], dtype=float),
+        "q_r": packed["q_r"],
+        "dq_r": packed["dq_r"],
+        "q_r_d": np.array([s.q for s in ref_samples[:k]]).reshape(k, 3),
+        "dq_r_d": np.array([s.dq for s in ref_samples[:k]]).reshape(k, 3),
+        "phi": packed["phi"],
+        "phi_d": phi_d,
+        "e": phi_d - packed["phi"],
+        "r": packed["r"],
+        "tau": tau,
+        "tau_unsat": packed["tau_unsat"],
+        "saturated": np.any(tau != packed["tau_unsat"], axis=1).astype(float),
+        "q_f": packed["q_f"],
+        "dq_f": packed["dq_f"],
+        "f2": packed["f2"],
+        "sliding_ok": np.full(k, np.nan),
+        "outside_layer": np.full(k, np.nan),
+        "max_deflection": np.max(np.abs(packed["w"]), axis=1, initial=0.0),
+        "grasp_violation": packed["grasp_violation"][:, 0],
+        "rod_stretch": rod_arc_length(packed["rod_vertices"]) - length,
+    }
+
+
 def run_closed_loop(
     scenario: Scenario,
     *,
@@ -160,37 +193,31 @@ def run_closed_loop(
     dt = scenario.control_dt
     nticks = int(math.floor(scenario.duration / dt + 1e-9)) + 1
     n = model.n_flex
+    view = plant.view
+    nvert = view.layout.nvert
+    # What is written per tick (one packed row); everything else is derived after the loop.
     sig = Signals(
         {
-            "t": (),
             "q_r": (3,),
             "dq_r": (3,),
-            "q_r_d": (3,),
-            "dq_r_d": (3,),
             "phi": (6,),
-            "phi_d": (6,),
-            "e": (6,),
             "r": (6,),
-            "tau": (6,),
             "tau_unsat": (6,),
-            "saturated": (),
             "q_f": (n,),
             "dq_f": (n,),
             "f2": (3,),
-            "sliding_ok": (),
-            "outside_layer": (),
-            "max_deflection": (),
-            "grasp_violation": (),
-            "rod_stretch": (),
+            "w": (len(view.layout.free_vertices),),
+            "rod_vertices": (nvert, 3),
+            "grasp_violation": (1,),
         },
         nticks,
     )
-    view = plant.view
     # The reference is known in advance (as a planner's output would be): its samples and their
     # inverse kinematics are computed once, before the loop.
     times = np.arange(nticks) * dt
     ref_samples = [reference(t) for t in times]
     ref_joint = [beam_to_joint(q, scenario.params, t=t) for q, t in zip(ref_samples, times, strict=True)]
+    ref_pose = [sample.q.tolist() for sample in ref_samples]
     phi_b = law.gains.vector("phi") if law.name in ("smc-sat",) else np.zeros(6)
     if progress is None:
         progress = sys.stderr.isatty()
@@ -200,9 +227,8 @@ def run_closed_loop(
 
         bar = tqdm(total=nticks, desc=f"{scenario.name}/{law.name}", unit="tick", leave=False)
     status, reason, t_div = "ok", "", None
-    D = sig.data
     view_has_warnings = plant.has_warnings
-    length = scenario.params.beam.length
+    rod_vertices = view.rod_vertices
     t0 = time.perf_counter()
     for k in range(nticks):
         t = times[k]
@@ -210,39 +236,39 @@ def run_closed_loop(
         meas = observer.measure(snap)
         ref = ref_joint[k]
         out = law.compute(t, meas, ref)
-        frame, w = snap.frame, snap.w
+        frame = snap.frame
         viol, _ = view.grasp_violation(snap.grasp_poses)
-        sample = ref_samples[k]
-        D["t"][k] = t
-        D["q_r"][k] = frame.pose
-        D["dq_r"][k] = frame.velocity
-        D["q_r_d"][k] = sample.q
-        D["dq_r_d"][k] = sample.dq
-        D["phi"][k] = meas.phi
-        D["phi_d"][k] = ref.phi
-        D["e"][k] = out.e
-        D["r"][k] = out.r
-        D["tau"][k] = out.tau
-        D["tau_unsat"][k] = out.tau_unsat
-        D["saturated"][k] = out.saturated
-        D["q_f"][k] = meas.q_f
-        D["dq_f"][k] = meas.dq_f
-        D["f2"][k] = meas.f2
-        D["max_deflection"][k] = np.max(np.abs(w))
-        D["grasp_violation"][k] = viol
-        D["rod_stretch"][k] = view.rod_length() - length
-        sig.count = k + 1
+        row = np.concatenate(
+            (
+                frame.pose,
+                frame.velocity,
+                meas.phi,
+                out.r,
+                out.tau_unsat,
+                meas.q_f,
+                meas.dq_f,
+                meas.f2,
+                snap.w,
+                rod_vertices().ravel(),
+                (viol,),
+            )
+        )
+        sig.append(row)
         if on_tick is not None:
-            on_tick(t, plant, meas, ref, out, sample.q)
-        pose_err = np.abs(frame.pose - sample.q)
-        if not np.all(np.isfinite(plant.data.qpos)) or not np.all(np.isfinite(out.tau)):
+            on_tick(t, plant, meas, ref, out, ref_samples[k].q)
+        px, py, th = frame.pose.tolist()
+        qx, qy, qth = ref_pose[k]
+        pose_err = max(abs(px - qx), abs(py - qy), abs(th - qth))
+        # the row holds the state's images (encoders, vertices, deflections) and the torque: any
+        # non-finite value in the state or the law shows in its sum
+        if not math.isfinite(row.sum()) or not np.isfinite(plant.data.qvel).all():
             status, reason, t_div = "diverged", "non-finite state or torque", t
         elif view_has_warnings():
             status, reason, t_div = "diverged", f"MuJoCo warnings {plant.warnings()}", t
         elif viol > GRASP_BOUND:
             status, reason, t_div = "diverged", f"grasp violation {viol:.3g} m > {GRASP_BOUND:g} m", t
-        elif np.max(pose_err) > ERROR_BOUND:
-            status, reason, t_div = "diverged", f"beam-pose error {np.max(pose_err):.3g} > {ERROR_BOUND:g}", t
+        elif pose_err > ERROR_BOUND:
+            status, reason, t_div = "diverged", f"beam-pose error {pose_err:.3g} > {ERROR_BOUND:g}", t
         if status == "diverged":
             break
         if k < nticks - 1:
@@ -254,7 +280,7 @@ def run_closed_loop(
     wall = time.perf_counter() - t0
     if bar is not None:
         bar.close()
-    signals = sig.trimmed()
+    signals = _derived_signals(sig.trimmed(), times, ref_samples, ref_joint, law, scenario.params.beam.length)
     _sliding_record(signals, phi_b, dt)
     if status == "ok" and np.nanmax(signals["saturated"], initial=0.0) > 0:
         status, reason = "torque_saturated", "the torque limits were reached (torques saturated and recorded)"
