@@ -71,7 +71,8 @@ def model_rows(quick: bool = False) -> list[BenchRow]:
 
 def loop_rows(quick: bool = False) -> list[BenchRow]:
     """The closed loop (plant + observer + controller, logging off) and with Rerun logging at the
-    default decimation, each against bare plant stepping of the same simulated time, in one run:
+    default decimation (including the final flush of the buffered columns), each against bare plant
+    stepping of the same simulated time, in one run:
     the paper scenario for 1 s (0.3 s when quick), medians of 5 (3) runs."""
     import dataclasses
     import tempfile
@@ -99,9 +100,10 @@ def loop_rows(quick: bool = False) -> list[BenchRow]:
         walls["loop"].append(run_closed_loop(scenario, progress=False).wall_time_s)
         with tempfile.TemporaryDirectory() as tmp:
             rec = Recorder(Path(tmp) / "b.rrd", model=ClosedChainModel(scenario.params), params=scenario.params)
-
-            walls["logged"].append(run_closed_loop(scenario, progress=False, on_tick=rec.tick).wall_time_s)
-            rec.close()
+            wall = run_closed_loop(scenario, progress=False, on_tick=rec.tick).wall_time_s
+            t0 = time.perf_counter()
+            rec.close()  # the buffered columns are sent here: part of logging's cost
+            walls["logged"].append(wall + time.perf_counter() - t0)
     med = {k: statistics.median(v) for k, v in walls.items()}
     return [
         BenchRow("loop/paper/bare_plant_wall", med["bare"] / duration, "s/s"),

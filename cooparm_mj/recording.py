@@ -11,11 +11,11 @@ Entities (the paper's plane (x, y) is drawn as Rerun's (x, z), y = 0):
   ``series/dq_f/k``, ``series/tau/j``, ``series/r/j``, ``series/f2/{fx,fy,m}``.
 
 3D entities are logged every ``decimation`` ticks (default 20: 50 Hz at 1 kHz control), the time
-series every ``series_decimation`` ticks (default 5: 200 Hz; ``timeseries.npz`` keeps every tick),
-buffered and sent as columns every ``flush_every`` samples (``send_columns``), which keeps logging
-cheap. The file is
-written as the run goes (``RecordingStream.save``), so a run that stops early leaves its partial
-recording.
+series every ``series_decimation`` ticks (default 5: 200 Hz; ``timeseries.npz`` keeps every tick).
+Both are buffered and sent as columns (``send_columns``) every ``flush_every`` samples and at
+:meth:`Recorder.close`: one ``rr.log`` per entity and tick costs about 0.1 ms, a buffered tick a few
+microseconds. The file is written as the run goes (``RecordingStream.save``); a run that stops early
+leaves its partial recording, flushed by ``close`` (which the run calls whatever happens).
 """
 
 from __future__ import annotations
@@ -100,6 +100,8 @@ class Recorder:
         )
         self._rows: list[np.ndarray] = []
         self._times: list[float] = []
+        self._scene: dict[str, list[np.ndarray]] = {path: [] for path in self.STYLE}
+        self._scene_times: list[float] = []
         self.rec.set_time("sim_time", duration=0.0)
         self.rec.log("magnified", rr.TextDocument(f"deflection x {self.magnify:.3g}"), static=True)
         self._log_style()
@@ -122,6 +124,8 @@ class Recorder:
             )
         if scene:
             self._log_scene(t, view, frame, meas, q_r_d)
+            if len(self._scene_times) >= self.flush_every:
+                self.flush()
         if len(self._times) >= self.flush_every:
             self.flush()
 
@@ -140,35 +144,44 @@ class Recorder:
             self.rec.log(path, rr.LineStrips3D.from_fields(radii=radius, colors=colour), static=True)
 
     def _log_scene(self, t, view, frame, meas, q_r_d) -> None:
-        rec = self.rec
-        rec.set_time("sim_time", duration=t)
-        strips = rr.LineStrips3D.from_fields
-        rec.log("world/arms", strips(strips=_xz(view.arm_points())))
-        rec.log("world/beam/plant", strips(strips=[_xz(view.vertex_positions())]))
+        """Buffer one scene sample: each entity's line strips, points in Rerun 3D."""
+        buf = self._scene
+        self._scene_times.append(t)
+        buf["world/arms"].append(_xz(view.arm_points()))
+        buf["world/beam/plant"].append(_xz(view.vertex_positions()))
         th = frame.pose[2]
         t_hat, n_hat = np.array([np.cos(th), np.sin(th)]), np.array([-np.sin(th), np.cos(th)])
         eps = self.basis_draw @ meas.q_f
         model_pts = frame.pose[:2] + np.outer(self.v_draw, t_hat) + np.outer(eps, n_hat)
-        rec.log("world/beam/model", strips(strips=[_xz(model_pts)]))
+        buf["world/beam/model"].append(_xz(model_pts))
         thd = q_r_d[2]
         td = np.array([np.cos(thd), np.sin(thd)])
         half = 0.5 * self.params.beam.length
-        ends = np.array([q_r_d[:2] - half * td, q_r_d[:2] + half * td])
-        rec.log("world/beam/reference", strips(strips=[_xz(ends)]))
+        buf["world/beam/reference"].append(_xz(np.array([q_r_d[:2] - half * td, q_r_d[:2] + half * td])))
         # magnified deflection in the chord frame, drawn about the origin
         s, w = view.deflections(frame)
-        rec.log("magnified/plant", strips(strips=[_xz(np.stack([s, self.magnify * w], axis=-1))]))
-        rec.log("magnified/model", strips(strips=[_xz(np.stack([self.v_draw, self.magnify * eps], axis=-1))]))
+        buf["magnified/plant"].append(_xz(np.stack([s, self.magnify * w], axis=-1)))
+        buf["magnified/model"].append(_xz(np.stack([self.v_draw, self.magnify * eps], axis=-1)))
 
     def flush(self) -> None:
-        if not self._times:
-            return
-        times = rr.TimeColumn("sim_time", duration=np.asarray(self._times))
-        values = np.asarray(self._rows)
-        for i, name in enumerate(self._series):
-            self.rec.send_columns(name, indexes=[times], columns=rr.Scalars.columns(scalars=values[:, i]))
-        self._rows.clear()
-        self._times.clear()
+        """Send the buffered samples as columns."""
+        if self._times:
+            times = rr.TimeColumn("sim_time", duration=np.asarray(self._times))
+            values = np.asarray(self._rows)
+            for i, name in enumerate(self._series):
+                self.rec.send_columns(name, indexes=[times], columns=rr.Scalars.columns(scalars=values[:, i]))
+            self._rows.clear()
+            self._times.clear()
+        if self._scene_times:
+            times = rr.TimeColumn("sim_time", duration=np.asarray(self._scene_times))
+            for path, samples in self._scene.items():
+                # one sample is an array of strips (n_strips, n_points, 3) or a single strip (n_points, 3)
+                strips = [x for smp in samples for x in (smp if smp.ndim == 3 else [smp])]
+                lengths = [len(smp) if smp.ndim == 3 else 1 for smp in samples]
+                cols = rr.LineStrips3D.columns(strips=strips).partition(lengths)
+                self.rec.send_columns(path, indexes=[times], columns=cols)
+                samples.clear()
+            self._scene_times.clear()
 
     def close(self) -> None:
         self.flush()

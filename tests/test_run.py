@@ -51,6 +51,22 @@ def test_recording_holds_the_expected_entities(short_run):
     assert EXPECTED_ENTITIES <= paths, EXPECTED_ENTITIES - paths
 
 
+def test_recording_holds_one_row_per_decimated_tick(short_run):
+    """The buffered columns reach the file: every series has one row per 5th tick and every 3D
+    entity one per 20th (the default decimations), counted over the recording's temporal chunks."""
+    import rerun.chunk as chunk
+
+    out, metrics = short_run
+    rows: dict[str, int] = {}
+    for c in chunk.RrdReader(str(out / "run.rrd")).store().stream():
+        if not c.is_static:
+            rows[c.entity_path] = rows.get(c.entity_path, 0) + c.num_rows
+    n = metrics["n_ticks"]
+    for path in EXPECTED_ENTITIES:
+        want = -(-n // 5) if path.startswith("/series") else -(-n // 20)
+        assert rows.get(path) == want, (path, rows.get(path), want)
+
+
 def test_metrics_agree_with_the_timeseries(short_run):
     out, metrics = short_run
     on_disk = json.loads((out / "metrics.json").read_text())
