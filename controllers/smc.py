@@ -37,7 +37,7 @@ from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
-from controllers.closed_chain import ClosedChainModel, inv3_sym
+from controllers.closed_chain import ClosedChainModel, solve3
 from controllers.params import ConfigError
 
 __all__ = [
@@ -179,9 +179,11 @@ class Controller:
     # ---------------------------------------------------------------- shared math
     def surface(self, meas: Any, ref: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``e = phi_d - phi``, ``ed = phid_d - phid``, ``r = Lambda e + ed`` (paper eq. 10)."""
-        e = np.asarray(ref.phi, dtype=float) - np.asarray(meas.phi, dtype=float)
-        de = np.asarray(ref.dphi, dtype=float) - np.asarray(meas.dphi, dtype=float)
-        return e, de, self.lam * e + de
+        e = np.subtract(ref.phi, meas.phi, dtype=float)
+        de = np.subtract(ref.dphi, meas.dphi, dtype=float)
+        r = self.lam * e
+        r += de
+        return e, de, r
 
     def boundary_layer(self, r: np.ndarray) -> np.ndarray:
         """``sat(r_i / Phi_i)`` elementwise (``layer="joint"``, the usual cure), or ``r / Phi``
@@ -193,7 +195,8 @@ class Controller:
         difference goes into squeezing the beam."""
         x = r / self.phi_b
         if self.layer == "vector":
-            return x / max(1.0, float(np.max(np.abs(x))))
+            peak = float(np.abs(x).max())
+            return x / peak if peak > 1.0 else x
         return np.clip(x, -1.0, 1.0)
 
     def model_terms(self, meas: Any, accel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -261,7 +264,9 @@ class SlidingMode(Controller):
 
     def torque(self, meas, ref, e, de, r):
         s = self.switch(r)
-        accel = np.asarray(ref.ddphi, dtype=float) + self.lam * de + self.gamma * s
+        accel = self.lam * de
+        accel += ref.ddphi
+        accel += self.gamma * s
         return self._torque_for(meas, accel), s
 
 
@@ -337,7 +342,7 @@ def least_norm_wrench(est, accel: np.ndarray) -> np.ndarray:
 
 def _least_squares_wrench(RT: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     """``argmin_f |R^T f - rhs|`` for ``R^T`` (6, 3) of full column rank, by the 3x3 normal equations."""
-    return inv3_sym(RT.T @ RT) @ (RT.T @ rhs)
+    return np.array(solve3((RT.T @ RT).tolist(), (rhs @ RT).tolist()))
 
 
 def min_norm_wrench(

@@ -165,7 +165,7 @@ class PlantView:
     def grasp_poses(self) -> np.ndarray:
         """Jaw-face poses (x, y, psi) of both grippers, shape (2, 3)."""
         out = np.empty((2, 3))
-        for j, sid in enumerate(self.layout.sites):
+        for j, sid in enumerate(self._site_ids):
             p = self.data.site_xpos[sid]
             xm = self.data.site_xmat[sid]  # row-major 3x3; column 0 is the site x axis
             out[j] = (p[0], p[2], math.atan2(xm[6], xm[0]))
@@ -206,7 +206,9 @@ class PlantView:
         dofs = self._arm_dofs[arm]
         mujoco.mj_jacSite(m, d, self._jacp, self._jacr, sid)
         # J^T (rows: the arm's dofs; columns: x, y of the jaw face and its plane angle)
-        JT = np.column_stack([self._jacp[0, dofs], self._jacp[2, dofs], -self._jacr[1, dofs]]).tolist()
+        (jx0, jx1, jx2), (jz0, jz1, jz2) = self._jacp[::2, dofs].tolist()
+        jr0, jr1, jr2 = self._jacr[1, dofs].tolist()
+        JT = ((jx0, jz0, -jr0), (jx1, jz1, -jr1), (jx2, jz2, -jr2))
         Q = (d.qfrc_spring[dofs] + d.qfrc_constraint[dofs]).tolist()
         r0, r1, r2 = solve3(JT, Q)  # the rod's wrench on the gripper
         return np.array([fx - r0, fz - r1, -ty - r2])
