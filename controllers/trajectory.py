@@ -12,6 +12,7 @@ Joint references (paper eq. 8 for each grasp j, clamped beam so ``x_j = g_j(q_r)
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Callable, Sequence
 from functools import lru_cache
@@ -88,6 +89,7 @@ class Quintic:
             raise ValueError(f"duration = {duration!r}: expected a positive time in s")
         self.q0, self.q1 = _vec3("q0", q0), _vec3("q1", q1)
         self.t0, self.duration = float(t0), float(duration)
+        self._q0, self._d = self.q0.tolist(), (self.q1 - self.q0).tolist()
 
     @property
     def t_end(self) -> float:
@@ -96,8 +98,13 @@ class Quintic:
     def __call__(self, t: float) -> Sample:
         T = self.duration
         s, ds, dds = _min_jerk((t - self.t0) / T)
-        d = self.q1 - self.q0
-        return Sample(self.q0 + d * s, d * (ds / T), d * (dds / T**2))
+        ds, dds = ds / T, dds / (T * T)
+        q0, d = self._q0, self._d  # scalar arithmetic: three components are too few for numpy
+        return Sample(
+            np.array([q0[0] + d[0] * s, q0[1] + d[1] * s, q0[2] + d[2] * s]),
+            np.array([d[0] * ds, d[1] * ds, d[2] * ds]),
+            np.array([d[0] * dds, d[1] * dds, d[2] * dds]),
+        )
 
 
 class Sinusoid:
@@ -123,19 +130,25 @@ class Sinusoid:
         if not (math.isfinite(ramp) and ramp >= 0):
             raise ValueError(f"ramp = {ramp!r}: expected a non-negative time in s")
         self.t0, self.ramp = float(t0), float(ramp)
+        self._components = list(
+            zip(self.centre.tolist(), self.amplitude.tolist(), self.omega.tolist(), self.phase.tolist(), strict=True)
+        )
 
     def __call__(self, t: float) -> Sample:
         tau = t - self.t0
-        arg = self.omega * tau + self.phase
-        sn, cs = np.sin(arg), np.cos(arg)
-        a, w = self.amplitude, self.omega
-        y, dy, ddy = a * sn, a * w * cs, -a * w * w * sn
         if self.ramp > 0:
             r, dr, ddr = _min_jerk(tau / self.ramp)
             dr, ddr = dr / self.ramp, ddr / self.ramp**2
         else:
             r, dr, ddr = 1.0, 0.0, 0.0
-        return Sample(self.centre + r * y, dr * y + r * dy, ddr * y + 2.0 * dr * dy + r * ddy)
+        q, dq, ddq = [], [], []
+        for c, a, w, ph in self._components:  # scalar arithmetic: three components
+            sn, cs = math.sin(w * tau + ph), math.cos(w * tau + ph)
+            y, dy, ddy = a * sn, a * w * cs, -a * w * w * sn
+            q.append(c + r * y)
+            dq.append(dr * y + r * dy)
+            ddq.append(ddr * y + 2.0 * dr * dy + r * ddy)
+        return Sample(np.array(q), np.array(dq), np.array(ddq))
 
 
 class PiecewiseTrajectory:
@@ -164,7 +177,7 @@ class PiecewiseTrajectory:
         self.pieces, self.starts = list(pieces), starts
 
     def __call__(self, t: float) -> Sample:
-        k = int(np.searchsorted(self.starts, t, side="right")) - 1
+        k = bisect.bisect_right(self.starts, t) - 1
         return self.pieces[max(k, 0)](t)
 
 

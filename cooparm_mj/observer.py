@@ -163,15 +163,15 @@ class Observer:
         snap = snapshot if snapshot is not None else view.beam_snapshot()
         phi, dphi = view.joint_angles(), view.joint_velocities()
         f2 = view.wrist_wrench(1)
-        wdw = np.vstack((snap.w, snap.dw))  # (2, m)
+        wdw = snap.s_w_dw[1:]  # (2, m): w and dw
         nz = self.noise
         if nz is not None:
             r = self.rng
             phi = phi + nz.joint_angle * r.standard_normal(6)
             dphi = dphi + nz.joint_rate * r.standard_normal(6)
             f2 = f2 + np.array([nz.force, nz.force, nz.torque]) * r.standard_normal(3)
-            wdw[0] += nz.vertex_position * r.standard_normal(wdw.shape[1])
-            wdw[1] += nz.vertex_velocity * r.standard_normal(wdw.shape[1])
+            m = wdw.shape[1]
+            wdw = wdw + [nz.vertex_position * r.standard_normal(m), nz.vertex_velocity * r.standard_normal(m)]
         q = wdw @ self._PT  # (2, n): q_f, qd_f of the plain projection
         if self.end_slopes:
             (_, _, psi1), (_, _, psi2) = snap.grasp_poses.tolist()

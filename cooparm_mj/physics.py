@@ -97,7 +97,8 @@ class ChordFrame(NamedTuple):
 
 
 class BeamSnapshot(NamedTuple):
-    """See :meth:`PlantView.beam_snapshot`. Shapes (2, 3), (2, 3), -, (nfree,) x 3."""
+    """See :meth:`PlantView.beam_snapshot`. Shapes (2, 3), (2, 3), -, (nfree,) x 3; ``s``, ``w``,
+    ``dw`` are the rows of one (3, nfree) array, ``s_w_dw``."""
 
     grasp_poses: np.ndarray
     grasp_velocities: np.ndarray
@@ -105,6 +106,7 @@ class BeamSnapshot(NamedTuple):
     s: np.ndarray
     w: np.ndarray
     dw: np.ndarray
+    s_w_dw: np.ndarray
 
 
 class PlantView:
@@ -191,7 +193,7 @@ class PlantView:
         so they are recovered exactly from their joint-space images ``qfrc_spring`` and
         ``qfrc_constraint`` at that arm's dofs, through the jaw-face Jacobian: W = J^{-T} Q.
         """
-        return np.stack([self.wrist_wrench(0), self.wrist_wrench(1)])
+        return np.array([self.wrist_wrench(0), self.wrist_wrench(1)])
 
     def wrist_wrench(self, arm: int) -> np.ndarray:
         """Row ``arm`` (0 or 1) of :meth:`wrist_wrenches`, shape (3,)."""
@@ -259,18 +261,15 @@ class PlantView:
         c, sn = math.cos(th), math.sin(th)
         # plane point (x, z) of MuJoCo; s = t.(x - p), w = n.(x - p), dw = n.(xd - pd) - thd s
         A = (
-            (c, -sn, -thd * c),
-            (0.0, 0.0, 0.0),
-            (sn, c, -thd * sn),
-            (0.0, 0.0, -sn),
-            (0.0, 0.0, 0.0),
-            (0.0, 0.0, c),
+            (c, 0.0, sn, 0.0, 0.0, 0.0),
+            (-sn, 0.0, c, 0.0, 0.0, 0.0),
+            (-thd * c, 0.0, -thd * sn, -sn, 0.0, c),
         )
         sp = c * px + sn * py
-        swd = self.data.sensordata[self.layout.vertex_rows].reshape(-1, 6) @ A
-        swd += (-sp, sn * px - c * py, thd * sp + sn * vx - c * vy)
-        s, w, dw = swd.T
-        return BeamSnapshot(g, gd, frame, s, w, dw)
+        swd = A @ self.data.sensordata[self.layout.vertex_rows].reshape(-1, 6).T  # (3, nfree)
+        swd += ((-sp,), (sn * px - c * py,), (thd * sp + sn * vx - c * vy,))
+        s, w, dw = swd
+        return BeamSnapshot(g, gd, frame, s, w, dw, swd)
 
     def rod_length(self) -> float:
         """Arc length of the rod between the two jaw faces (the middles of the clamped edges), m:
