@@ -12,6 +12,7 @@ only 6 significant digits (``MjSpec.to_xml``).
 
 from __future__ import annotations
 
+import logging
 import math
 from typing import Any
 
@@ -27,7 +28,6 @@ from cooparm_mj.physics import BeamSnapshot, ChordFrame, PlantView
 from cooparm_mj.plant import build_model
 from cooparm_mj.suite import tasks as _tasks
 
-CONTROL_TIMESTEP = 1e-3  # s: the project's control rate, 1 kHz (scenarios' control_rate)
 DEFAULT_TIME_LIMIT = {"track": 2.0, "carry": 2.0, "hold": 2.0}  # s of simulated time per episode
 
 SUITE = containers.TaggedTasks()
@@ -68,11 +68,13 @@ def _environment(
     *,
     preset: str,
     time_limit: float | None,
-    control_timestep: float,
+    control_timestep: float | None,
     task_kwargs: dict[str, Any],
     environment_kwargs: dict[str, Any],
 ) -> control.Environment:
     params = get_params(preset)
+    if control_timestep is None:  # the preset's: 1 ms (paper, soft), 20 ms (fast)
+        control_timestep = params.plant.control_timestep
     nsub = n_sub_steps(params, control_timestep)
     limit = DEFAULT_TIME_LIMIT[name] if time_limit is None else time_limit
     physics = Physics.from_params(params)
@@ -98,7 +100,7 @@ def _task_factory(name: str, task_cls: type, doc: str):
         *,
         preset: str = "paper",
         time_limit: float | None = None,
-        control_timestep: float = CONTROL_TIMESTEP,
+        control_timestep: float | None = None,
         random: Any = None,
         environment_kwargs: dict[str, Any] | None = None,
         **task_kwargs: Any,
@@ -133,20 +135,20 @@ class _SnapshotView(PlantView):
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, params: SystemParams) -> None:
         super().__init__(model, data, params)
         self.stamp = 0
-        self._cache: dict[Any, tuple[int, Any]] = {}
-
-    def _memo(self, key: Any, compute) -> Any:
-        hit = self._cache.get(key)
-        if hit is None or hit[0] != self.stamp:
-            hit = (self.stamp, compute())
-            self._cache[key] = hit
-        return hit[1]
+        self._snap: tuple[int, BeamSnapshot] | None = None
+        self._wrench: list[tuple[int, np.ndarray] | None] = [None, None]
 
     def beam_snapshot(self) -> BeamSnapshot:
-        return self._memo("snapshot", super().beam_snapshot)
+        hit = self._snap
+        if hit is None or hit[0] != self.stamp:
+            hit = self._snap = (self.stamp, super().beam_snapshot())
+        return hit[1]
 
     def wrist_wrench(self, arm: int) -> np.ndarray:
-        return self._memo(("wrench", arm), lambda: super(_SnapshotView, self).wrist_wrench(arm))
+        hit = self._wrench[arm]
+        if hit is None or hit[0] != self.stamp:
+            hit = self._wrench[arm] = (self.stamp, super().wrist_wrench(arm))
+        return hit[1]
 
 
 class Physics(_MjPhysics):
@@ -190,10 +192,22 @@ class Physics(_MjPhysics):
 
     # -- state changes: invalidate the view's per-state cache ---------------------------------
     def step(self, nstep: int = 1) -> None:
-        super().step(nstep)
+        """``mj_step`` ``nstep`` times, then dm_control's invalid-state check (a new MuJoCo warning
+        raises ``PhysicsError``, or is logged inside ``suppress_physics_errors``), done with two
+        array operations instead of dm_control's context manager (which costs a third of a
+        fast-preset physics step)."""
         view = self._view
+        np.copyto(self._warnings_before, self._warnings)
+        mujoco.mj_step(view.model, view.data, nstep)
         view.stamp += 1
         self._sensed_time = view.data.time - view.model.opt.timestep
+        if (self._warnings > self._warnings_before).any():
+            new = self._warnings > self._warnings_before
+            names = ", ".join(mujoco.mjtWarning(k).name for k in np.flatnonzero(new))
+            message = f"Physics state is invalid. Warning(s) raised: {names}"
+            if self._warnings_cause_exception:
+                raise control.PhysicsError(message)
+            logging.warning(message)
 
     def forward(self) -> None:
         super().forward()
