@@ -176,6 +176,7 @@ class PlantParams:
 
     segments: int = 16  # rod edges; two are clamped inside the grippers
     timestep: float = 1e-4  # s, physics step (discrete integrator; see PHYSICS.md)
+    control_timestep: float = 1e-3  # s, default control step of the dm_control environment (a multiple of timestep)
     gravity: float = 9.81  # m/s^2, along -y (paper plane) = -z (MuJoCo)
     edge_solref: tuple[float, float] = (2e-4, 1.0)  # inextensibility: 2 x timestep (refsafe limit)
     edge_solimp: tuple[float, float, float, float, float] = (0.9999, 0.999999, 0.001, 0.5, 2.0)
@@ -191,6 +192,7 @@ class PlantParams:
                 f"plant.segments = {s!r}: expected an integer >= 4 (two edges are clamped and at least two must bend)"
             )
         _positive("plant.timestep", self.timestep, "s")
+        _positive("plant.control_timestep", self.control_timestep, "s")
         if not isinstance(self.gravity, (int, float)) or not math.isfinite(self.gravity) or self.gravity < 0:
             raise ConfigError(f"plant.gravity = {self.gravity!r}: expected a non-negative number in m/s^2")
         object.__setattr__(

@@ -23,6 +23,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--episodes", type=int, default=3)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--time-limit", type=float, default=None, help="episode length, s (task default: 2 s)")
+    ap.add_argument(
+        "--control-timestep",
+        type=float,
+        default=None,
+        help="s (default: the preset's, 1 ms at paper and soft, 20 ms at fast; the controllers are designed for 1 ms)",
+    )
     ap.add_argument("--tasks", nargs="+", default=list(suite.TASKS), choices=suite.TASKS)
     ap.add_argument("--policies", nargs="+", default=list(policies.POLICIES), choices=policies.POLICIES)
     args = ap.parse_args(argv)
@@ -32,6 +38,8 @@ def main(argv: list[str] | None = None) -> int:
     if len(names) < len(args.policies):
         print("controllers has no make_controller: evaluating only the zero policy", file=sys.stderr)
     kwargs = {} if args.time_limit is None else {"time_limit": args.time_limit}
+    if args.control_timestep is not None:
+        kwargs["control_timestep"] = args.control_timestep
     print(f"preset {args.preset}, {args.episodes} episodes per row, seed {args.seed}")
     header = f"{'task':<6} {'policy':<8} {'return':>9} {'return/step':>11} {'rms err mm':>10} {'max err mm':>10}"
     print(header)

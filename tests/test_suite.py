@@ -19,7 +19,9 @@ SHORT = 0.05  # s: 50 control steps, enough for the contract tests
 
 
 def _env(task="track", *, preset="fast", **task_kwargs):
+    """The task on the fast plant at 1 ms control steps (the fast preset's own default is 20 ms)."""
     task_kwargs.setdefault("time_limit", SHORT)
+    task_kwargs.setdefault("control_timestep", 1e-3)
     return suite.load(task, preset=preset, task_kwargs=task_kwargs)
 
 
@@ -108,6 +110,11 @@ def test_episode_length_and_control_step():
     assert paper.control_timestep() == pytest.approx(1e-3)  # 10 physics steps of 0.1 ms
     _, rewards = _episode(paper, [np.zeros(6)])
     assert len(rewards) == 3 and paper.physics.time() == pytest.approx(0.003)
+    # without control_timestep the environment takes the preset's: 20 ms (20 physics steps) at fast
+    fast = suite.load("hold", preset="fast", task_kwargs={"time_limit": 0.1})
+    assert fast.control_timestep() == pytest.approx(fast.physics.params.plant.control_timestep) == pytest.approx(0.02)
+    _, rewards = _episode(fast, [np.zeros(6)])
+    assert len(rewards) == 5 and fast.physics.time() == pytest.approx(0.1)
 
 
 def test_action_scales_to_torque_limits():

@@ -6,7 +6,8 @@ whose physics is the compiled ``cooparm_mj.plant.build_model(params)`` of the pr
 random goal and stop), ``hold`` (stay still against random pushes).
 
 ``task_kwargs`` go to the task factory: ``random`` (seed), ``time_limit`` (s), ``control_timestep``
-(s, default 1 ms, an integer multiple of the preset's physics step), the observer's ``noise`` and
+(s, an integer multiple of the preset's physics step; default the preset's ``plant.control_timestep``:
+1 ms for ``paper`` and ``soft``, 20 ms for ``fast``, whose coarse plant is for learning), the observer's ``noise`` and
 ``delay_ticks``, ``model_scaling``, and each task's own options. ``environment_kwargs`` go to
 ``control.Environment`` (e.g. ``flat_observation=True``).
 

@@ -5,7 +5,9 @@ Both runs start from ``qpos0`` with zero torque, so they compute the same trajec
 is ``mujoco.mj_step(model, data, n_sub_steps)`` per control step on its own copy of the same compiled
 model; the environment run is ``env.step(zeros)`` of ``track`` (observer, observation, reward and
 action check included). The two alternate, ``repeats`` times each, in the same process; the rows are
-medians. Overhead = env time / bare time - 1.
+medians. Overhead = env time / bare time - 1. Each preset runs at its own control step
+(``plant.control_timestep``: 1 ms = 10 physics steps at ``paper``, 20 ms = 20 physics steps at
+``fast``), reported as ``env/{preset}/control_timestep``.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import time
 import mujoco
 import numpy as np
 
+from controllers.params import load_preset
 from cooparm_mj.bench import BenchRow
 from cooparm_mj.plant import build_model
 from cooparm_mj.suite import load
@@ -61,6 +64,7 @@ def env_rows(quick: bool = False) -> list[BenchRow]:
     rows = []
     for preset in PRESETS:
         env_cost, bare_cost = env_step_costs(preset, nstep=100 if quick else 300, repeats=3 if quick else 7)
+        rows.append(BenchRow(f"env/{preset}/control_timestep", load_preset(preset).plant.control_timestep, "s"))
         rows.append(BenchRow(f"env/{preset}/steps_per_s", 1.0 / env_cost, "1/s"))
         rows.append(BenchRow(f"env/{preset}/bare_steps_per_s", 1.0 / bare_cost, "1/s"))
         rows.append(BenchRow(f"env/{preset}/overhead", 100.0 * (env_cost / bare_cost - 1.0), "%"))

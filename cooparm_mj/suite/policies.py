@@ -11,6 +11,10 @@ project's ``make_controller`` on the task's own model ``env.task.model``) or the
   joint space by ``controllers.trajectory.beam_to_joint`` (nominal parameters, paper eq. 8);
 * the action is the controller's torque (already saturated to the limits by the controller) divided
   by the torque limits, so it lies in the action spec [-1, 1].
+
+The controllers and their gains (the paper scenario's) are designed for 1 kHz control, the ``paper``
+and ``soft`` presets' control step. The ``fast`` preset's environments step at 20 ms by default (for
+learning); score the controllers there with ``task_kwargs={"control_timestep": 1e-3}``.
 """
 
 from __future__ import annotations
