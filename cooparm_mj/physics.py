@@ -117,6 +117,11 @@ class PlantView:
         self.layout = Layout.of(model, params)
         self._jacp, self._jacr = np.empty((3, model.nv)), np.empty((3, model.nv))
         self._site_ids = [int(i) for i in self.layout.sites]
+        lay = self.layout
+        self._ft_rows = [
+            _as_slice("wrist force and torque sensors", np.concatenate([lay.sens_force[j], lay.sens_torque[j]]))
+            for j in range(2)
+        ]
         dof = self.layout.dof_arm
         self._arm_dofs = [
             slice(int(dof[3 * j]), int(dof[3 * j]) + 3)
@@ -197,11 +202,11 @@ class PlantView:
 
     def wrist_wrench(self, arm: int) -> np.ndarray:
         """Row ``arm`` (0 or 1) of :meth:`wrist_wrenches`, shape (3,)."""
-        lay, m, d = self.layout, self.model, self.data
+        m, d = self.model, self.data
         sid = self._site_ids[arm]
         R = d.site_xmat[sid].tolist()  # row-major 3x3: world = R local
-        f = d.sensordata[lay.sens_force[arm]].tolist()
-        t = d.sensordata[lay.sens_torque[arm]].tolist()
+        f0, f1, f2, t0, t1, t2 = d.sensordata[self._ft_rows[arm]].tolist()
+        f, t = (f0, f1, f2), (t0, t1, t2)
         fx = R[0] * f[0] + R[1] * f[1] + R[2] * f[2]
         fz = R[6] * f[0] + R[7] * f[1] + R[8] * f[2]
         ty = R[3] * t[0] + R[4] * t[1] + R[5] * t[2]
