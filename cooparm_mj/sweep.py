@@ -293,24 +293,53 @@ def check_ray_address(address: str) -> None:
         raise ConfigError(f"--address {address!r}: no Ray cluster reachable there ({exc.strerror or exc})") from None
 
 
-def run_ray(tasks, *, workers: int, timeout: float, emit: Emit, task_fn=run_task, address: str | None = None) -> None:
-    """The same tasks as Ray tasks (``num_cpus=1``, no retries), at most ``workers`` in flight.
+def _start_ray(address: str | None, workers: int) -> str | None:
+    """Connect to Ray: ``"started"`` if this call started a local cluster (which must then be
+    stopped), ``"joined"`` if it connected to the one at ``address``, ``None`` if Ray was already
+    initialised by the caller (left as it is).
 
-    Ray's usage statistics are off unless the user turned them on, and a local cluster listens on the
-    loopback address only."""
+    Without ``address`` a new local cluster is started with ``workers`` CPUs, explicitly
+    (``address="local"``), never one that ``RAY_ADDRESS`` or ``/tmp/ray/ray_current_cluster`` point
+    at. Ray's usage statistics are off unless the user turned them on, and the node is given the
+    loopback address (which Ray 2.60 replaces with the machine's own address)."""
     import os
 
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
     import ray
 
-    started = not ray.is_initialized()
-    if started:
-        kw: dict[str, Any] = {"address": address} if address else {"num_cpus": workers, "_node_ip_address": "127.0.0.1"}
-        ray.init(include_dashboard=False, log_to_driver=False, **kw)
-    remote = ray.remote(num_cpus=1, max_retries=0)(task_fn)
-    pending = deque(tasks)
-    inflight: dict[Any, tuple[dict[str, Any], float]] = {}
+    if ray.is_initialized():
+        return None
+    if address:
+        ray.init(address=address, include_dashboard=False, log_to_driver=False)
+        return "joined"
+    ray.init(
+        address="local",
+        num_cpus=workers,
+        _node_ip_address="127.0.0.1",
+        include_dashboard=False,
+        log_to_driver=False,
+    )
+    return "started"
+
+
+def _stop_ray(how: str | None) -> None:
+    """Undo :func:`_start_ray`: disconnect, and if it started the cluster, stop the cluster."""
+    import ray
+
+    if how is not None:
+        ray.shutdown()
+
+
+def run_ray(tasks, *, workers: int, timeout: float, emit: Emit, task_fn=run_task, address: str | None = None) -> None:
+    """The same tasks as Ray tasks (``num_cpus=1``, no retries), at most ``workers`` in flight, on the
+    cluster at ``address`` or on a local one started (and stopped) here."""
+    import ray
+
+    how = _start_ray(address, workers)
     try:
+        remote = ray.remote(num_cpus=1, max_retries=0)(task_fn)
+        pending = deque(tasks)
+        inflight: dict[Any, tuple[dict[str, Any], float]] = {}
         while pending or inflight:
             while pending and len(inflight) < workers:
                 t = pending.popleft()
@@ -329,8 +358,7 @@ def run_ray(tasks, *, workers: int, timeout: float, emit: Emit, task_fn=run_task
                     inflight.pop(ref)
                     emit(failed_row(t, f"timeout: no result after {timeout:g} s"))
     finally:
-        if started:
-            ray.shutdown()
+        _stop_ray(how)
 
 
 # ------------------------------------------------------------------ the sweep
