@@ -323,11 +323,35 @@ def _start_ray(address: str | None, workers: int) -> str | None:
 
 
 def _stop_ray(how: str | None) -> None:
-    """Undo :func:`_start_ray`: disconnect, and if it started the cluster, stop the cluster."""
+    """Undo :func:`_start_ray`: disconnect, and if it started the cluster, stop all the cluster's
+    processes and wait for them to exit.
+
+    ``ray.shutdown()`` stops the processes one after the other, each with SIGTERM and up to 1 s of
+    grace. The autoscaler monitor uses all of it: on SIGTERM it tries to report to the GCS that was
+    stopped just before it. A one-machine cluster has nothing to autoscale, so the monitor is killed
+    first (through Ray's private process table; if that ever moves, the shutdown is the plain,
+    slower one). This takes the shutdown from about 1.05 s to 0.06 s here."""
     import ray
 
-    if how is not None:
-        ray.shutdown()
+    if how is None:
+        return
+    if how == "started":
+        try:
+            from ray._private import ray_constants
+            from ray._private import worker as ray_worker
+
+            node = ray_worker._global_node
+            for info in node.all_processes.get(ray_constants.PROCESS_TYPE_MONITOR, []) if node else []:
+                info.process.kill()
+                info.process.wait(timeout=10)
+        except Exception:  # only an optimisation: ray.shutdown() below stops it anyway
+            pass
+        try:
+            ray.shutdown(wait_for_processes=True)
+            return
+        except TypeError:  # a Ray without wait_for_processes
+            pass
+    ray.shutdown()
 
 
 def run_ray(tasks, *, workers: int, timeout: float, emit: Emit, task_fn=run_task, address: str | None = None) -> None:
