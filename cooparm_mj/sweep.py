@@ -354,6 +354,15 @@ def _stop_ray(how: str | None) -> None:
     ray.shutdown()
 
 
+def _ray_reason(exc: Exception) -> str:
+    """One line for a Ray task that failed: what the task raised (a ``RayTaskError`` wraps it in a
+    first line that only names the task, pid and address), or Ray's own error, e.g. a dead worker."""
+    cause = getattr(exc, "cause", None)
+    if isinstance(cause, BaseException):
+        exc = cause
+    return f"{type(exc).__name__}: {exc}".strip().splitlines()[0]
+
+
 def run_ray(tasks, *, workers: int, timeout: float, emit: Emit, task_fn=run_task, address: str | None = None) -> None:
     """The same tasks as Ray tasks (``num_cpus=1``, no retries), at most ``workers`` in flight, on the
     cluster at ``address`` or on a local one started (and stopped) here."""
@@ -374,7 +383,7 @@ def run_ray(tasks, *, workers: int, timeout: float, emit: Emit, task_fn=run_task
                 try:
                     emit(ray.get(ref))
                 except Exception as exc:
-                    emit(failed_row(t, f"{type(exc).__name__}: {exc}".strip().splitlines()[0]))
+                    emit(failed_row(t, _ray_reason(exc)))
             now = time.monotonic()
             for ref, (t, t0) in list(inflight.items()):
                 if now - t0 > timeout:

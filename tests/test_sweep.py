@@ -7,6 +7,7 @@ import os
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -62,15 +63,21 @@ def faulty_task(task):
     return run_task(task)
 
 
-def test_crashing_and_hanging_tasks_cost_one_row_each(tmp_path):
+@pytest.mark.parametrize("backend", ["local", pytest.param("ray", marks=pytest.mark.slow)])
+def test_crashing_and_hanging_tasks_cost_one_row_each(backend, tmp_path, monkeypatch):
+    if backend == "ray":
+        pytest.importorskip("ray")
+        # the cluster's workers import faulty_task from this module (a spawn pool inherits sys.path)
+        path = [str(Path(__file__).resolve().parent), os.environ.get("PYTHONPATH", "")]
+        monkeypatch.setenv("PYTHONPATH", os.pathsep.join(filter(None, path)))
     cfg = load_sweep_config(**TINY, timeout_s=8.0)
-    summary = run_sweep(cfg, tmp_path, workers=2, task_fn=faulty_task, plots=False)
+    summary = run_sweep(cfg, tmp_path, backend=backend, workers=2, task_fn=faulty_task, plots=False)
     rows = {sweep_table.key(r): r for r in _rows(tmp_path)}
     assert len(rows) == 6
     failed = {k: r["reason"] for k, r in rows.items() if r["status"] == "failed"}
     assert set(failed) == {(1, "ct"), (2, "smc-sat"), (0, "ct")}, failed
     assert "died" in failed[(1, "ct")]
-    assert "boom" in failed[(2, "smc-sat")]
+    assert failed[(2, "smc-sat")] == "RuntimeError: boom"
     assert "timeout" in failed[(0, "ct")]
     assert summary["ct"]["failed"] == 2 and summary["smc-sat"]["failed"] == 1
 
@@ -137,6 +144,30 @@ def test_ray_and_local_give_identical_rows(uninterrupted, tmp_path):
     pytest.importorskip("ray")
     run_sweep(load_sweep_config(**TINY), tmp_path, backend="ray", workers=2, plots=False)
     assert _rows(tmp_path) == _rows(uninterrupted)
+
+
+@pytest.mark.slow
+def test_a_ray_sweep_leaves_no_process_of_the_cluster_it_started(tmp_path, monkeypatch):
+    """Every process under the sweep when it stops its own cluster (GCS, raylet, dashboard, agents,
+    workers) has exited when run_sweep returns."""
+    pytest.importorskip("ray")
+    psutil = pytest.importorskip("psutil")
+    from cooparm_mj import sweep
+
+    before = {p.pid for p in psutil.Process().children(recursive=True)}  # e.g. multiprocessing's tracker
+    seen = []
+    stop = sweep._stop_ray
+
+    def spy(how):
+        seen.extend(p for p in psutil.Process().children(recursive=True) if p.pid not in before)
+        stop(how)
+
+    monkeypatch.setattr(sweep, "_stop_ray", spy)
+    cfg = load_sweep_config(samples=1, duration=0.05, controllers=("smc-sat",))
+    run_sweep(cfg, tmp_path, backend="ray", workers=2, plots=False)
+    assert len(seen) >= 5, seen
+    alive = [p for p in seen if p.is_running() and p.status() != psutil.STATUS_ZOMBIE]
+    assert not alive, alive
 
 
 def test_killing_the_sweep_and_resuming_gives_the_same_table(uninterrupted, tmp_path):
