@@ -318,6 +318,10 @@ def _start_ray(address: str | None, workers: int) -> str | None:
         _node_ip_address="127.0.0.1",
         include_dashboard=False,
         log_to_driver=False,
+        # Connecting to a local socket (e.g. the raylet to its object store) is retried every 1 s by
+        # default; the first attempt races the socket's creation and lost in about 4 of 10 starts here,
+        # costing the start a whole second. Retry every 50 ms instead, within the same 10 s.
+        _system_config={"raylet_client_connect_timeout_milliseconds": 50, "raylet_client_num_connect_attempts": 200},
     )
     return "started"
 
