@@ -318,10 +318,16 @@ def _start_ray(address: str | None, workers: int) -> str | None:
         _node_ip_address="127.0.0.1",
         include_dashboard=False,
         log_to_driver=False,
-        # Connecting to a local socket (e.g. the raylet to its object store) is retried every 1 s by
-        # default; the first attempt races the socket's creation and lost in about 4 of 10 starts here,
-        # costing the start a whole second. Retry every 50 ms instead, within the same 10 s.
-        _system_config={"raylet_client_connect_timeout_milliseconds": 50, "raylet_client_num_connect_attempts": 200},
+        _system_config={
+            # Connecting to a local socket (e.g. the raylet to its object store) is retried every 1 s
+            # by default; the first attempt races the socket's creation and lost in about 4 of 10
+            # starts here, costing the start a whole second. Retry every 50 ms, within the same 10 s.
+            "raylet_client_connect_timeout_milliseconds": 50,
+            "raylet_client_num_connect_attempts": 200,
+            # No task events: they only feed the dashboard and the state API (off / unused here), and
+            # flushing them made the driver's disconnect take 0.25 s instead of 0.01 s.
+            "task_events_report_interval_ms": 0,
+        },
     )
     return "started"
 
