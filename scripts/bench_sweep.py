@@ -8,6 +8,22 @@ medians and the ratios speed-up = t(local, 1) / t(local, 2) and ray/local = t(ra
 (its start and stop are then outside the timing; reported apart, not in the ratio).
 
     python scripts/bench_sweep.py [--repeat 3] [--duration 0.5] [--samples 16] [--join] [--no-ray]
+
+Measured on the 2-core machine, medians of 3 (``--repeat 3 --join``), 16 runs:
+
+- 0.5 s runs: local 1 worker 9.41 s, local 2 workers 4.99 s (1.88x); Ray 6.98 s: ray/local 1.40
+  (before the cluster start/stop work: 8.18 s against 4.98 s, 1.64). Ray joining a running
+  cluster: 5.58 s (1.12).
+- 2 s runs (``--duration 2``): local 27.38 s and 14.01 s (1.95x); Ray 16.58 s: ray/local 1.18
+  (before: 18.67 s against 14.06 s, 1.33). Joining: 14.85 s (1.06).
+
+So the 15 % target is met only when joining a running cluster. A leg that starts its own cluster
+spends 1.83-1.93 s in ``ray.init`` whatever the sweep's length (the GCS; the dashboard's API
+server, which Ray waits for before it starts the raylet; the raylet, which registers only once its
+Python agents are up, polled by the driver once a second; the driver's connection), 0.04-0.17 s
+stopping it, and about 3 % more time per run (medians 0.329-0.332 s against 0.320-0.322 s on the
+0.5 s runs; not BLAS threads, not the workers' niceness). After the start, its first row comes as
+early as the local pool's (1.0-1.2 s against 1.0 s; 2.2-2.4 s against 2.2 s on 2 s runs).
 """
 
 from __future__ import annotations
