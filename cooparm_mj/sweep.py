@@ -310,7 +310,12 @@ def _start_ray(address: str | None, workers: int) -> str | None:
     if ray.is_initialized():
         return None
     if address:
-        ray.init(address=address, include_dashboard=False, log_to_driver=False)
+        try:
+            ray.init(address=address, include_dashboard=False, log_to_driver=False)
+        except (ConnectionError, RuntimeError) as exc:
+            raise ConfigError(
+                f"--address {address!r}: could not join the Ray cluster there ({_join_reason(exc)})"
+            ) from None
         return "joined"
     ray.init(
         address="local",
@@ -330,6 +335,17 @@ def _start_ray(address: str | None, workers: int) -> str | None:
         },
     )
     return "started"
+
+
+def _join_reason(exc: BaseException) -> str:
+    """Why ``ray.init(address=...)`` failed, in one line (Ray chains a multi-line traceback)."""
+    text = "\n".join(str(e) for e in (exc, exc.__cause__, exc.__context__) if e is not None)
+    if "AuthenticationError" in text or "InvalidAuthToken" in text:
+        return (
+            "it requires token authentication: set RAY_AUTH_MODE=token, with its token in "
+            "~/.ray/auth_token or RAY_AUTH_TOKEN"
+        )
+    return f"{type(exc).__name__}: {exc}".strip().splitlines()[0]
 
 
 def _stop_ray(how: str | None) -> None:

@@ -126,6 +126,7 @@ def main() -> None:
         finally:
             cluster.stdin.close()
             cluster.wait(timeout=60)
+            cluster.stdout.close()
     med = {leg: statistics.median(v) for leg, v in times.items()}
     print(f"\n{args.samples} runs x {args.duration:g} s simulated, medians of {args.repeat}:")
     for leg, m in med.items():

@@ -170,6 +170,50 @@ def test_a_ray_sweep_leaves_no_process_of_the_cluster_it_started(tmp_path, monke
     assert not alive, alive
 
 
+_CLUSTER = """
+import sys
+import ray
+from cooparm_mj.sweep import _start_ray, _stop_ray
+how = _start_ray(None, 2)
+print(ray.get_runtime_context().gcs_address, flush=True)
+sys.stdin.read()
+_stop_ray(how)
+"""
+
+
+@pytest.mark.slow
+def test_joining_a_running_cluster(uninterrupted, tmp_path):
+    """`--address` of a running cluster (with token authentication): the rows equal the local pool's;
+    without the token mode set, status 2 and a last line saying what to set, no traceback."""
+    pytest.importorskip("ray")
+    import importlib.util
+
+    env = {**os.environ, "RAY_AUTH_MODE": "token"}
+    cluster = subprocess.Popen(
+        [sys.executable, "-c", _CLUSTER], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env
+    )
+    try:
+        address = cluster.stdout.readline().strip()
+        assert address, "the cluster did not start"
+        args = [sys.executable, "-m", "cooparm_mj.sweep", "--backend", "ray", "--address", address, "--quiet"]
+        args += ["--samples", "3", "--duration", "0.05", "--controllers", "smc-sat,ct"]
+        run = dict(env=env, capture_output=True, text=True, timeout=300)
+        res = subprocess.run([*args, "--out", str(tmp_path / "a")], **run)
+        assert res.returncode == 0, res.stderr
+        assert _rows(tmp_path / "a") == _rows(uninterrupted)
+        if importlib.util.find_spec("ray._private.authentication") is None:
+            return  # a Ray without token authentication
+        env["RAY_AUTH_MODE"] = "disabled"  # Ray then retries for about 20 s before it gives up
+        res = subprocess.run([*args, "--out", str(tmp_path / "b")], **run)
+        last = res.stderr.strip().splitlines()[-1]  # after Ray's own log lines about the refused connection
+        assert res.returncode == 2 and "Traceback" not in res.stderr, res.stderr
+        assert last.startswith("cooparm: error: --address") and "RAY_AUTH_MODE=token" in last, last
+    finally:
+        cluster.stdin.close()
+        cluster.wait(timeout=60)
+        cluster.stdout.close()
+
+
 def test_killing_the_sweep_and_resuming_gives_the_same_table(uninterrupted, tmp_path):
     """A real interruption: the `cooparm sweep` process group is killed (SIGKILL) once some rows are
     on disk, then `--resume` finishes it; the table equals the uninterrupted one."""
