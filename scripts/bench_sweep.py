@@ -20,7 +20,7 @@ Measured on the 2-core machine, medians of 3 (``--repeat 3 --join``), 16 runs:
 So the 15 % target is met only when joining a running cluster. A leg that starts its own cluster
 spends 1.83-1.93 s in ``ray.init`` whatever the sweep's length (the GCS; the dashboard's API
 server, which Ray waits for before it starts the raylet; the raylet, which registers only once its
-Python agents are up, polled by the driver once a second; the driver's connection), 0.04-0.17 s
+Python agents are up, polled by the driver once a second; the driver's connection), 0.04-0.3 s
 stopping it, and about 3 % more time per run (medians 0.329-0.332 s against 0.320-0.322 s on the
 0.5 s runs; not BLAS threads, not the workers' niceness). After the start, its first row comes as
 early as the local pool's (1.0-1.2 s against 1.0 s; 2.2-2.4 s against 2.2 s on 2 s runs).
