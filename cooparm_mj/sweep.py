@@ -293,24 +293,112 @@ def check_ray_address(address: str) -> None:
         raise ConfigError(f"--address {address!r}: no Ray cluster reachable there ({exc.strerror or exc})") from None
 
 
-def run_ray(tasks, *, workers: int, timeout: float, emit: Emit, task_fn=run_task, address: str | None = None) -> None:
-    """The same tasks as Ray tasks (``num_cpus=1``, no retries), at most ``workers`` in flight.
+def _start_ray(address: str | None, workers: int) -> str | None:
+    """Connect to Ray: ``"started"`` if this call started a local cluster (which must then be
+    stopped), ``"joined"`` if it connected to the one at ``address``, ``None`` if Ray was already
+    initialised by the caller (left as it is).
 
-    Ray's usage statistics are off unless the user turned them on, and a local cluster listens on the
-    loopback address only."""
+    Without ``address`` a new local cluster is started with ``workers`` CPUs, explicitly
+    (``address="local"``), never one that ``RAY_ADDRESS`` or ``/tmp/ray/ray_current_cluster`` point
+    at. Ray's usage statistics are off unless the user turned them on, and the node is given the
+    loopback address (which Ray 2.60 replaces with the machine's own address)."""
     import os
 
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
     import ray
 
-    started = not ray.is_initialized()
-    if started:
-        kw: dict[str, Any] = {"address": address} if address else {"num_cpus": workers, "_node_ip_address": "127.0.0.1"}
-        ray.init(include_dashboard=False, log_to_driver=False, **kw)
-    remote = ray.remote(num_cpus=1, max_retries=0)(task_fn)
-    pending = deque(tasks)
-    inflight: dict[Any, tuple[dict[str, Any], float]] = {}
+    if ray.is_initialized():
+        return None
+    if address:
+        try:
+            ray.init(address=address, include_dashboard=False, log_to_driver=False)
+        except (ConnectionError, RuntimeError) as exc:
+            raise ConfigError(
+                f"--address {address!r}: could not join the Ray cluster there ({_join_reason(exc)})"
+            ) from None
+        return "joined"
+    ray.init(
+        address="local",
+        num_cpus=workers,
+        _node_ip_address="127.0.0.1",
+        include_dashboard=False,
+        log_to_driver=False,
+        _system_config={
+            # Connecting to a local socket (e.g. the raylet to its object store) is retried every 1 s
+            # by default; the first attempt races the socket's creation and lost in about 4 of 10
+            # starts here, costing the start a whole second. Retry every 50 ms, within the same 10 s.
+            "raylet_client_connect_timeout_milliseconds": 50,
+            "raylet_client_num_connect_attempts": 200,
+            # No task events: they only feed the dashboard and the state API (off / unused here), and
+            # flushing them made the driver's disconnect take 0.25 s instead of 0.01 s.
+            "task_events_report_interval_ms": 0,
+        },
+    )
+    return "started"
+
+
+def _join_reason(exc: BaseException) -> str:
+    """Why ``ray.init(address=...)`` failed, in one line (Ray chains a multi-line traceback)."""
+    text = "\n".join(str(e) for e in (exc, exc.__cause__, exc.__context__) if e is not None)
+    if "AuthenticationError" in text or "InvalidAuthToken" in text:
+        return (
+            "it requires token authentication: set RAY_AUTH_MODE=token, with its token in "
+            "~/.ray/auth_token or RAY_AUTH_TOKEN"
+        )
+    return f"{type(exc).__name__}: {exc}".strip().splitlines()[0]
+
+
+def _stop_ray(how: str | None) -> None:
+    """Undo :func:`_start_ray`: disconnect, and if it started the cluster, stop all the cluster's
+    processes and wait for them to exit.
+
+    ``ray.shutdown()`` stops the processes one after the other, each with SIGTERM and up to 1 s of
+    grace. The autoscaler monitor uses all of it: on SIGTERM it tries to report to the GCS that was
+    stopped just before it. A one-machine cluster has nothing to autoscale, so the monitor is killed
+    first (through Ray's private process table; if that ever moves, the shutdown is the plain,
+    slower one). This takes the shutdown from about 1.05 s to 0.06 s here."""
+    import ray
+
+    if how is None:
+        return
+    if how == "started":
+        try:
+            from ray._private import ray_constants
+            from ray._private import worker as ray_worker
+
+            node = ray_worker._global_node
+            for info in node.all_processes.get(ray_constants.PROCESS_TYPE_MONITOR, []) if node else []:
+                info.process.kill()
+                info.process.wait(timeout=10)
+        except Exception:  # only an optimisation: ray.shutdown() below stops it anyway
+            pass
+        try:
+            ray.shutdown(wait_for_processes=True)
+            return
+        except TypeError:  # a Ray without wait_for_processes
+            pass
+    ray.shutdown()
+
+
+def _ray_reason(exc: Exception) -> str:
+    """One line for a Ray task that failed: what the task raised (a ``RayTaskError`` wraps it in a
+    first line that only names the task, pid and address), or Ray's own error, e.g. a dead worker."""
+    cause = getattr(exc, "cause", None)
+    if isinstance(cause, BaseException):
+        exc = cause
+    return f"{type(exc).__name__}: {exc}".strip().splitlines()[0]
+
+
+def run_ray(tasks, *, workers: int, timeout: float, emit: Emit, task_fn=run_task, address: str | None = None) -> None:
+    """The same tasks as Ray tasks (``num_cpus=1``, no retries), at most ``workers`` in flight, on the
+    cluster at ``address`` or on a local one started (and stopped) here."""
+    import ray
+
+    how = _start_ray(address, workers)
     try:
+        remote = ray.remote(num_cpus=1, max_retries=0)(task_fn)
+        pending = deque(tasks)
+        inflight: dict[Any, tuple[dict[str, Any], float]] = {}
         while pending or inflight:
             while pending and len(inflight) < workers:
                 t = pending.popleft()
@@ -321,7 +409,7 @@ def run_ray(tasks, *, workers: int, timeout: float, emit: Emit, task_fn=run_task
                 try:
                     emit(ray.get(ref))
                 except Exception as exc:
-                    emit(failed_row(t, f"{type(exc).__name__}: {exc}".strip().splitlines()[0]))
+                    emit(failed_row(t, _ray_reason(exc)))
             now = time.monotonic()
             for ref, (t, t0) in list(inflight.items()):
                 if now - t0 > timeout:
@@ -329,8 +417,7 @@ def run_ray(tasks, *, workers: int, timeout: float, emit: Emit, task_fn=run_task
                     inflight.pop(ref)
                     emit(failed_row(t, f"timeout: no result after {timeout:g} s"))
     finally:
-        if started:
-            ray.shutdown()
+        _stop_ray(how)
 
 
 # ------------------------------------------------------------------ the sweep

@@ -1,26 +1,97 @@
 """Benchmark of ``cooparm sweep`` (not a test): a 16-run sweep of short runs (16 samples of the
 design box, smc-sat, 0.5 s of the point-to-point scenario each) with 1 and 2 local workers and with
-Ray (2 workers, local cluster). Prints the wall time of every repetition, the medians and the ratios
-speed-up = t(local, 1) / t(local, 2) and ray/local = t(ray, 2) / t(local, 2).
+Ray (2 workers, a local cluster that the sweep starts and stops: both are inside the timing). Every
+leg is timed the same way, around ``run_sweep``. Prints the wall time of every repetition with where
+it went (Ray: cluster start, first and last row, cluster stop; local: first and last row), the
+medians and the ratios speed-up = t(local, 1) / t(local, 2) and ray/local = t(ray, 2) / t(local, 2).
+``--join`` adds, after those repetitions, a leg that joins a Ray cluster started once beforehand
+(its start and stop are then outside the timing; reported apart, not in the ratio).
 
-    python scripts/bench_sweep.py [--repeat 3] [--duration 0.5] [--samples 16]
+    python scripts/bench_sweep.py [--repeat 3] [--duration 0.5] [--samples 16] [--join] [--no-ray]
+
+Measured on the 2-core machine, medians of 3 (``--repeat 3 --join``), 16 runs:
+
+- 0.5 s runs: local 1 worker 9.41 s, local 2 workers 4.99 s (1.88x); Ray 6.98 s: ray/local 1.40
+  (before the cluster start/stop work: 8.18 s against 4.98 s, 1.64). Ray joining a running
+  cluster: 5.58 s (1.12).
+- 2 s runs (``--duration 2``): local 27.38 s and 14.01 s (1.95x); Ray 16.58 s: ray/local 1.18
+  (before: 18.67 s against 14.06 s, 1.33). Joining: 14.85 s (1.06).
+
+So the 15 % target is met only when joining a running cluster. A leg that starts its own cluster
+spends 1.83-1.93 s in ``ray.init`` whatever the sweep's length (the GCS; the dashboard's API
+server, which Ray waits for before it starts the raylet; the raylet, which registers only once its
+Python agents are up, polled by the driver once a second; the driver's connection), 0.04-0.3 s
+stopping it, and about 3 % more time per run (medians 0.329-0.332 s against 0.320-0.322 s on the
+0.5 s runs; not BLAS threads, not the workers' niceness). After the start, its first row comes as
+early as the local pool's (1.0-1.2 s against 1.0 s; 2.2-2.4 s against 2.2 s on 2 s runs).
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
 
+from cooparm_mj import sweep, sweep_table
 from cooparm_mj.sweep import load_sweep_config, run_sweep
 
+# the cluster of the --join leg, started (with the settings of a sweep's own) in a process of its own
+# and stopped when its stdin closes
+_CLUSTER = """
+import sys
+import ray
+from cooparm_mj.sweep import _start_ray, _stop_ray
+how = _start_ray(None, int(sys.argv[1]))
+print(ray.get_runtime_context().gcs_address, flush=True)
+sys.stdin.read()
+_stop_ray(how)
+"""
 
-def timed(config, backend: str, workers: int) -> float:
+
+class Phases:
+    """Timestamps inside one ``run_sweep`` call: cluster start/stop (Ray) and the first/last row."""
+
+    def __init__(self) -> None:
+        self.t: dict[str, float] = {}
+        start, stop, write = sweep._start_ray, sweep._stop_ray, sweep_table.TableWriter.write
+
+        def _start(*a, **k):
+            t0 = time.perf_counter()
+            how = start(*a, **k)
+            self.t["start"] = time.perf_counter() - t0
+            return how
+
+        def _stop(*a, **k):
+            t0 = time.perf_counter()
+            stop(*a, **k)
+            self.t["stop"] = time.perf_counter() - t0
+
+        def _write(writer, row):
+            now = time.perf_counter() - self.t0
+            self.t.setdefault("first row", now)
+            self.t["last row"] = now
+            return write(writer, row)
+
+        sweep._start_ray, sweep._stop_ray, sweep_table.TableWriter.write = _start, _stop, _write
+
+    def begin(self) -> None:
+        self.t.clear()
+        self.t0 = time.perf_counter()
+
+    def describe(self) -> str:
+        parts = [f"{k} {self.t[k]:.2f}" for k in ("start", "first row", "last row", "stop") if k in self.t]
+        return "(" + ", ".join(parts) + ")"
+
+
+def timed(config, phases: Phases, backend: str, workers: int, address: str | None = None) -> float:
     with tempfile.TemporaryDirectory() as out:
+        phases.begin()
         t0 = time.perf_counter()
-        run_sweep(config, Path(out), backend=backend, workers=workers, plots=False)
+        run_sweep(config, Path(out), backend=backend, workers=workers, address=address, plots=False)
         return time.perf_counter() - t0
 
 
@@ -30,22 +101,41 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=0.5)
     ap.add_argument("--samples", type=int, default=16)
     ap.add_argument("--no-ray", action="store_true")
+    ap.add_argument("--join", action="store_true", help="also time Ray joining an already running cluster")
     args = ap.parse_args()
     config = load_sweep_config(samples=args.samples, duration=args.duration, controllers=("smc-sat",))
+    phases = Phases()
     legs = [("local", 1), ("local", 2)] + ([] if args.no_ray else [("ray", 2)])
     times: dict[tuple[str, int], list[float]] = {leg: [] for leg in legs}
     for rep in range(args.repeat):
         for leg in legs:
-            t = timed(config, *leg)
+            t = timed(config, phases, *leg)
             times[leg].append(t)
-            print(f"rep {rep + 1}: {leg[0]:<5} workers={leg[1]}  {t:7.2f} s", flush=True)
+            print(f"rep {rep + 1}: {leg[0]:<5} workers={leg[1]}  {t:7.2f} s  {phases.describe()}", flush=True)
+    if args.join and not args.no_ray:
+        cluster = subprocess.Popen(
+            [sys.executable, "-c", _CLUSTER, "2"], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True
+        )
+        try:
+            address = cluster.stdout.readline().strip()
+            times[("ray, joined", 2)] = []
+            for rep in range(args.repeat):
+                t = timed(config, phases, "ray", 2, address=address)
+                times[("ray, joined", 2)].append(t)
+                print(f"rep {rep + 1}: ray, joining {address}  {t:7.2f} s  {phases.describe()}", flush=True)
+        finally:
+            cluster.stdin.close()
+            cluster.wait(timeout=60)
+            cluster.stdout.close()
     med = {leg: statistics.median(v) for leg, v in times.items()}
     print(f"\n{args.samples} runs x {args.duration:g} s simulated, medians of {args.repeat}:")
     for leg, m in med.items():
-        print(f"  {leg[0]:<5} workers={leg[1]}  {m:7.2f} s")
+        print(f"  {leg[0]:<11} workers={leg[1]}  {m:7.2f} s")
     print(f"speed-up local 2 vs 1 workers: {med[('local', 1)] / med[('local', 2)]:.2f}x (target >= 1.8x)")
     if not args.no_ray:
         print(f"ray / local (2 workers):       {med[('ray', 2)] / med[('local', 2)]:.3f} (target within 15 %)")
+    if ("ray, joined", 2) in med:
+        print(f"ray joining a running cluster / local (2 workers): {med[('ray, joined', 2)] / med[('local', 2)]:.3f}")
 
 
 if __name__ == "__main__":

@@ -7,6 +7,7 @@ import os
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -62,15 +63,21 @@ def faulty_task(task):
     return run_task(task)
 
 
-def test_crashing_and_hanging_tasks_cost_one_row_each(tmp_path):
+@pytest.mark.parametrize("backend", ["local", pytest.param("ray", marks=pytest.mark.slow)])
+def test_crashing_and_hanging_tasks_cost_one_row_each(backend, tmp_path, monkeypatch):
+    if backend == "ray":
+        pytest.importorskip("ray")
+        # the cluster's workers import faulty_task from this module (a spawn pool inherits sys.path)
+        path = [str(Path(__file__).resolve().parent), os.environ.get("PYTHONPATH", "")]
+        monkeypatch.setenv("PYTHONPATH", os.pathsep.join(filter(None, path)))
     cfg = load_sweep_config(**TINY, timeout_s=8.0)
-    summary = run_sweep(cfg, tmp_path, workers=2, task_fn=faulty_task, plots=False)
+    summary = run_sweep(cfg, tmp_path, backend=backend, workers=2, task_fn=faulty_task, plots=False)
     rows = {sweep_table.key(r): r for r in _rows(tmp_path)}
     assert len(rows) == 6
     failed = {k: r["reason"] for k, r in rows.items() if r["status"] == "failed"}
     assert set(failed) == {(1, "ct"), (2, "smc-sat"), (0, "ct")}, failed
     assert "died" in failed[(1, "ct")]
-    assert "boom" in failed[(2, "smc-sat")]
+    assert failed[(2, "smc-sat")] == "RuntimeError: boom"
     assert "timeout" in failed[(0, "ct")]
     assert summary["ct"]["failed"] == 2 and summary["smc-sat"]["failed"] == 1
 
@@ -137,6 +144,74 @@ def test_ray_and_local_give_identical_rows(uninterrupted, tmp_path):
     pytest.importorskip("ray")
     run_sweep(load_sweep_config(**TINY), tmp_path, backend="ray", workers=2, plots=False)
     assert _rows(tmp_path) == _rows(uninterrupted)
+
+
+@pytest.mark.slow
+def test_a_ray_sweep_leaves_no_process_of_the_cluster_it_started(tmp_path, monkeypatch):
+    """Every process under the sweep when it stops its own cluster (GCS, raylet, dashboard, agents,
+    workers) has exited when run_sweep returns."""
+    pytest.importorskip("ray")
+    psutil = pytest.importorskip("psutil")
+    from cooparm_mj import sweep
+
+    before = {p.pid for p in psutil.Process().children(recursive=True)}  # e.g. multiprocessing's tracker
+    seen = []
+    stop = sweep._stop_ray
+
+    def spy(how):
+        seen.extend(p for p in psutil.Process().children(recursive=True) if p.pid not in before)
+        stop(how)
+
+    monkeypatch.setattr(sweep, "_stop_ray", spy)
+    cfg = load_sweep_config(samples=1, duration=0.05, controllers=("smc-sat",))
+    run_sweep(cfg, tmp_path, backend="ray", workers=2, plots=False)
+    assert len(seen) >= 5, seen
+    alive = [p for p in seen if p.is_running() and p.status() != psutil.STATUS_ZOMBIE]
+    assert not alive, alive
+
+
+_CLUSTER = """
+import sys
+import ray
+from cooparm_mj.sweep import _start_ray, _stop_ray
+how = _start_ray(None, 2)
+print(ray.get_runtime_context().gcs_address, flush=True)
+sys.stdin.read()
+_stop_ray(how)
+"""
+
+
+@pytest.mark.slow
+def test_joining_a_running_cluster(uninterrupted, tmp_path):
+    """`--address` of a running cluster (with token authentication): the rows equal the local pool's;
+    without the token mode set, status 2 and a last line saying what to set, no traceback."""
+    pytest.importorskip("ray")
+    import importlib.util
+
+    env = {**os.environ, "RAY_AUTH_MODE": "token"}
+    cluster = subprocess.Popen(
+        [sys.executable, "-c", _CLUSTER], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env
+    )
+    try:
+        address = cluster.stdout.readline().strip()
+        assert address, "the cluster did not start"
+        args = [sys.executable, "-m", "cooparm_mj.sweep", "--backend", "ray", "--address", address, "--quiet"]
+        args += ["--samples", "3", "--duration", "0.05", "--controllers", "smc-sat,ct"]
+        run = dict(env=env, capture_output=True, text=True, timeout=300)
+        res = subprocess.run([*args, "--out", str(tmp_path / "a")], **run)
+        assert res.returncode == 0, res.stderr
+        assert _rows(tmp_path / "a") == _rows(uninterrupted)
+        if importlib.util.find_spec("ray._private.authentication") is None:
+            return  # a Ray without token authentication
+        env["RAY_AUTH_MODE"] = "disabled"  # Ray then retries for about 20 s before it gives up
+        res = subprocess.run([*args, "--out", str(tmp_path / "b")], **run)
+        last = res.stderr.strip().splitlines()[-1]  # after Ray's own log lines about the refused connection
+        assert res.returncode == 2 and "Traceback" not in res.stderr, res.stderr
+        assert last.startswith("cooparm: error: --address") and "RAY_AUTH_MODE=token" in last, last
+    finally:
+        cluster.stdin.close()
+        cluster.wait(timeout=60)
+        cluster.stdout.close()
 
 
 def test_killing_the_sweep_and_resuming_gives_the_same_table(uninterrupted, tmp_path):
