@@ -334,12 +334,6 @@ def sliding_condition_held(r: np.ndarray, r_dot: np.ndarray, phi_boundary: Any) 
     return bool(np.all(r[out] * r_dot[out] < 0.0))
 
 
-def least_norm_wrench(est, accel: np.ndarray) -> np.ndarray:
-    """``f_2 = argmin |M_hat accel + N_hat - R_hat^T f_2|`` from an ``AffineEstimate`` (see
-    :func:`min_norm_wrench`): with ``N_hat = -M_hat A0`` this is ``R_hat^T f_2 ~ M_hat (accel - A0)``."""
-    return _least_squares_wrench(est.R_hat_T, est.M_hat @ (np.asarray(accel, dtype=float) - est.A0))
-
-
 def _least_squares_wrench(RT: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     """``argmin_f |R^T f - rhs|`` for ``R^T`` (6, 3) of full column rank, by the 3x3 normal equations."""
     return np.array(solve3((RT.T @ RT).tolist(), (rhs @ RT).tolist()))
