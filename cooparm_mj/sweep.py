@@ -41,6 +41,7 @@ from collections import deque
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -301,7 +302,8 @@ def _start_ray(address: str | None, workers: int) -> str | None:
     Without ``address`` a new local cluster is started with ``workers`` CPUs, explicitly
     (``address="local"``), never one that ``RAY_ADDRESS`` or ``/tmp/ray/ray_current_cluster`` point
     at. Ray's usage statistics are off unless the user turned them on, and the node is given the
-    loopback address (which Ray 2.60 replaces with the machine's own address)."""
+    loopback address (which Ray 2.60 replaces with the machine's own address); two of the start's
+    waits are shortened (:func:`_quick_local_start`)."""
     import os
 
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
@@ -317,6 +319,12 @@ def _start_ray(address: str | None, workers: int) -> str | None:
                 f"--address {address!r}: could not join the Ray cluster there ({_join_reason(exc)})"
             ) from None
         return "joined"
+    with _quick_local_start():
+        _init_local(ray, workers)
+    return "started"
+
+
+def _init_local(ray, workers: int) -> None:
     ray.init(
         address="local",
         num_cpus=workers,
@@ -334,7 +342,59 @@ def _start_ray(address: str | None, workers: int) -> str | None:
             "task_events_report_interval_ms": 0,
         },
     )
-    return "started"
+
+
+@contextmanager
+def _quick_local_start():
+    """Two waits that ``ray.init`` makes when it starts a local cluster, shortened while it runs
+    (both through Ray's private modules; if those ever move, the start is the plain, slower one).
+
+    - Ray checks that the raylet has registered with the GCS by one call that, if it has not yet,
+      sleeps a whole second before it asks again; the raylet registers about 0.45 s after it
+      starts (once its Python agents are up), so the start always lost about 0.5 s. Here the GCS is
+      asked every 20 ms first (up to the same 30 s), and Ray's call then finds the node at once.
+    - Ray starts the dashboard's API server even with ``include_dashboard=False``, with only its
+      usage-statistics module, and waits about 0.4 s for it to come up before it starts the raylet.
+      With the dashboard off and usage statistics off (the sweep's default), that process has
+      nothing to do, so it is not started. If the user turned usage statistics on, it is.
+
+    Measured here: ``ray.init`` of a local cluster from 1.83 s to 1.05 s (median of 3)."""
+    import os
+
+    try:
+        from ray._private import node as ray_node
+        from ray._private import services
+        from ray._raylet import GcsClient, NodeID
+        from ray.core.generated.gcs_pb2 import GcsNodeInfo
+        from ray.core.generated.gcs_service_pb2 import GetAllNodeInfoRequest
+    except ImportError:
+        yield
+        return
+    get_node, start_api_server = services.get_node, ray_node.Node.start_api_server
+
+    def polled_get_node(gcs_address, node_id):
+        try:
+            client = GcsClient(address=gcs_address)
+            only = [GetAllNodeInfoRequest.NodeSelector(node_id=NodeID.from_hex(node_id).binary())]
+            deadline = time.monotonic() + 30.0
+            while time.monotonic() < deadline and not client.get_all_node_info(
+                timeout=1, node_selectors=only, state_filter=GcsNodeInfo.GcsNodeState.ALIVE
+            ):
+                time.sleep(0.02)
+        except Exception:  # any doubt: Ray's own call below waits and reports as it always did
+            pass
+        return get_node(gcs_address, node_id)
+
+    def no_api_server(self, *, include_dashboard, raise_on_failure):
+        if include_dashboard or os.environ.get("RAY_USAGE_STATS_ENABLED") != "0":
+            return start_api_server(self, include_dashboard=include_dashboard, raise_on_failure=raise_on_failure)
+        return None
+
+    services.get_node, ray_node.Node.start_api_server = polled_get_node, no_api_server
+    try:
+        yield
+    finally:
+        services.get_node, ray_node.Node.start_api_server = get_node, start_api_server
 
 
 def _join_reason(exc: BaseException) -> str:

@@ -170,6 +170,33 @@ def test_a_ray_sweep_leaves_no_process_of_the_cluster_it_started(tmp_path, monke
     assert not alive, alive
 
 
+@pytest.mark.slow
+def test_the_quick_start_of_an_own_cluster_leaves_ray_as_it_was(monkeypatch):
+    """The two waits shortened while ``ray.init`` starts a local cluster: Ray's functions are put back
+    afterwards, the cluster has its raylet and runs tasks, and only the idle dashboard API server is
+    missing (usage statistics off, dashboard off)."""
+    ray = pytest.importorskip("ray")
+    from ray._private import node as ray_node
+    from ray._private import ray_constants, services
+    from ray._private import worker as ray_worker
+
+    from cooparm_mj import sweep
+
+    monkeypatch.setenv("RAY_USAGE_STATS_ENABLED", "0")
+    before = (services.get_node, ray_node.Node.start_api_server)
+    how = sweep._start_ray(None, 2)
+    try:
+        assert how == "started"
+        assert (services.get_node, ray_node.Node.start_api_server) == before
+        processes = ray_worker._global_node.all_processes
+        assert ray_constants.PROCESS_TYPE_RAYLET in processes
+        assert ray_constants.PROCESS_TYPE_DASHBOARD not in processes
+        assert ray.get([ray.remote(lambda x: x + 1).remote(i) for i in range(4)]) == [1, 2, 3, 4]
+    finally:
+        sweep._stop_ray(how)
+    assert not ray.is_initialized()
+
+
 _CLUSTER = """
 import sys
 import ray
