@@ -22,8 +22,9 @@ worker: a spawn-context process pool (``--backend local``) or Ray tasks (``--bac
 there. A task that raises, whose worker dies, or that runs past ``timeout_s`` costs one row with
 ``status = "failed"`` and the reason; the sweep goes on (a dead worker breaks a process pool: the pool
 is rebuilt, and the tasks that were in flight with it are re-run one at a time to find the culprit).
-At the end: ``summary.json`` (success rate, i.e. runs that meet their bound, and error quantiles per
-controller), ``error_vs_<parameter>.png``, and the summary on stdout.
+At the end: ``summary.json`` (per controller: success rate, i.e. runs that meet their bound, error
+quantiles, and where they miss: met/runs in five slices of each swept parameter's range and the
+extent of the misses), ``error_vs_<parameter>.png``, and the summary on stdout.
 """
 
 from __future__ import annotations
@@ -562,7 +563,7 @@ def run_sweep(
     finally:
         writer.close()
     rows = sorted(sweep_table.read_rows(table), key=sweep_table.key)
-    summary = sweep_table.summarise(rows)
+    summary = sweep_table.summarise(rows, ranges=dict(config.space.ranges))
     (out_dir / "summary.json").write_text(json.dumps(summary, indent=1))
     if plots:
         sweep_table.plot_errors(rows, list(config.space.ranges), out_dir)

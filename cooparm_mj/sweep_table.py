@@ -66,9 +66,22 @@ class TableWriter:
         self._f.close()
 
 
-def summarise(rows: Iterable[dict[str, Any]]) -> dict[str, Any]:
-    """Per controller: runs, success rate (runs meeting their bound), failed tasks, statuses and
-    quantiles (50, 90, 95, 100 %) of the RMS errors over the runs that produced them."""
+def summarise(
+    rows: Iterable[dict[str, Any]], ranges: dict[str, tuple[float, float]] | None = None, bins: int = 5
+) -> dict[str, Any]:
+    """Per controller: runs, success rate (runs meeting their bound), failed tasks, statuses,
+    quantiles (50, 90, 95, 100 %) of the RMS errors over the runs that produced them, and where in
+    the sampled space the runs miss their bound: for each parameter of ``ranges`` (the sweep's
+    ``[ranges]``; by default every parameter whose value varies over the rows), the runs and the runs
+    meeting their bound in ``bins`` equal slices of its range, and the smallest and largest value
+    at which a run misses (``None`` if none does)."""
+    rows = list(rows)
+    if ranges is None:
+        values: dict[str, set[float]] = {}
+        for r in rows:
+            for name, v in r["params"].items():
+                values.setdefault(name, set()).add(float(v))
+        ranges = {name: (min(v), max(v)) for name, v in sorted(values.items()) if len(v) > 1}
     by: dict[str, list[dict[str, Any]]] = {}
     for r in rows:
         by.setdefault(r["controller"], []).append(r)
@@ -87,8 +100,26 @@ def summarise(rows: Iterable[dict[str, Any]]) -> dict[str, Any]:
         for err in ERRORS:
             v = np.array([r["metrics"][err] for r in rs if r.get("metrics", {}).get(err) is not None], dtype=float)
             entry[err] = {f"q{int(q * 100)}": (float(np.quantile(v, q)) if len(v) else None) for q in QUANTILES}
+        entry["where"] = {name: _where(rs, name, lo, hi, bins) for name, (lo, hi) in ranges.items()}
         out[ctrl] = entry
     return out
+
+
+def _where(rows: list[dict[str, Any]], name: str, lo: float, hi: float, bins: int) -> dict[str, Any]:
+    """Runs and runs meeting their bound per slice of ``[lo, hi]``, and the extent of the misses."""
+    x = np.array([float(r["params"].get(name, np.nan)) for r in rows])
+    meets = np.array([bool(r.get("meets_bound")) for r in rows])
+    edges = np.linspace(lo, hi, bins + 1) if hi > lo else np.array([lo, lo + 1.0])  # a fixed value: one slice
+    runs, _ = np.histogram(x, bins=edges)
+    met, _ = np.histogram(x[meets], bins=edges)
+    missed = x[~meets & np.isfinite(x)]
+    return {
+        "edges": [float(e) for e in edges],
+        "runs": [int(n) for n in runs],
+        "meets_bound": [int(n) for n in met],
+        "miss_min": float(missed.min()) if len(missed) else None,
+        "miss_max": float(missed.max()) if len(missed) else None,
+    }
 
 
 def format_summary(summary: dict[str, Any]) -> str:
@@ -106,6 +137,13 @@ def format_summary(summary: dict[str, Any]) -> str:
             f"{ctrl:<10} {e['runs']:>5} {e['meets_bound']:>5} {e['success_rate']:>6.2f} "
             f"{e['failed']:>6}  {q(ERRORS[0]):>30}  {q(ERRORS[1]):>30}"
         )
+    where = [(ctrl, name, w) for ctrl, e in summary.items() for name, w in e.get("where", {}).items()]
+    if where:
+        lines.append("where runs meet their bound (met/runs in equal slices of each parameter's range):")
+        for ctrl, name, w in where:
+            slices = " ".join(f"{m}/{n}" for m, n in zip(w["meets_bound"], w["runs"], strict=True))
+            misses = "no miss" if w["miss_min"] is None else f"misses at {w['miss_min']:.3g} to {w['miss_max']:.3g}"
+            lines.append(f"  {ctrl:<10} {name:<12} [{w['edges'][0]:.3g}, {w['edges'][-1]:.3g}]  {slices}  ({misses})")
     return "\n".join(lines)
 
 

@@ -63,6 +63,45 @@ def faulty_task(task):
     return run_task(task)
 
 
+def test_the_summary_says_where_in_the_space_runs_miss_their_bound():
+    """Rows that miss exactly when the model's link masses are below 0.6 (and whatever the payload):
+    the miss shows up in the first slices of link_mass only, with its extent, and spreads evenly
+    over the payload; a controller that never misses says so."""
+    rows = []
+    for i, (m, load) in enumerate((m, load) for m in (0.35, 0.45, 0.55, 0.65, 0.9, 1.2, 1.6) for load in (0.1, 1.4)):
+        rows.append(
+            {
+                "index": i,
+                "controller": "a",
+                "params": {"link_mass": m, "payload": load, "beam_EI": 1.0},
+                "status": "ok",
+                "meets_bound": m >= 0.6,
+                "metrics": {},
+            }
+        )
+        rows.append(
+            {
+                "index": i,
+                "controller": "b",
+                "params": {"link_mass": m, "payload": load, "beam_EI": 1.0},
+                "status": "ok",
+                "meets_bound": True,
+                "metrics": {},
+            }
+        )
+    summary = sweep_table.summarise(rows, ranges={"link_mass": (0.3, 1.7), "payload": (0.0, 1.5)})
+    mass, load = summary["a"]["where"]["link_mass"], summary["a"]["where"]["payload"]
+    assert mass["edges"] == pytest.approx([0.3, 0.58, 0.86, 1.14, 1.42, 1.7])
+    assert mass["runs"] == [6, 2, 2, 2, 2] and mass["meets_bound"] == [0, 2, 2, 2, 2]
+    assert (mass["miss_min"], mass["miss_max"]) == (0.35, 0.55)
+    assert load["runs"] == [7, 0, 0, 0, 7] and load["meets_bound"] == [4, 0, 0, 0, 4]
+    assert summary["b"]["where"]["link_mass"]["miss_min"] is None
+    # without ranges: the parameters that vary over the rows, over the range they span
+    assert set(sweep_table.summarise(rows)["a"]["where"]) == {"link_mass", "payload"}
+    text = sweep_table.format_summary(summary)
+    assert "0/6 2/2 2/2 2/2 2/2  (misses at 0.35 to 0.55)" in text and "(no miss)" in text
+
+
 @pytest.mark.parametrize("backend", ["local", pytest.param("ray", marks=pytest.mark.slow)])
 def test_crashing_and_hanging_tasks_cost_one_row_each(backend, tmp_path, monkeypatch):
     if backend == "ray":
