@@ -359,7 +359,7 @@ def _quick_local_start():
       With the dashboard off and usage statistics off (the sweep's default), that process has
       nothing to do, so it is not started. If the user turned usage statistics on, it is.
 
-    Measured here: ``ray.init`` of a local cluster from 1.83 s to 1.05 s (median of 3)."""
+    Measured here: ``ray.init`` of a local cluster from 1.84 s to 1.05 s (medians of 3 starts)."""
     import os
 
     try:

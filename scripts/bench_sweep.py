@@ -9,21 +9,24 @@ medians and the ratios speed-up = t(local, 1) / t(local, 2) and ray/local = t(ra
 
     python scripts/bench_sweep.py [--repeat 3] [--duration 0.5] [--samples 16] [--join] [--no-ray]
 
-Measured on the 2-core machine, medians of 3 (``--repeat 3 --join``), 16 runs:
+Measured on the 2-core machine, medians of 3 (``--repeat 3 --join``, with ``--duration`` 0.5, 1
+and 2), 16 runs each:
 
-- 0.5 s runs: local 1 worker 9.41 s, local 2 workers 4.99 s (1.88x); Ray 6.98 s: ray/local 1.40
-  (before the cluster start/stop work: 8.18 s against 4.98 s, 1.64). Ray joining a running
-  cluster: 5.58 s (1.12).
-- 2 s runs (``--duration 2``): local 27.38 s and 14.01 s (1.95x); Ray 16.58 s: ray/local 1.18
-  (before: 18.67 s against 14.06 s, 1.33). Joining: 14.85 s (1.06).
+| runs of | local, 1 worker | local, 2 workers | 2 vs 1 | Ray, own cluster | Ray / local | Ray, joining |
+|---|---|---|---|---|---|---|
+| 0.5 s | 9.48 s | 4.97 s | 1.91x | 6.32 s | 1.27 | 5.58 s (1.12) |
+| 1 s | 15.38 s | 8.00 s | 1.92x | 9.32 s | 1.16 | 8.65 s (1.08) |
+| 2 s | 27.29 s | 14.00 s | 1.95x | 15.65 s | 1.12 | 14.79 s (1.06) |
 
-So the 15 % target is met only when joining a running cluster. A leg that starts its own cluster
-spends 1.83-1.93 s in ``ray.init`` whatever the sweep's length (the GCS; the dashboard's API
-server, which Ray waits for before it starts the raylet; the raylet, which registers only once its
-Python agents are up, polled by the driver once a second; the driver's connection), 0.04-0.3 s
-stopping it, and about 3 % more time per run (medians 0.329-0.332 s against 0.320-0.322 s on the
-0.5 s runs; not BLAS threads, not the workers' niceness). After the start, its first row comes as
-early as the local pool's (1.0-1.2 s against 1.0 s; 2.2-2.4 s against 2.2 s on 2 s runs).
+A leg that starts its own cluster spends 1.04-1.12 s in ``ray.init`` whatever the sweep's length
+(1.83-1.93 s before ``sweep._quick_local_start``): the GCS (0.1 s), the raylet, which registers
+once its two Python agents are up (about 0.5 s), and the driver's connection (0.27 s). It spends
+0.04-0.3 s stopping it, and its runs take about 2-3 % longer in a Ray worker than in a pool
+process (the run loop's median 0.666 s against 0.649 s on 1 s runs; a pure-Python, a MuJoCo and a
+numpy micro-benchmark are each 1.5-2 % slower there; not BLAS threads, not the workers'
+niceness, not Ray's daemons, which use 0.05 s of CPU over a 5 s sweep). So the 15 % target holds
+for an own cluster once the sweep is long enough to carry a 1 s start, and for a running cluster
+on every length.
 """
 
 from __future__ import annotations
