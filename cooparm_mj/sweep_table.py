@@ -109,9 +109,12 @@ def _where(rows: list[dict[str, Any]], name: str, lo: float, hi: float, bins: in
     """Runs and runs meeting their bound per slice of ``[lo, hi]``, and the extent of the misses."""
     x = np.array([float(r["params"].get(name, np.nan)) for r in rows])
     meets = np.array([bool(r.get("meets_bound")) for r in rows])
-    edges = np.linspace(lo, hi, bins + 1) if hi > lo else np.array([lo, lo + 1.0])  # a fixed value: one slice
-    runs, _ = np.histogram(x, bins=edges)
-    met, _ = np.histogram(x[meets], bins=edges)
+    if hi > lo:
+        edges = np.linspace(lo, hi, bins + 1)
+        runs, _ = np.histogram(x, bins=edges)
+        met, _ = np.histogram(x[meets], bins=edges)
+    else:  # a range of one value: one slice
+        edges, runs, met = np.array([lo, hi]), [int(np.sum(x == lo))], [int(np.sum(x[meets] == lo))]
     missed = x[~meets & np.isfinite(x)]
     return {
         "edges": [float(e) for e in edges],

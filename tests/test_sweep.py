@@ -98,6 +98,8 @@ def test_the_summary_says_where_in_the_space_runs_miss_their_bound():
     assert summary["b"]["where"]["link_mass"]["miss_min"] is None
     # without ranges: the parameters that vary over the rows, over the range they span
     assert set(sweep_table.summarise(rows)["a"]["where"]) == {"link_mass", "payload"}
+    fixed = sweep_table.summarise(rows, ranges={"beam_EI": (1.0, 1.0)})["a"]["where"]["beam_EI"]
+    assert (fixed["edges"], fixed["runs"], fixed["meets_bound"]) == ([1.0, 1.0], [14], [8])
     text = sweep_table.format_summary(summary)
     assert "0/6 2/2 2/2 2/2 2/2  (misses at 0.35 to 0.55)" in text and "(no miss)" in text
 
