@@ -22,9 +22,11 @@ A leg that starts its own cluster spends 1.04-1.12 s in ``ray.init`` whatever th
 (1.83-1.93 s before ``sweep._quick_local_start``): the GCS (0.1 s), the raylet, which registers
 once its two Python agents are up (about 0.5 s), and the driver's connection (0.27 s). It spends
 0.04-0.3 s stopping it, and its runs take about 2-3 % longer in a Ray worker than in a pool
-process (the run loop's median 0.666 s against 0.649 s on 1 s runs; a pure-Python, a MuJoCo and a
-numpy micro-benchmark are each 1.5-2 % slower there; not BLAS threads, not the workers'
-niceness, not Ray's daemons, which use 0.05 s of CPU over a 5 s sweep). So the 15 % target holds
+process (the run loop's median 0.666 s against 0.649 s on 1 s runs). Not BLAS threads, not the
+workers' niceness (15; 0 gave the same), not the daemons' CPU (0.05 s over a 5 s sweep). Measured
+instead: importing ``ray._raylet`` alone makes a pool process's plain-Python loop about 2 %
+slower, and Ray's workers are preempted about 5x as often as the pool's (2155 against 390
+involuntary switches over 16 runs of 1 s), by their own threads and the raylet's and GCS's timers. So the 15 % target holds
 for an own cluster once the sweep is long enough to carry a 1 s start, and for a running cluster
 on every length.
 """
