@@ -26,9 +26,9 @@ process (the run loop's median 0.666 s against 0.649 s on 1 s runs). Not BLAS th
 workers' niceness (15; 0 gave the same), not the daemons' CPU (0.05 s over a 5 s sweep). Measured
 instead: importing ``ray._raylet`` alone makes a pool process's plain-Python loop about 2 %
 slower, and Ray's workers are preempted about 5x as often as the pool's (2155 against 390
-involuntary switches over 16 runs of 1 s), by their own threads and the raylet's and GCS's timers. So the 15 % target holds
-for an own cluster once the sweep is long enough to carry a 1 s start, and for a running cluster
-on every length.
+involuntary switches over 16 runs of 1 s), by their own threads and the raylet's and GCS's
+timers. So the 15 % target holds for an own cluster only from about 10 s of sweep (16 runs of 2 s),
+and for a running cluster on every length.
 """
 
 from __future__ import annotations

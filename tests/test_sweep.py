@@ -67,28 +67,19 @@ def test_the_summary_says_where_in_the_space_runs_miss_their_bound():
     """Rows that miss exactly when the model's link masses are below 0.6 (and whatever the payload):
     the miss shows up in the first slices of link_mass only, with its extent, and spreads evenly
     over the payload; a controller that never misses says so."""
-    rows = []
-    for i, (m, load) in enumerate((m, load) for m in (0.35, 0.45, 0.55, 0.65, 0.9, 1.2, 1.6) for load in (0.1, 1.4)):
-        rows.append(
-            {
-                "index": i,
-                "controller": "a",
-                "params": {"link_mass": m, "payload": load, "beam_EI": 1.0},
-                "status": "ok",
-                "meets_bound": m >= 0.6,
-                "metrics": {},
-            }
-        )
-        rows.append(
-            {
-                "index": i,
-                "controller": "b",
-                "params": {"link_mass": m, "payload": load, "beam_EI": 1.0},
-                "status": "ok",
-                "meets_bound": True,
-                "metrics": {},
-            }
-        )
+    points = [(m, load) for m in (0.35, 0.45, 0.55, 0.65, 0.9, 1.2, 1.6) for load in (0.1, 1.4)]
+    rows = [
+        {
+            "index": i,
+            "controller": ctrl,
+            "params": {"link_mass": m, "payload": load, "beam_EI": 1.0},
+            "status": "ok",
+            "meets_bound": m >= 0.6 if ctrl == "a" else True,
+            "metrics": {},
+        }
+        for i, (m, load) in enumerate(points)
+        for ctrl in ("a", "b")
+    ]
     summary = sweep_table.summarise(rows, ranges={"link_mass": (0.3, 1.7), "payload": (0.0, 1.5)})
     mass, load = summary["a"]["where"]["link_mass"], summary["a"]["where"]["payload"]
     assert mass["edges"] == pytest.approx([0.3, 0.58, 0.86, 1.14, 1.42, 1.7])
