@@ -33,6 +33,7 @@ import argparse
 import json
 import math
 import multiprocessing as mp
+import multiprocessing.connection as mp_connection
 import socket
 import sys
 import tempfile
@@ -40,9 +41,6 @@ import time
 import tomllib
 from collections import deque
 from collections.abc import Callable
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -174,6 +172,11 @@ def _scenario(task: dict[str, Any]):
     return with_overrides(scenario, gains=task["gains"]) if task["gains"] is not None else scenario
 
 
+def _exc_line(exc: BaseException) -> str:
+    """An exception in one line: its type and the first line of its message."""
+    return f"{type(exc).__name__}: {exc}".strip().splitlines()[0]
+
+
 def failed_row(task: dict[str, Any], reason: str) -> dict[str, Any]:
     return {
         "index": task["index"],
@@ -197,7 +200,7 @@ def run_task(task: dict[str, Any]) -> dict[str, Any]:
         with tempfile.TemporaryDirectory(prefix="cooparm-sweep-") as out:
             m = run_case(_scenario(task), case, Path(out), controller=task["controller"], seed=task["seed"])
     except Exception as exc:  # the row says why; the sweep goes on
-        return failed_row(task, f"{type(exc).__name__}: {exc}".splitlines()[0])
+        return failed_row(task, _exc_line(exc))
     timing = {k: m.pop(k, None) for k in _TIMING}
     m.pop("gains", None)
     reason = m.get("bound_reason") or m.get("reason", "")
@@ -218,66 +221,107 @@ def run_task(task: dict[str, Any]) -> dict[str, Any]:
 Emit = Callable[[dict[str, Any]], None]
 
 
-def _kill_pool(pool: ProcessPoolExecutor) -> None:
-    """Kill the pool's worker processes (Python < 3.14 has no public API: ``_processes``) and drop it."""
-    for proc in list(getattr(pool, "_processes", {}).values()):
-        proc.kill()
-    pool.shutdown(wait=False, cancel_futures=True)
+def _serve(conn, task_fn: Callable[[dict[str, Any]], dict[str, Any]], parent: int) -> None:
+    """A worker process: run the tasks that arrive on ``conn`` one at a time and send back
+    ``("row", row)`` or ``("error", reason)``, until ``None`` arrives or the sweep's process is gone
+    (then it exits at once, even in the middle of a task, so that no worker outlives its sweep)."""
+    import os
+    import threading
+
+    def watch_parent() -> None:
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(1)
+
+    threading.Thread(target=watch_parent, daemon=True).start()
+    while True:
+        try:
+            task = conn.recv()
+        except EOFError:
+            return
+        if task is None:
+            return
+        try:
+            reply = ("row", task_fn(task))
+        except Exception as exc:  # the row says why; the worker goes on
+            reply = ("error", _exc_line(exc))
+        conn.send(reply)
+
+
+class _Worker:
+    """One spawned process of :func:`run_local` with the pipe it takes tasks from; it runs one task
+    at a time, so a death or a timeout is that task's alone."""
+
+    def __init__(self, ctx, task_fn) -> None:
+        import os
+
+        self.conn, child = ctx.Pipe()
+        self.proc = ctx.Process(target=_serve, args=(child, task_fn, os.getpid()), daemon=True)
+        self.proc.start()
+        child.close()
+        self.task: dict[str, Any] | None = None
+        self.started = 0.0
+
+    def submit(self, task: dict[str, Any]) -> None:
+        self.task, self.started = task, time.monotonic()
+        self.conn.send(task)
+
+    def stop(self, *, kill: bool) -> None:
+        if kill:
+            self.proc.kill()
+        else:
+            try:
+                self.conn.send(None)
+            except OSError:
+                pass
+        self.proc.join(timeout=10)
+        self.conn.close()
 
 
 def run_local(tasks, *, workers: int, timeout: float, emit: Emit, task_fn=run_task) -> None:
-    """Tasks on a spawn-context process pool, at most ``workers`` in flight (so each is running and
-    its timeout counts from submission)."""
+    """Tasks on ``workers`` spawned processes, one task per process at a time, so that each task's
+    timeout counts from its start. A task that raises costs one failed row; a task whose process
+    dies, or that runs past ``timeout``, costs one failed row and that process (a new one takes its
+    place). Uses only ``multiprocessing``'s public API."""
     ctx = mp.get_context("spawn")
-    pending, suspects = deque(tasks), deque()
-    inflight: dict[Any, tuple[dict[str, Any], float, bool]] = {}
-    pool = None
+    pending = deque(tasks)
+    idle: list[_Worker] = []
+    busy: dict[Any, _Worker] = {}  # the busy worker's pipe -> the worker
     try:
-        while pending or suspects or inflight:
-            if pool is None:
-                pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
-            if suspects:  # re-run the tasks that were in flight when a worker died, one at a time
-                if not inflight:
-                    t = suspects.popleft()
-                    inflight[pool.submit(task_fn, t)] = (t, time.monotonic(), True)
-            else:
-                while pending and len(inflight) < workers:
-                    t = pending.popleft()
-                    inflight[pool.submit(task_fn, t)] = (t, time.monotonic(), False)
-            done, _ = wait(list(inflight), timeout=0.1, return_when=FIRST_COMPLETED)
-            broken = False
-            for fut in done:
-                t, _, alone = inflight.pop(fut)
+        while pending or busy:
+            while pending and len(busy) < workers:
+                w = idle.pop() if idle else _Worker(ctx, task_fn)
+                w.submit(pending.popleft())
+                busy[w.conn] = w
+            sentinels = {w.proc.sentinel: w for w in busy.values()}
+            ready = mp_connection.wait([*busy, *sentinels], timeout=0.1)
+            finished = {busy[r] if r in busy else sentinels[r] for r in ready}
+            for w in finished:
+                task = w.task
                 try:
-                    emit(fut.result())
-                except BrokenProcessPool:
-                    broken = True
-                    inflight[fut] = (t, 0.0, alone)  # handled below with the rest of the pool
-                except Exception as exc:
-                    emit(failed_row(t, f"{type(exc).__name__}: {exc}".splitlines()[0]))
-            if broken:
-                lost = list(inflight.values())
-                inflight.clear()
-                if len(lost) == 1:
-                    emit(failed_row(lost[0][0], "worker process died (killed or crashed)"))
-                else:
-                    suspects.extend(t for t, _, _ in lost)
-                _kill_pool(pool)
-                pool = None
-                continue
+                    kind, value = w.conn.recv()
+                except (EOFError, OSError):  # the process died before it answered
+                    busy.pop(w.conn)
+                    w.stop(kill=True)
+                    emit(failed_row(task, "worker process died (killed or crashed)"))
+                    continue
+                busy.pop(w.conn)
+                if w.proc.is_alive():
+                    idle.append(w)
+                else:  # answered, then died
+                    w.stop(kill=True)
+                emit(value if kind == "row" else failed_row(task, value))
             now = time.monotonic()
-            late = [f for f, (_, t0, _) in inflight.items() if now - t0 > timeout]
-            if late:
-                for f in late:
-                    emit(failed_row(inflight.pop(f)[0], f"timeout: no result after {timeout:g} s"))
-                for t, _, alone in inflight.values():  # innocent: run again
-                    (suspects if alone else pending).appendleft(t)
-                inflight.clear()
-                _kill_pool(pool)
-                pool = None
+            for conn, w in list(busy.items()):
+                if now - w.started > timeout:
+                    busy.pop(conn)
+                    w.stop(kill=True)
+                    emit(failed_row(w.task, f"timeout: no result after {timeout:g} s"))
     finally:
-        if pool is not None:
-            _kill_pool(pool) if inflight else pool.shutdown(wait=True)
+        for w in busy.values():
+            w.stop(kill=True)
+        for w in idle:
+            w.stop(kill=False)
 
 
 def check_ray_address(address: str) -> None:
@@ -302,9 +346,9 @@ def _start_ray(address: str | None, workers: int) -> str | None:
 
     Without ``address`` a new local cluster is started with ``workers`` CPUs, explicitly
     (``address="local"``), never one that ``RAY_ADDRESS`` or ``/tmp/ray/ray_current_cluster`` point
-    at. Ray's usage statistics are off unless the user turned them on, and the node is given the
-    loopback address (which Ray 2.60 replaces with the machine's own address); two of the start's
-    waits are shortened (:func:`_quick_local_start`)."""
+    at, with the dashboard off and Ray's usage statistics off unless the user turned them on. Only
+    ``ray.init``'s public arguments are used, so the start takes as long as Ray's own (about 1-2 s):
+    for short sweeps, start a cluster once (``ray start --head``) and join it with ``--address``."""
     import os
 
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
@@ -320,82 +364,8 @@ def _start_ray(address: str | None, workers: int) -> str | None:
                 f"--address {address!r}: could not join the Ray cluster there ({_join_reason(exc)})"
             ) from None
         return "joined"
-    with _quick_local_start():
-        _init_local(ray, workers)
+    ray.init(address="local", num_cpus=workers, include_dashboard=False, log_to_driver=False)
     return "started"
-
-
-def _init_local(ray, workers: int) -> None:
-    ray.init(
-        address="local",
-        num_cpus=workers,
-        _node_ip_address="127.0.0.1",
-        include_dashboard=False,
-        log_to_driver=False,
-        _system_config={
-            # Connecting to a local socket (e.g. the raylet to its object store) is retried every 1 s
-            # by default; the first attempt races the socket's creation and lost in about 4 of 10
-            # starts here, costing the start a whole second. Retry every 50 ms, within the same 10 s.
-            "raylet_client_connect_timeout_milliseconds": 50,
-            "raylet_client_num_connect_attempts": 200,
-            # No task events: they only feed the dashboard and the state API (off / unused here), and
-            # flushing them made the driver's disconnect take 0.25 s instead of 0.01 s.
-            "task_events_report_interval_ms": 0,
-        },
-    )
-
-
-@contextmanager
-def _quick_local_start():
-    """Two waits that ``ray.init`` makes when it starts a local cluster, shortened while it runs
-    (both through Ray's private modules; if those ever move, the start is the plain, slower one).
-
-    - Ray checks that the raylet has registered with the GCS by one call that, if it has not yet,
-      sleeps a whole second before it asks again; the raylet registers about 0.45 s after it
-      starts (once its Python agents are up), so the start always lost about 0.5 s. Here the GCS is
-      asked every 20 ms first (up to the same 30 s), and Ray's call then finds the node at once.
-    - Ray starts the dashboard's API server even with ``include_dashboard=False``, with only its
-      usage-statistics module, and waits about 0.4 s for it to come up before it starts the raylet.
-      With the dashboard off and usage statistics off (the sweep's default), that process has
-      nothing to do, so it is not started. If the user turned usage statistics on, it is.
-
-    Measured here: ``ray.init`` of a local cluster from 1.84 s to 1.05 s (medians of 3 starts)."""
-    import os
-
-    try:
-        from ray._private import node as ray_node
-        from ray._private import services
-        from ray._raylet import GcsClient, NodeID
-        from ray.core.generated.gcs_pb2 import GcsNodeInfo
-        from ray.core.generated.gcs_service_pb2 import GetAllNodeInfoRequest
-    except ImportError:
-        yield
-        return
-    get_node, start_api_server = services.get_node, ray_node.Node.start_api_server
-
-    def polled_get_node(gcs_address, node_id):
-        try:
-            client = GcsClient(address=gcs_address)
-            only = [GetAllNodeInfoRequest.NodeSelector(node_id=NodeID.from_hex(node_id).binary())]
-            deadline = time.monotonic() + 30.0
-            while time.monotonic() < deadline and not client.get_all_node_info(
-                timeout=1, node_selectors=only, state_filter=GcsNodeInfo.GcsNodeState.ALIVE
-            ):
-                time.sleep(0.02)
-        except Exception:  # any doubt: Ray's own call below waits and reports as it always did
-            pass
-        return get_node(gcs_address, node_id)
-
-    def no_api_server(self, *, include_dashboard, raise_on_failure):
-        if include_dashboard or os.environ.get("RAY_USAGE_STATS_ENABLED") != "0":
-            return start_api_server(self, include_dashboard=include_dashboard, raise_on_failure=raise_on_failure)
-        return None
-
-    services.get_node, ray_node.Node.start_api_server = polled_get_node, no_api_server
-    try:
-        yield
-    finally:
-        services.get_node, ray_node.Node.start_api_server = get_node, start_api_server
 
 
 def _join_reason(exc: BaseException) -> str:
@@ -406,39 +376,16 @@ def _join_reason(exc: BaseException) -> str:
             "it requires token authentication: set RAY_AUTH_MODE=token, with its token in "
             "~/.ray/auth_token or RAY_AUTH_TOKEN"
         )
-    return f"{type(exc).__name__}: {exc}".strip().splitlines()[0]
+    return _exc_line(exc)
 
 
 def _stop_ray(how: str | None) -> None:
-    """Undo :func:`_start_ray`: disconnect, and if it started the cluster, stop all the cluster's
-    processes and wait for them to exit.
-
-    ``ray.shutdown()`` stops the processes one after the other, each with SIGTERM and up to 1 s of
-    grace. The autoscaler monitor uses all of it: on SIGTERM it tries to report to the GCS that was
-    stopped just before it. A one-machine cluster has nothing to autoscale, so the monitor is killed
-    first (through Ray's private process table; if that ever moves, the shutdown is the plain,
-    slower one). This takes the shutdown from about 1.05 s to 0.06 s here."""
+    """Undo :func:`_start_ray`: disconnect (``ray.shutdown()``, which also stops the processes of a
+    cluster this driver started); a cluster that was joined, or a Ray the caller initialised, stays."""
     import ray
 
-    if how is None:
-        return
-    if how == "started":
-        try:
-            from ray._private import ray_constants
-            from ray._private import worker as ray_worker
-
-            node = ray_worker._global_node
-            for info in node.all_processes.get(ray_constants.PROCESS_TYPE_MONITOR, []) if node else []:
-                info.process.kill()
-                info.process.wait(timeout=10)
-        except Exception:  # only an optimisation: ray.shutdown() below stops it anyway
-            pass
-        try:
-            ray.shutdown(wait_for_processes=True)
-            return
-        except TypeError:  # a Ray without wait_for_processes
-            pass
-    ray.shutdown()
+    if how is not None:
+        ray.shutdown()
 
 
 def _ray_reason(exc: Exception) -> str:
@@ -447,7 +394,7 @@ def _ray_reason(exc: Exception) -> str:
     cause = getattr(exc, "cause", None)
     if isinstance(cause, BaseException):
         exc = cause
-    return f"{type(exc).__name__}: {exc}".strip().splitlines()[0]
+    return _exc_line(exc)
 
 
 def run_ray(tasks, *, workers: int, timeout: float, emit: Emit, task_fn=run_task, address: str | None = None) -> None:

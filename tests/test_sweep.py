@@ -202,33 +202,6 @@ def test_a_ray_sweep_leaves_no_process_of_the_cluster_it_started(tmp_path, monke
     assert not alive, alive
 
 
-@pytest.mark.slow
-def test_the_quick_start_of_an_own_cluster_leaves_ray_as_it_was(monkeypatch):
-    """The two waits shortened while ``ray.init`` starts a local cluster: Ray's functions are put back
-    afterwards, the cluster has its raylet and runs tasks, and only the idle dashboard API server is
-    missing (usage statistics off, dashboard off)."""
-    ray = pytest.importorskip("ray")
-    from ray._private import node as ray_node
-    from ray._private import ray_constants, services
-    from ray._private import worker as ray_worker
-
-    from cooparm_mj import sweep
-
-    monkeypatch.setenv("RAY_USAGE_STATS_ENABLED", "0")
-    before = (services.get_node, ray_node.Node.start_api_server)
-    how = sweep._start_ray(None, 2)
-    try:
-        assert how == "started"
-        assert (services.get_node, ray_node.Node.start_api_server) == before
-        processes = ray_worker._global_node.all_processes
-        assert ray_constants.PROCESS_TYPE_RAYLET in processes
-        assert ray_constants.PROCESS_TYPE_DASHBOARD not in processes
-        assert ray.get([ray.remote(lambda x: x + 1).remote(i) for i in range(4)]) == [1, 2, 3, 4]
-    finally:
-        sweep._stop_ray(how)
-    assert not ray.is_initialized()
-
-
 _CLUSTER = """
 import sys
 import ray
@@ -244,8 +217,7 @@ _stop_ray(how)
 def test_joining_a_running_cluster(uninterrupted, tmp_path):
     """`--address` of a running cluster (with token authentication): the rows equal the local pool's;
     without the token mode set, status 2 and a last line saying what to set, no traceback."""
-    pytest.importorskip("ray")
-    import importlib.util
+    ray = pytest.importorskip("ray")
 
     env = {**os.environ, "RAY_AUTH_MODE": "token"}
     cluster = subprocess.Popen(
@@ -260,8 +232,8 @@ def test_joining_a_running_cluster(uninterrupted, tmp_path):
         res = subprocess.run([*args, "--out", str(tmp_path / "a")], **run)
         assert res.returncode == 0, res.stderr
         assert _rows(tmp_path / "a") == _rows(uninterrupted)
-        if importlib.util.find_spec("ray._private.authentication") is None:
-            return  # a Ray without token authentication
+        if tuple(int(x) for x in ray.__version__.split(".")[:2]) < (2, 60):
+            return  # a Ray before token authentication became the default
         env["RAY_AUTH_MODE"] = "disabled"  # Ray then retries for about 20 s before it gives up
         res = subprocess.run([*args, "--out", str(tmp_path / "b")], **run)
         last = res.stderr.strip().splitlines()[-1]  # after Ray's own log lines about the refused connection
