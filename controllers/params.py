@@ -78,7 +78,7 @@ class BeamParams:
     width: float = 0.030  # m, from A = 1.5e-4 m^2 and I = 3.125e-10 m^4
     thickness: float = 0.005  # m, idem
     young: float = 7.1e10  # Pa, Table I (aluminium)
-    density: float = 2712.0  # kg/m^3, m0 / (A l); Table I's 26600 is a typo (PHYSICS.md)
+    density: float = 2712.0  # kg/m^3, m0 / (A l); Table I's 26600 is a typo (docs/physics.md)
     poisson: float = 0.33  # aluminium; only torsion (out of plane) depends on it
 
     def __post_init__(self) -> None:
@@ -175,7 +175,7 @@ class PlantParams:
     except ``gravity``)."""
 
     segments: int = 16  # rod edges; two are clamped inside the grippers
-    timestep: float = 1e-4  # s, physics step (discrete integrator; see PHYSICS.md)
+    timestep: float = 1e-4  # s, physics step (discrete integrator; see docs/physics.md, Time integration)
     control_timestep: float = 1e-3  # s, default control step of the dm_control environment (a multiple of timestep)
     gravity: float = 9.81  # m/s^2, along -y (paper plane) = -z (MuJoCo)
     edge_solref: tuple[float, float] = (2e-4, 1.0)  # inextensibility: 2 x timestep (refsafe limit)

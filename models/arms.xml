@@ -2,7 +2,7 @@
   cooparm: two planar three-link arms in the vertical x-z plane, at the paper preset's initial pose.
 
   Sources: "paper" = Al-Yahmadi & Hsia 2007, section III (links 1 m, 3 kg); "choice" = project
-  choice stated in README and controllers/params.py; "PHYSICS" = ../shared/PHYSICS.md.
+  choice stated in README and controllers/params.py; "PHYSICS" = docs/physics.md.
   The paper's plane (x, y) is MuJoCo's (x, z): hinge axes are 0 -1 0, so a positive angle turns
   +x toward +z (PHYSICS). Each body is placed at its joint's reference angle (joint "ref"), so
   qpos0 is the initial closed-chain pose computed by inverse kinematics of the beam pose
@@ -14,7 +14,7 @@
 <mujoco model="cooparm_arms">
   <compiler angle="radian" autolimits="true"/>
   <!-- discrete: the only integrator that treats rod elasticity implicitly (PHYSICS); Newton is
-       2.6x faster than CG here (PHYSICS). timestep 1e-4 s: the paper preset's plant step (choice,
+       2.6x faster than CG here (measured). timestep 1e-4 s: the paper preset's plant step (choice,
        PHYSICS: numerical damping zeta ~ omega h / 2). gravity -z = the paper's -y (paper, G_j). -->
   <option timestep="1e-4" integrator="discrete" solver="Newton" gravity="0 0 -9.81">
     <!-- planar arms overlap in projection: no contacts in this testbed (choice) -->

@@ -1,5 +1,5 @@
 """The plant's beam against Euler–Bernoulli theory (tolerances from the plant issue; the time step's
-numerical damping sets the frequency tolerance of the higher modes, PHYSICS.md)."""
+numerical damping sets the frequency tolerance of the higher modes, docs/physics.md)."""
 
 import pytest
 
