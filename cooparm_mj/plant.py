@@ -6,20 +6,21 @@ adds the beam with ``add_rod``. ``add_rod`` is also what the beam-theory verific
 grippers fixed in place, so that the verified beam is the plant's beam.
 
 The beam is a raw 1D ``<flex>`` with ``elasticity section="box"`` (a discrete elastic rod). The
-clamps follow PHYSICS.md: the rod has ``N = plant.segments`` edges and ``N + 1`` vertices with
-spacing ``h = l / (N - 1)``; the first edge (vertices 0, 1) and the last (N - 1, N) belong to the
-two gripper bodies, with the jaw face at the middle of each, so the free span between the jaw
-faces is exactly ``l``. A flex whose first and last edge lie in bodies clamps position and material
-frame there: the grasp is rigid by construction (violation 0), which a ``weld`` to a vertex body
-would not give. Free vertices are world bodies with three slide joints (the fast Newton path);
-each carries ``rho A h``; the beam between a jaw face and the first free vertex's Voronoi cell
-(length h, mass ``rho A h``) is a rigid stub on the gripper. The rod does not model stretching,
-so edge equality constraints keep it inextensible, at the stiff ``solref``/``solimp`` of
-``plant.edge_solref``/``edge_solimp``.
+clamps follow docs/physics.md (Clamp geometry): the rod has ``N = plant.segments`` edges and
+``N + 1`` vertices with spacing ``h = l / (N - 1)``; the first edge (vertices 0, 1) and the last
+(N - 1, N) belong to the two gripper bodies, with the jaw face at the middle of each, so the free
+span between the jaw faces is exactly ``l``. A flex whose first and last edge lie in bodies clamps
+position and material frame there: the grasp is rigid by construction (violation 0), which a
+``weld`` to a vertex body would not give. Free vertices are world bodies with three slide joints
+(the fast Newton path); each carries ``rho A h``; the beam between a jaw face and the first free
+vertex's Voronoi cell (length h, mass ``rho A h``) is a rigid stub on the gripper. The rod does not
+model stretching, so edge equality constraints keep it inextensible, at the stiff
+``solref``/``solimp`` of ``plant.edge_solref``/``edge_solimp``.
 """
 
 from __future__ import annotations
 
+import importlib.resources
 import math
 from pathlib import Path
 from typing import NamedTuple
@@ -30,8 +31,7 @@ import numpy as np
 from controllers.params import SystemParams
 from cooparm_mj.geometry import closed_chain_ik, grasp_poses
 
-MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
-ARMS_XML = MODELS_DIR / "arms.xml"
+MODELS = importlib.resources.files("cooparm_mj.models")  # the top-level models/ folder, installed or not
 FLEX_NAME = "beam"  # MuJoCo binds the rod's twist joints by this name: beam_twist_1, ...
 ARMS = ("arm1", "arm2")
 
@@ -143,7 +143,7 @@ def add_rod(
             objname=name,
         )
 
-    # Twist joints of the unclamped edges (MuJoCo binds them by name; PHYSICS.md, XMLreference
+    # Twist joints of the unclamped edges (MuJoCo binds them by name; docs/physics.md, XMLreference
     # flex-elasticity): polar inertia m_e (a^2 + b^2) / 3 of a box edge.
     tangent = _plane_to_mj(t_plane)
     polar = rho_a * h * (half_w**2 + half_t**2) / 3.0
@@ -181,7 +181,7 @@ def add_rod(
     flex.poisson = beam.poisson
     flex.section = mujoco.mjtFlexSection.mjFLEXSECTION_BOX
     # (out-of-plane half-width, in-plane half-thickness): the second half-size's cube sets the
-    # stiffness of bending in the plane of motion (PHYSICS.md).
+    # stiffness of bending in the plane of motion (docs/physics.md).
     flex.sectionsize = [half_w, half_t]
     flex.radius = half_t
     flex.damping = plant.beam_damping
@@ -221,6 +221,12 @@ def _configure_arms(spec: mujoco.MjSpec, params: SystemParams, phi0: np.ndarray)
         spec.body(f"{arm}/gripper").pos = [arms.link_lengths[2], 0.0, 0.0]
 
 
+def arms_spec() -> mujoco.MjSpec:
+    """``models/arms.xml`` (the two arms, grippers, motors and sensors) as an ``MjSpec``, read through
+    ``importlib.resources`` so that an installed wheel finds it wherever it is run from."""
+    return mujoco.MjSpec.from_string(MODELS.joinpath("arms.xml").read_text())
+
+
 def build_spec(params: SystemParams) -> mujoco.MjSpec:
     """The two-arm plant for ``params`` as an ``MjSpec`` (not yet compiled).
 
@@ -229,7 +235,7 @@ def build_spec(params: SystemParams) -> mujoco.MjSpec:
     """
     beam_pose = params.arms.initial_beam_pose
     phi0 = closed_chain_ik(params, beam_pose, what="arms.initial_beam_pose")
-    spec = mujoco.MjSpec.from_file(str(ARMS_XML))
+    spec = arms_spec()
     spec.modelname = f"cooparm_{params.name}"
     spec.option.timestep = params.plant.timestep
     spec.option.gravity = [0.0, 0.0, -params.plant.gravity]
@@ -255,7 +261,7 @@ def fixed_beam_spec(params: SystemParams, *, cantilever: bool = False, pull_axis
     initial beam pose: clamped-clamped, or a cantilever when ``cantilever``. With ``pull_axis`` the
     second gripper may slide along the beam axis (joint ``pull``) so that a force can stretch the rod.
     """
-    spec = mujoco.MjSpec.from_file(str(ARMS_XML))
+    spec = arms_spec()
     for arm in ARMS:  # keep options and defaults, drop the arms
         spec.delete(spec.body(f"{arm}/base"))
     for a in list(spec.actuators):
@@ -290,6 +296,6 @@ def export_mjcf(params: SystemParams, path) -> None:
         "models/arms.xml (arms; every number's source is commented there) and cooparm_mj.plant.add_rod "
         "(beam: vertex spacing l/(N-1), vertex mass rho*A*h, stub mass rho*A*h on each gripper, "
         "section half-sizes (w/2, t/2), E and poisson from controllers/presets/*.toml: Table I with the "
-        "density corrected, PHYSICS.md). Do not edit by hand: regenerate. -->\n"
+        "density corrected, docs/physics.md). Do not edit by hand: regenerate. -->\n"
     )
     Path(path).write_text(header + spec.to_xml())

@@ -9,13 +9,13 @@ import pytest
 
 from controllers.arm import PlanarArm
 from cooparm_mj.geometry import closed_chain_ik
-from cooparm_mj.plant import ARMS, ARMS_XML, _configure_arms
+from cooparm_mj.plant import ARMS, _configure_arms, arms_spec
 
 
 @pytest.fixture(scope="module")
 def arms_model(paper):
     """models/arms.xml configured to the paper preset, grippers without mass (no beam)."""
-    spec = mujoco.MjSpec.from_file(str(ARMS_XML))
+    spec = arms_spec()
     _configure_arms(spec, paper, closed_chain_ik(paper, paper.arms.initial_beam_pose))
     for arm in ARMS:
         body = spec.body(f"{arm}/gripper")

@@ -46,9 +46,14 @@ def test_preset_steps_one_second_without_warnings(preset):
     assert np.max(np.abs(w)) < 1e-3
 
 
-def test_exported_paper_mjcf_is_the_builder_output(paper):
-    """models/cooparm_paper.xml must not drift from what the builder makes for the paper preset."""
-    from cooparm_mj.plant import build_model
+def test_exported_paper_mjcf_is_the_builder_output(paper, tmp_path):
+    """models/cooparm_paper.xml must not drift from what the builder makes for the paper preset: the
+    file is exactly what ``export_mjcf`` writes today, and the model it loads is the builder's."""
+    from cooparm_mj.plant import build_model, export_mjcf
+
+    export_mjcf(paper, tmp_path / "paper.xml")
+    filed_text = (Path(MODELS[0]).parent / "cooparm_paper.xml").read_text()
+    assert (tmp_path / "paper.xml").read_text() == filed_text, "regenerate: cooparm export-mjcf"
 
     built = build_model(paper)
     filed = mujoco.MjModel.from_xml_path(str(Path(MODELS[0]).parent / "cooparm_paper.xml"))
