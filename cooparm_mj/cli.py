@@ -78,7 +78,9 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
     rows = bench.run_benchmarks(args.only.split(",") if args.only else None, quick=args.quick)
     if args.json:
-        print(json.dumps({"rows": [r.as_dict() for r in rows]}, indent=1))
+        from cooparm_mj.provenance import provenance
+
+        print(json.dumps({"provenance": provenance(), "rows": [r.as_dict() for r in rows]}, indent=1))
     else:
         for r in rows:
             print(f"{r.name:<45} {r.value:>12.4g} {r.unit}")
@@ -95,7 +97,10 @@ def cmd_export(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from cooparm_mj.provenance import package_version
+
     parser = argparse.ArgumentParser(prog="cooparm", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"cooparm {package_version()}")
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("verify", help="the plant's beam (and the model's) against Euler-Bernoulli theory")

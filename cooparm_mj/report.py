@@ -137,4 +137,7 @@ def make_figures(result: RunResult, out_dir: Path, *, title: str) -> list[Path]:
 
 
 def write_metrics(metrics: dict[str, Any], path: Path) -> None:
-    path.write_text(json.dumps(metrics, indent=1, default=float))
+    """``metrics`` as JSON at ``path``, with the run's :func:`~cooparm_mj.provenance.provenance`."""
+    from cooparm_mj.provenance import provenance
+
+    path.write_text(json.dumps({**metrics, "provenance": provenance()}, indent=1, default=float))

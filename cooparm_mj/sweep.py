@@ -511,7 +511,10 @@ def run_sweep(
         writer.close()
     rows = sorted(sweep_table.read_rows(table), key=sweep_table.key)
     summary = sweep_table.summarise(rows, ranges=dict(config.space.ranges))
-    (out_dir / "summary.json").write_text(json.dumps(summary, indent=1))
+    from cooparm_mj.provenance import provenance
+
+    record = {"provenance": provenance(extra=("ray",)), "backend": backend, "controllers": summary}
+    (out_dir / "summary.json").write_text(json.dumps(record, indent=1))
     if plots:
         sweep_table.plot_errors(rows, list(config.space.ranges), out_dir)
     return summary

@@ -33,7 +33,9 @@ def uninterrupted(tmp_path_factory):
 def test_a_sweep_writes_one_row_per_run_and_a_summary(uninterrupted):
     rows = _rows(uninterrupted)
     assert [sweep_table.key(r) for r in rows] == [(i, c) for i in range(3) for c in ("ct", "smc-sat")]
-    summary = json.loads((uninterrupted / "summary.json").read_text())
+    record = json.loads((uninterrupted / "summary.json").read_text())
+    summary = record["controllers"]
+    assert record["provenance"]["dependencies"]["mujoco"] and "ray" in record["provenance"]["dependencies"]
     assert set(summary) == {"smc-sat", "ct"} and all(e["runs"] == 3 for e in summary.values())
     assert all(r["status"] in ("ok", "torque_saturated") for r in rows)
 
