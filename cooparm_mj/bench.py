@@ -78,7 +78,6 @@ def loop_rows(quick: bool = False) -> list[BenchRow]:
     import tempfile
     from pathlib import Path
 
-    from controllers.closed_chain import ClosedChainModel
     from cooparm_mj.loop import run_closed_loop
     from cooparm_mj.recording import Recorder
     from cooparm_mj.scenario import load_scenario
@@ -99,8 +98,8 @@ def loop_rows(quick: bool = False) -> list[BenchRow]:
         walls["bare"].append(median_time(bare, repeats=1, warmup=0))
         walls["loop"].append(run_closed_loop(scenario, progress=False).wall_time_s)
         with tempfile.TemporaryDirectory() as tmp:
-            rec = Recorder(Path(tmp) / "b.rrd", model=ClosedChainModel(scenario.params), params=scenario.params)
-            wall = run_closed_loop(scenario, progress=False, on_tick=rec.tick).wall_time_s
+            rec = Recorder(Path(tmp) / "b.rrd", params=scenario.params)
+            wall = run_closed_loop(scenario, progress=False, on_tick=rec.tick, on_start=rec.start).wall_time_s
             t0 = time.perf_counter()
             rec.close()  # the buffered columns are sent here: part of logging's cost
             walls["logged"].append(wall + time.perf_counter() - t0)

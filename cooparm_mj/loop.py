@@ -180,14 +180,18 @@ def run_closed_loop(
     controller: str | None = None,
     seed: int = 0,
     on_tick: Callable[[float, Plant, Any, Any, Any, np.ndarray], None] | None = None,
+    on_start: Callable[[Plant, ClosedChainModel], None] | None = None,
     progress: bool | None = None,
     plant_hook=None,
 ) -> RunResult:
-    """Run ``scenario`` to its end (or to divergence). ``on_tick(t, plant, meas, ref, out, q_r_d)`` is
-    called after each control tick (for logging)."""
+    """Run ``scenario`` to its end (or to divergence). ``on_start(plant, model)`` is called once, with
+    the settled plant and the controller's own model, before the first tick; ``on_tick(t, plant,
+    meas, ref, out, q_r_d)`` after each control tick (both for logging)."""
     plant, observer, law, model, reference = build_loop(
         scenario, controller=controller, seed=seed, plant_hook=plant_hook
     )
+    if on_start is not None:
+        on_start(plant, model)
     on_step = plant_hook.on_step if plant_hook is not None and plant_hook.active else None
     nsub = scenario.substeps
     dt = scenario.control_dt

@@ -59,13 +59,14 @@ def blueprint(n_flex_shown: int) -> rrb.Blueprint:
 
 
 class Recorder:
-    """Logs one run to ``path`` (.rrd). Call :meth:`tick` after each control tick, :meth:`close` at the end."""
+    """Logs one run to ``path`` (.rrd). Call :meth:`start` with the plant and the controller's model
+    once the loop is built (``run_closed_loop(on_start=recorder.start)``), :meth:`tick` after each
+    control tick, :meth:`close` at the end. Nothing is written before :meth:`start`."""
 
     def __init__(
         self,
         path: str | Path,
         *,
-        model,
         params,
         decimation: int = 20,
         series_decimation: int = 5,
@@ -76,18 +77,25 @@ class Recorder:
         for name, value in (("decimation", decimation), ("series_decimation", series_decimation)):
             if not isinstance(value, int) or value < 1:
                 raise ValueError(f"{name} = {value!r}: expected an integer >= 1")
-        self.rec = rr.RecordingStream("cooparm", recording_id=None)
-        self.rec.save(str(path), default_blueprint=blueprint(n_flex_shown))
-        self.model, self.params = model, params
+        self.path, self.params = Path(path), params
         self.decimation, self.series_decimation, self.flush_every = decimation, series_decimation, flush_every
         length = params.beam.length
         sag = params.beam.rho_A * max(params.plant.gravity, 1.0) * length**4 / (384 * params.beam.EI)
         self.magnify = magnify if magnify is not None else 0.03 / sag
         self.v_draw = np.linspace(-0.5 * length, 0.5 * length, 41)
+        self._n_flex_asked = n_flex_shown
+        self.rec = None
+
+    def start(self, plant, model) -> None:
+        """Open the recording for a run of ``plant`` whose controller uses ``model`` (its basis draws
+        the model's beam shape from the observer's q_f, so it must be the loop's own model)."""
+        del plant  # the scene is read from the plant's view at each tick
+        self.model = model
         self.basis_draw = model.beam.basis(self.v_draw)  # (41, n)
-        self.n_flex_shown = min(n_flex_shown, model.n_flex)
+        self.n_flex_shown = n = min(self._n_flex_asked, model.n_flex)
+        self.rec = rr.RecordingStream("cooparm", recording_id=None)
+        self.rec.save(str(self.path), default_blueprint=blueprint(n))
         self._k = 0
-        n = self.n_flex_shown
         self._series = (
             [f"series/pose/{nm}" for nm in POSE_NAMES]
             + [f"series/pose/{nm}_ref" for nm in POSE_NAMES]
@@ -184,6 +192,8 @@ class Recorder:
             self._scene_times.clear()
 
     def close(self) -> None:
+        if self.rec is None:  # never started: nothing was written
+            return
         self.flush()
         self.rec.flush()
         self.rec.disconnect()

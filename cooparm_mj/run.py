@@ -62,25 +62,23 @@ def run_scenario(
     config["controller"] = controller or scenario.controller
     config["seed"] = seed
     (out_dir / "config.toml").write_text(tomli_w.dumps(_toml_safe(config)))
-    recorder = None
-    on_tick = None
+    recorder = on_tick = on_start = None
     if log:
-        from controllers.closed_chain import ClosedChainModel
         from cooparm_mj.recording import Recorder
 
-        recorder = Recorder(
-            out_dir / "run.rrd",
-            model=ClosedChainModel(scenario.params),
-            params=scenario.params,
-            decimation=log_decimation,
-        )
-
-        on_tick = recorder.tick
+        recorder = Recorder(out_dir / "run.rrd", params=scenario.params, decimation=log_decimation)
+        on_tick, on_start = recorder.tick, recorder.start
 
     result: RunResult | None = None
     try:
         result = run_closed_loop(
-            scenario, controller=controller, seed=seed, on_tick=on_tick, progress=progress, plant_hook=plant_hook
+            scenario,
+            controller=controller,
+            seed=seed,
+            on_tick=on_tick,
+            on_start=on_start,
+            progress=progress,
+            plant_hook=plant_hook,
         )
     except ConfigError:
         raise

@@ -161,3 +161,22 @@ def test_unwritable_output_folder_is_refused(tmp_path):
     blocker.write_text("")
     with pytest.raises(ConfigError, match="cannot be written"):
         run_scenario(with_overrides(load_scenario("paper"), duration=0.01), blocker / "sub", log=False)
+
+
+def test_recording_uses_the_loops_model_with_another_basis(tmp_path):
+    """`cooparm run` with logging on and a model basis other than the default (8 knot intervals: 7
+    flexible coordinates instead of 11): the recorder draws the model's beam with the loop's own
+    model, so the run completes and records the model's shape."""
+    path = tmp_path / "s.toml"
+    from importlib import resources
+
+    paper = resources.files("cooparm_mj.scenarios").joinpath("paper.toml").read_text()
+    path.write_text(paper.replace("duration = 6.0", "duration = 0.1") + "\n[model]\nn_knot_intervals = 8\n")
+    res = cooparm("run", "--config", str(path), "--out", str(tmp_path / "out"))
+    assert res.returncode == 0, res.stderr
+    import rerun.chunk as chunk
+
+    paths = set(chunk.RrdReader(str(tmp_path / "out" / "run.rrd")).store().schema().entity_paths())
+    assert {"/world/beam/model", "/magnified/model", "/series/q_f/3"} <= paths
+    ts = np.load(tmp_path / "out" / "timeseries.npz")
+    assert ts["q_f"].shape[1] == 7
