@@ -31,7 +31,18 @@ import numpy as np
 from controllers.params import SystemParams
 from cooparm_mj.geometry import closed_chain_ik, grasp_poses
 
-MODELS = importlib.resources.files("cooparm_mj.models")  # the top-level models/ folder, installed or not
+
+def _models_dir():
+    """The MJCF sources: the package ``cooparm_mj.models`` of an installed wheel (or of an editable
+    install, which maps it to the top-level ``models/``), else ``models/`` beside this source tree
+    when it is imported without being installed (e.g. from the checkout's root)."""
+    try:
+        return importlib.resources.files("cooparm_mj.models")
+    except ModuleNotFoundError:
+        return Path(__file__).resolve().parent.parent / "models"
+
+
+MODELS = _models_dir()
 FLEX_NAME = "beam"  # MuJoCo binds the rod's twist joints by this name: beam_twist_1, ...
 ARMS = ("arm1", "arm2")
 

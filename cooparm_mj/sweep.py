@@ -380,12 +380,13 @@ def _join_reason(exc: BaseException) -> str:
 
 
 def _stop_ray(how: str | None) -> None:
-    """Undo :func:`_start_ray`: disconnect (``ray.shutdown()``, which also stops the processes of a
-    cluster this driver started); a cluster that was joined, or a Ray the caller initialised, stays."""
+    """Undo :func:`_start_ray`: disconnect; if this sweep started the cluster, ``ray.shutdown`` also
+    stops its processes, and waits for them to exit. A joined cluster, or a Ray the caller
+    initialised, stays as it was."""
     import ray
 
     if how is not None:
-        ray.shutdown()
+        ray.shutdown(wait_for_processes=how == "started")
 
 
 def _ray_reason(exc: Exception) -> str:

@@ -1,11 +1,14 @@
 #!/usr/bin/env python3
 """Set everything up in ./.venv (only python3 needed), then run the main job or the tests.
 
-    python3 scripts/quickstart.py run [--out DIR]   # the main job: the paper scenario (cooparm run)
-    python3 scripts/quickstart.py test [PYTEST ARGS] # the whole test suite
+    python3 scripts/quickstart.py run [--out DIR] [RUN ARGS]   # the main job: the paper scenario (cooparm run)
+    python3 scripts/quickstart.py test [PYTEST ARGS]            # the whole test suite
 
-Set-up is idempotent: the virtual environment is created once, and the project (with its test
-extras) is installed into it from pyproject.toml each time, which is quick when nothing changed.
+Set-up is idempotent: the virtual environment is created once, and the project is installed into it
+(editable) with the exact versions of ``requirements.lock`` each time, which is quick when nothing
+changed. ``run`` installs what running needs; ``test`` adds the extras ``dev`` (pytest, ruff) and
+``ray`` (the tests exercise the Ray backend of ``cooparm sweep``). The lock also pins the build
+backend (setuptools), through ``PIP_CONSTRAINT``. ``scripts/lock.py`` regenerates the lock.
 """
 
 from __future__ import annotations
@@ -18,44 +21,57 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 VENV = ROOT / ".venv"
-BIN = VENV / ("Scripts" if os.name == "nt" else "bin")
+LOCK = ROOT / "requirements.lock"
 
 
-def setup(extras: str = "dev") -> None:
-    if not (BIN / "python").exists():
-        print(f"creating {VENV}", flush=True)
-        venv.EnvBuilder(with_pip=True).create(VENV)
-    subprocess.run(
-        [
-            str(BIN / "python"),
-            "-m",
-            "pip",
-            "install",
-            "--quiet",
-            "--disable-pip-version-check",
-            "-e",
-            f"{ROOT}[{extras}]",
-        ],
-        check=True,
-    )
+def bin_dir(env: Path) -> Path:
+    return env / ("Scripts" if os.name == "nt" else "bin")
+
+
+def make_venv(env: Path) -> Path:
+    """Create the virtual environment ``env`` unless it exists; returns its Python."""
+    python = bin_dir(env) / "python"
+    if not python.exists():
+        print(f"creating {env}", flush=True)
+        venv.EnvBuilder(with_pip=True).create(env)
+    return python
+
+
+def pip_install(python: Path, *requirements: str, lock: Path | None = LOCK) -> None:
+    """``pip install`` into the environment of ``python``, constrained to ``lock`` (None: the newest
+    versions that pyproject.toml allows). The constraint reaches build environments too."""
+    env = {**os.environ}
+    if lock is not None:
+        env["PIP_CONSTRAINT"] = str(lock)
+    cmd = [str(python), "-m", "pip", "install", "--quiet", "--disable-pip-version-check", *requirements]
+    subprocess.run(cmd, check=True, env=env)
+
+
+def setup(extras: str = "") -> Path:
+    """The project (editable, with ``extras``) in ./.venv at the locked versions; returns its bin/."""
+    python = make_venv(VENV)
+    pip_install(python, "-e", f"{ROOT}[{extras}]" if extras else str(ROOT))
+    return bin_dir(VENV)
 
 
 def main(argv: list[str]) -> int:
     if not argv or argv[0] not in ("run", "test"):
         print(__doc__)
         return 2
-    # the tests also exercise the optional Ray backend of `cooparm sweep`
-    setup("dev,ray" if argv[0] == "test" else "dev")
+    bindir = setup("dev,ray" if argv[0] == "test" else "")
     env = {**os.environ, "MPLBACKEND": "Agg"}
     if argv[0] == "test":
-        return subprocess.call([str(BIN / "python"), "-m", "pytest", *argv[1:]], cwd=ROOT, env=env)
+        return subprocess.call([str(bindir / "python"), "-m", "pytest", *argv[1:]], cwd=ROOT, env=env)
     out = "runs/paper"
     rest = argv[1:]
     if "--out" in rest:
         i = rest.index("--out")
+        if i + 1 == len(rest):
+            print("quickstart.py run: --out needs a folder", file=sys.stderr)
+            return 2
         out = rest[i + 1]
         rest = rest[:i] + rest[i + 2 :]
-    return subprocess.call([str(BIN / "cooparm"), "run", "--out", out, *rest], cwd=ROOT, env=env)
+    return subprocess.call([str(bindir / "cooparm"), "run", "--out", out, *rest], cwd=ROOT, env=env)
 
 
 if __name__ == "__main__":
