@@ -1,34 +1,15 @@
-"""Benchmark of ``cooparm sweep`` (not a test): a 16-run sweep of short runs (16 samples of the
-design box, smc-sat, 0.5 s of the point-to-point scenario each) with 1 and 2 local workers and with
-Ray (2 workers, a local cluster that the sweep starts and stops: both are inside the timing). Every
-leg is timed the same way, around ``run_sweep``. Prints the wall time of every repetition with where
-it went (Ray: cluster start, first and last row, cluster stop; local: first and last row), the
-medians and the ratios speed-up = t(local, 1) / t(local, 2) and ray/local = t(ray, 2) / t(local, 2).
-``--join`` adds, after those repetitions, a leg that joins a Ray cluster started once beforehand
-(its start and stop are then outside the timing; reported apart, not in the ratio).
+"""Benchmark of ``cooparm sweep`` (not a test): a sweep of short runs (``--samples`` samples of the
+design box, smc-sat, ``--duration`` s of the point-to-point scenario each) with 1 and 2 local workers
+and with Ray (2 workers, a local cluster that the sweep starts and stops: both are inside the
+timing). Every leg is timed the same way, around ``run_sweep``. Prints the wall time of every
+repetition with where it went (Ray: cluster start, first and last row, cluster stop; local: first
+and last row), the medians and the ratios speed-up = t(local, 1) / t(local, 2) and ray/local =
+t(ray, 2) / t(local, 2). ``--join`` adds, after those repetitions, a leg that joins a Ray cluster
+started once beforehand (its start and stop are then outside the timing; reported apart).
 
     python scripts/bench_sweep.py [--repeat 3] [--duration 0.5] [--samples 16] [--join] [--no-ray]
 
-Measured on the 2-core machine, medians of 3 (``--repeat 3 --join``, with ``--duration`` 0.5, 1
-and 2), 16 runs each:
-
-| runs of | local, 1 worker | local, 2 workers | 2 vs 1 | Ray, own cluster | Ray / local | Ray, joining |
-|---|---|---|---|---|---|---|
-| 0.5 s | 9.48 s | 4.97 s | 1.91x | 6.32 s | 1.27 | 5.58 s (1.12) |
-| 1 s | 15.38 s | 8.00 s | 1.92x | 9.32 s | 1.16 | 8.65 s (1.08) |
-| 2 s | 27.29 s | 14.00 s | 1.95x | 15.65 s | 1.12 | 14.79 s (1.06) |
-
-A leg that starts its own cluster spends 1.04-1.12 s in ``ray.init`` whatever the sweep's length
-(1.83-1.93 s before ``sweep._quick_local_start``): the GCS (0.1 s), the raylet, which registers
-once its two Python agents are up (about 0.5 s), and the driver's connection (0.27 s). It spends
-0.04-0.3 s stopping it, and its runs take about 2-3 % longer in a Ray worker than in a pool
-process (the run loop's median 0.666 s against 0.649 s on 1 s runs). Not BLAS threads, not the
-workers' niceness (15; 0 gave the same), not the daemons' CPU (0.05 s over a 5 s sweep). Measured
-instead: importing ``ray._raylet`` alone makes a pool process's plain-Python loop about 2 %
-slower, and Ray's workers are preempted about 5x as often as the pool's (2155 against 390
-involuntary switches over 16 runs of 1 s), by their own threads and the raylet's and GCS's
-timers. So the 15 % target holds for an own cluster only from about 10 s of sweep (16 runs of 2 s),
-and for a running cluster on every length.
+The README's Benchmarks section holds the figures this gave, with the versions they were measured on.
 """
 
 from __future__ import annotations
