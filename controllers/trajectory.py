@@ -20,8 +20,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from controllers.arm import PlanarArm, WorkspaceError
-from controllers.closed_chain import grasp_jacobian, grasp_jacobian_dot, grasp_pose
+from controllers.model.arm import PlanarArm, WorkspaceError
+from controllers.model.closed_chain import grasp_jacobian, grasp_jacobian_dot, grasp_pose
 from controllers.params import SystemParams
 
 __all__ = [

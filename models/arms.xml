@@ -6,9 +6,9 @@
   The paper's plane (x, y) is MuJoCo's (x, z): hinge axes are 0 -1 0, so a positive angle turns
   +x toward +z (PHYSICS). Each body is placed at its joint's reference angle (joint "ref"), so
   qpos0 is the initial closed-chain pose computed by inverse kinematics of the beam pose
-  (0, 2.0, 0): the beam added by cooparm_mj.plant is straight and unstressed in qpos0, which is
+  (0, 2.0, 0): the beam added by cooparm_mj.plant.builder is straight and unstressed in qpos0, which is
   also its reference shape (MuJoCo takes a rod's rest curvature from qpos0).
-  The beam itself is added by cooparm_mj.plant.build_spec from the parameters; see
+  The beam itself is added by cooparm_mj.plant.builder.build_spec from the parameters; see
   models/cooparm_paper.xml for the complete model of the paper preset.
 -->
 <mujoco model="cooparm_arms">
@@ -40,7 +40,7 @@
          +-0.3 m and +-30 deg, README) -->
     <body name="arm1/base" pos="-0.75 0 0">
       <geom type="cylinder" size="0.08 0.05" zaxis="0 1 0" contype="0" conaffinity="0"/>
-      <!-- axisangle and ref: IK of the initial beam pose (cooparm_mj.geometry.closed_chain_ik) -->
+      <!-- axisangle and ref: IK of the initial beam pose (cooparm_mj.plant.geometry.closed_chain_ik) -->
       <body name="arm1/link1" axisangle="0 -1 0 2.084745268439" childclass="link">
         <joint name="arm1/j1" ref="2.084745268439"/>
         <!-- uniform link: mass 3 kg (paper), centre at L/2 = 0.5 m (paper), I_c = m L^2/12 = 0.25 kg m^2

@@ -22,15 +22,15 @@ import tempfile
 import time
 from pathlib import Path
 
-from cooparm_mj import sweep, sweep_table
-from cooparm_mj.sweep import load_sweep_config, run_sweep
+from cooparm_mj.experiments.sweep import load_sweep_config, ray_backend, run_sweep
+from cooparm_mj.experiments.sweep import table as sweep_table
 
 # the cluster of the --join leg, started (with the settings of a sweep's own) in a process of its own
 # and stopped when its stdin closes
 _CLUSTER = """
 import sys
 import ray
-from cooparm_mj.sweep import _start_ray, _stop_ray
+from cooparm_mj.experiments.sweep.ray_backend import _start_ray, _stop_ray
 how = _start_ray(None, int(sys.argv[1]))
 print(ray.get_runtime_context().gcs_address, flush=True)
 sys.stdin.read()
@@ -43,7 +43,7 @@ class Phases:
 
     def __init__(self) -> None:
         self.t: dict[str, float] = {}
-        start, stop, write = sweep._start_ray, sweep._stop_ray, sweep_table.TableWriter.write
+        start, stop, write = ray_backend._start_ray, ray_backend._stop_ray, sweep_table.TableWriter.write
 
         def _start(*a, **k):
             t0 = time.perf_counter()
@@ -62,7 +62,7 @@ class Phases:
             self.t["last row"] = now
             return write(writer, row)
 
-        sweep._start_ray, sweep._stop_ray, sweep_table.TableWriter.write = _start, _stop, _write
+        ray_backend._start_ray, ray_backend._stop_ray, sweep_table.TableWriter.write = _start, _stop, _write
 
     def begin(self) -> None:
         self.t.clear()

@@ -16,9 +16,9 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from cooparm_mj.loop import run_closed_loop  # noqa: E402
-from cooparm_mj.report import compute_metrics  # noqa: E402
-from cooparm_mj.scenario import load_scenario  # noqa: E402
+from cooparm_mj.closedloop.loop import run_closed_loop  # noqa: E402
+from cooparm_mj.closedloop.report import compute_metrics  # noqa: E402
+from cooparm_mj.closedloop.scenario import load_scenario  # noqa: E402
 
 
 def main() -> None:

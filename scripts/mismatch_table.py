@@ -32,9 +32,9 @@ CASES = {
 
 def one(job):
     scenario_name, duration, controller, case = job
-    from cooparm_mj.mismatch_run import designed_gains
-    from cooparm_mj.run import run_scenario
-    from cooparm_mj.scenario import load_scenario
+    from cooparm_mj.closedloop.run import run_scenario
+    from cooparm_mj.closedloop.scenario import load_scenario
+    from cooparm_mj.experiments.judge import designed_gains
 
     model, payload = CASES[case]
     s = load_scenario(scenario_name)

@@ -1,4 +1,4 @@
-"""Closed-loop checks of controllers.smc against theory, with the analytic model itself as the plant.
+"""Closed-loop checks of controllers.laws.smc against theory, with the analytic model itself as the plant.
 
 Plant: the full constrained system of paper eqs. (1)-(3) (both arm equations, the beam equations and
 both clamped grasps, solved for the accelerations and the grasp wrenches by
@@ -18,10 +18,10 @@ import numpy as np
 import pytest
 from test_model_closed_chain import _solve_full_constrained
 
-from controllers.closed_chain import ClosedChainModel, ModelScaling, grasp_jacobian
-from controllers.gains import design_gamma
+from controllers.laws.design import design_gamma
+from controllers.laws.smc import Gains, Measurement, make_controller, min_norm_wrench, sliding_condition_held
+from controllers.model.closed_chain import ClosedChainModel, ModelScaling, grasp_jacobian
 from controllers.params import load_preset
-from controllers.smc import Gains, Measurement, make_controller, min_norm_wrench, sliding_condition_held
 from controllers.trajectory import Quintic, beam_to_joint
 
 DT, SUBSTEPS, T_END, LAM = 1e-3, 4, 1.2, 20.0

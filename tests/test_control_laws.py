@@ -1,14 +1,21 @@
-"""Unit properties of controllers.smc (the laws, gains, registry, saturation) and controllers.gains."""
+"""Unit properties of controllers.laws.smc (the laws, gains, registry, saturation) and controllers.laws.design."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from controllers.closed_chain import ClosedChainModel, ModelScaling
-from controllers.gains import ScalingBox, design_gamma
+from controllers.laws.design import ScalingBox, design_gamma
+from controllers.laws.smc import (
+    CONTROLLERS,
+    Gains,
+    Measurement,
+    make_controller,
+    min_norm_wrench,
+    sliding_condition_held,
+)
+from controllers.model.closed_chain import ClosedChainModel, ModelScaling
 from controllers.params import load_preset
-from controllers.smc import CONTROLLERS, Gains, Measurement, make_controller, min_norm_wrench, sliding_condition_held
 from controllers.trajectory import JointSample, Quintic, beam_to_joint
 
 PARAMS = load_preset("paper")

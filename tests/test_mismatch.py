@@ -6,16 +6,16 @@ import numpy as np
 import pytest
 
 from controllers.params import ConfigError
-from cooparm_mj.mismatch import (
+from cooparm_mj.closedloop.scenario import load_scenario
+from cooparm_mj.experiments.mismatch import (
     MismatchCase,
     SweepSpace,
     apply,
     load_cases,
     plant_hook,
 )
-from cooparm_mj.physics import Plant
-from cooparm_mj.plant import build_spec, centre_vertices
-from cooparm_mj.scenario import load_scenario
+from cooparm_mj.plant.builder import build_spec, centre_vertices
+from cooparm_mj.plant.view import Plant
 
 
 def test_the_project_cases_load_and_one_exceeds_the_box():

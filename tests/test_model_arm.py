@@ -1,4 +1,4 @@
-"""Property tests of the closed-form planar three-link arm (controllers.arm, paper eq. 2)."""
+"""Property tests of the closed-form planar three-link arm (controllers.model.arm, paper eq. 2)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from controllers.arm import PlanarArm, WorkspaceError
+from controllers.model.arm import PlanarArm, WorkspaceError
 from controllers.params import load_preset
 
 P = load_preset("paper")

@@ -1,4 +1,4 @@
-"""The analytic arm (controllers.arm) against MuJoCo's own dynamics of the same arm: mass matrix
+"""The analytic arm (controllers.model.arm) against MuJoCo's own dynamics of the same arm: mass matrix
 (mj_fullM), bias forces (mj_rne with the actual velocities: Coriolis, centrifugal and gravity) and the
 jaw-face Jacobian (mj_jacSite). The two are independent derivations of the same rigid bodies, so they
 must agree to round-off; 1e-9 relative leaves room for MuJoCo's quaternion kinematics."""
@@ -7,9 +7,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from controllers.arm import PlanarArm
-from cooparm_mj.geometry import closed_chain_ik
-from cooparm_mj.plant import ARMS, _configure_arms, arms_spec
+from controllers.model.arm import PlanarArm
+from cooparm_mj.plant.builder import ARMS, _configure_arms, arms_spec
+from cooparm_mj.plant.geometry import closed_chain_ik
 
 
 @pytest.fixture(scope="module")

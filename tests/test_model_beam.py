@@ -1,4 +1,4 @@
-"""Property tests of the floating-frame B-spline beam (controllers.bspline_beam, paper eq. 1)."""
+"""Property tests of the floating-frame B-spline beam (controllers.model.bspline_beam, paper eq. 1)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from controllers.bspline_beam import BSplineBeam, DeflectionProjector, project_deflection
+from controllers.model.bspline_beam import BSplineBeam, DeflectionProjector, project_deflection
 from controllers.params import load_config, load_preset
 
 ROOT = Path(__file__).resolve().parents[1]

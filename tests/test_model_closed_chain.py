@@ -1,4 +1,4 @@
-"""The closed-chain reduction phidd = A + B tau (controllers.closed_chain, paper eqs. 3-9) proven
+"""The closed-chain reduction phidd = A + B tau (controllers.model.closed_chain, paper eqs. 3-9) proven
 against a direct solve of the full constrained system, plus the properties of eq. (3)."""
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from controllers.closed_chain import (
+from controllers.model.closed_chain import (
     ClosedChainModel,
     ModelScaling,
     grasp_jacobian,
@@ -247,7 +247,7 @@ def test_estimate_is_deterministic():
 def test_small_solves_match_lapack():
     """The hot paths' 3x3 helpers (Cramer's rule, cofactor inverse) agree with LAPACK to round-off
     on well-conditioned random matrices (condition number below 1e3, so 1e-12 relative is loose)."""
-    from controllers.closed_chain import inv3_sym, solve3
+    from controllers.model.closed_chain import inv3_sym, solve3
 
     rng = np.random.default_rng(14)
     for _ in range(50):

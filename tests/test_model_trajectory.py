@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from controllers.arm import WorkspaceError
-from controllers.closed_chain import grasp_pose
+from controllers.model.arm import WorkspaceError
+from controllers.model.closed_chain import grasp_pose
 from controllers.params import load_preset
 from controllers.trajectory import (
     PiecewiseTrajectory,

@@ -32,11 +32,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from controllers.closed_chain import ClosedChainModel
+from controllers.model.closed_chain import ClosedChainModel
 from controllers.params import load_preset
 from controllers.trajectory import Quintic, beam_to_joint
-from cooparm_mj.observer import NoiseSpec, Observer
-from cooparm_mj.physics import Plant
+from cooparm_mj.plant.observer import NoiseSpec, Observer
+from cooparm_mj.plant.view import Plant
 
 
 def _hold_torque(plant: Plant, kp: float = 4000.0, kd: float = 400.0) -> np.ndarray:

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from controllers.params import PRESETS, load_preset
-from cooparm_mj.geometry import arm_fk, closed_chain_ik, grasp_poses
-from cooparm_mj.physics import Plant
+from cooparm_mj.plant.geometry import arm_fk, closed_chain_ik, grasp_poses
+from cooparm_mj.plant.view import Plant
 
 MODELS = sorted((Path(__file__).resolve().parent.parent / "models").glob("*.xml"))
 
@@ -49,7 +49,7 @@ def test_preset_steps_one_second_without_warnings(preset):
 def test_exported_paper_mjcf_is_the_builder_output(paper, tmp_path):
     """models/cooparm_paper.xml must not drift from what the builder makes for the paper preset: the
     file is exactly what ``export_mjcf`` writes today, and the model it loads is the builder's."""
-    from cooparm_mj.plant import build_model, export_mjcf
+    from cooparm_mj.plant.builder import build_model, export_mjcf
 
     export_mjcf(paper, tmp_path / "paper.xml")
     filed_text = (Path(MODELS[0]).parent / "cooparm_paper.xml").read_text()

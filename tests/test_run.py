@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from controllers.params import ConfigError
-from cooparm_mj.run import run_scenario
-from cooparm_mj.scenario import load_scenario, with_overrides
+from cooparm_mj.closedloop.run import run_scenario
+from cooparm_mj.closedloop.scenario import load_scenario, with_overrides
 
 EXPECTED_ENTITIES = {
     "/world/arms",
@@ -170,7 +170,7 @@ def test_recording_uses_the_loops_model_with_another_basis(tmp_path):
     path = tmp_path / "s.toml"
     from importlib import resources
 
-    paper = resources.files("cooparm_mj.scenarios").joinpath("paper.toml").read_text()
+    paper = resources.files("cooparm_mj.closedloop.scenarios").joinpath("paper.toml").read_text()
     path.write_text(paper.replace("duration = 6.0", "duration = 0.1") + "\n[model]\nn_knot_intervals = 8\n")
     res = cooparm("run", "--config", str(path), "--out", str(tmp_path / "out"))
     assert res.returncode == 0, res.stderr

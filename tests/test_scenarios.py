@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from cooparm_mj.loop import run_closed_loop
-from cooparm_mj.report import compute_metrics
-from cooparm_mj.scenario import SCENARIOS, load_scenario, with_overrides
+from cooparm_mj.closedloop.loop import run_closed_loop
+from cooparm_mj.closedloop.report import compute_metrics
+from cooparm_mj.closedloop.scenario import SCENARIOS, load_scenario, with_overrides
 
 DEG = math.pi / 180
 

@@ -11,7 +11,7 @@ from dm_env import test_utils
 
 from controllers.params import PRESETS
 from cooparm_mj import suite
-from cooparm_mj.physics import PlantView
+from cooparm_mj.plant.view import PlantView
 from cooparm_mj.suite import policies
 
 FAST = {"preset": "fast"}
@@ -245,7 +245,7 @@ def test_physics_copy_and_pickle():
 
 
 def test_model_is_the_compiled_plant():
-    from cooparm_mj.plant import build_model
+    from cooparm_mj.plant.builder import build_model
 
     env = suite.load("track", preset="paper", task_kwargs={"time_limit": SHORT})
     ref = build_model(env.physics.params)

@@ -12,8 +12,8 @@ from pathlib import Path
 import pytest
 
 from controllers.params import ConfigError
-from cooparm_mj import sweep_table
-from cooparm_mj.sweep import load_sweep_config, run_sweep, run_task
+from cooparm_mj.experiments.sweep import load_sweep_config, run_sweep, run_task
+from cooparm_mj.experiments.sweep import table as sweep_table
 
 TINY = dict(samples=3, duration=0.05, controllers=("smc-sat", "ct"))
 
@@ -141,7 +141,7 @@ def test_bad_sweep_file_is_one_line_and_status_2(ranges, needle, tmp_path):
     cfg = tmp_path / "s.toml"
     cfg.write_text(f"[sweep]\nsamples = 2\n[ranges]\n{ranges}\n")
     res = subprocess.run(
-        [sys.executable, "-m", "cooparm_mj.sweep", "--config", str(cfg), "--out", str(tmp_path / "o")],
+        [sys.executable, "-m", "cooparm_mj.cli", "sweep", "--config", str(cfg), "--out", str(tmp_path / "o")],
         capture_output=True,
         text=True,
         timeout=120,
@@ -157,7 +157,8 @@ def test_unreachable_ray_address_fails_before_any_work(tmp_path):
         [
             sys.executable,
             "-m",
-            "cooparm_mj.sweep",
+            "cooparm_mj.cli",
+            "sweep",
             "--backend",
             "ray",
             "--address",
@@ -186,17 +187,17 @@ def test_a_ray_sweep_leaves_no_process_of_the_cluster_it_started(tmp_path, monke
     workers) has exited when run_sweep returns."""
     pytest.importorskip("ray")
     psutil = pytest.importorskip("psutil")
-    from cooparm_mj import sweep
+    from cooparm_mj.experiments.sweep import ray_backend
 
     before = {p.pid for p in psutil.Process().children(recursive=True)}  # e.g. multiprocessing's tracker
     seen = []
-    stop = sweep._stop_ray
+    stop = ray_backend._stop_ray
 
     def spy(how):
         seen.extend(p for p in psutil.Process().children(recursive=True) if p.pid not in before)
         stop(how)
 
-    monkeypatch.setattr(sweep, "_stop_ray", spy)
+    monkeypatch.setattr(ray_backend, "_stop_ray", spy)
     cfg = load_sweep_config(samples=1, duration=0.05, controllers=("smc-sat",))
     run_sweep(cfg, tmp_path, backend="ray", workers=2, plots=False)
     assert len(seen) >= 5, seen
@@ -207,7 +208,7 @@ def test_a_ray_sweep_leaves_no_process_of_the_cluster_it_started(tmp_path, monke
 _CLUSTER = """
 import sys
 import ray
-from cooparm_mj.sweep import _start_ray, _stop_ray
+from cooparm_mj.experiments.sweep.ray_backend import _start_ray, _stop_ray
 how = _start_ray(None, 2)
 print(ray.get_runtime_context().gcs_address, flush=True)
 sys.stdin.read()
@@ -228,7 +229,17 @@ def test_joining_a_running_cluster(uninterrupted, tmp_path):
     try:
         address = cluster.stdout.readline().strip()
         assert address, "the cluster did not start"
-        args = [sys.executable, "-m", "cooparm_mj.sweep", "--backend", "ray", "--address", address, "--quiet"]
+        args = [
+            sys.executable,
+            "-m",
+            "cooparm_mj.cli",
+            "sweep",
+            "--backend",
+            "ray",
+            "--address",
+            address,
+            "--quiet",
+        ]
         args += ["--samples", "3", "--duration", "0.05", "--controllers", "smc-sat,ct"]
         run = dict(env=env, capture_output=True, text=True, timeout=300)
         res = subprocess.run([*args, "--out", str(tmp_path / "a")], **run)

@@ -3,7 +3,7 @@ numerical damping sets the frequency tolerance of the higher modes, docs/physics
 
 import pytest
 
-from cooparm_mj import verify
+from cooparm_mj.experiments import verify
 
 # (quantity, tolerance in %) for the clamped-clamped beam
 CC_TOL = {"static midspan sag [m]": 2.0, "f1 [Hz]": 1.0, "f2 [Hz]": 2.0, "f3 [Hz]": 6.0}

@@ -1,7 +1,7 @@
 """dm_control environments of the cooparm plant, laid out like a dm_control suite domain.
 
 ``load("track", preset="fast", task_kwargs={"random": 0})`` returns a ``dm_control.rl.control.Environment``
-whose physics is the compiled ``cooparm_mj.plant.build_model(params)`` of the preset. Tasks (see
+whose physics is the compiled ``cooparm_mj.plant.builder.build_model(params)`` of the preset. Tasks (see
 :mod:`cooparm_mj.suite.tasks`): ``track`` (follow a random reference trajectory), ``carry`` (move to a
 random goal and stop), ``hold`` (stay still against random pushes).
 

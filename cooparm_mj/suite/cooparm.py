@@ -2,10 +2,10 @@
 
 Reads top to bottom like a dm_control suite domain: constants with units, the model loader, the task
 factories, the ``Physics`` subclass with one-line named accessors (all of them delegate to the plant's
-own :class:`cooparm_mj.physics.PlantView` over the raw ``mujoco`` structs), and, in
+own :class:`cooparm_mj.plant.view.PlantView` over the raw ``mujoco`` structs), and, in
 :mod:`cooparm_mj.suite.tasks`, the ``Task`` subclasses.
 
-The model is the compiled ``cooparm_mj.plant.build_model(params)`` handed to dm_control as it is
+The model is the compiled ``cooparm_mj.plant.builder.build_model(params)`` handed to dm_control as it is
 (``wrapper.MjModel(mujoco.MjModel)`` then ``Physics.from_model``): no MJCF round trip, which would keep
 only 6 significant digits (``MjSpec.to_xml``).
 """
@@ -24,8 +24,8 @@ from dm_control.rl import control
 from dm_control.utils import containers
 
 from controllers.params import PRESETS, ConfigError, SystemParams, load_preset
-from cooparm_mj.physics import BeamSnapshot, ChordFrame, PlantView
-from cooparm_mj.plant import build_model
+from cooparm_mj.plant.builder import build_model
+from cooparm_mj.plant.view import BeamSnapshot, ChordFrame, PlantView
 from cooparm_mj.suite import tasks as _tasks
 
 DEFAULT_TIME_LIMIT = {"track": 2.0, "carry": 2.0, "hold": 2.0}  # s of simulated time per episode
@@ -153,8 +153,8 @@ class _SnapshotView(PlantView):
 
 class Physics(_MjPhysics):
     """dm_control physics of the cooparm plant. Every accessor delegates to ``self.view``, a
-    :class:`cooparm_mj.physics.PlantView` over ``self.model.ptr`` / ``self.data.ptr``; nothing here
-    re-slices ``qpos``. Units SI, the paper's plane (see :mod:`cooparm_mj.physics`)."""
+    :class:`cooparm_mj.plant.view.PlantView` over ``self.model.ptr`` / ``self.data.ptr``; nothing here
+    re-slices ``qpos``. Units SI, the paper's plane (see :mod:`cooparm_mj.plant.view`)."""
 
     params: SystemParams
 

@@ -36,7 +36,7 @@ Policy = Callable[[dm_env.TimeStep], np.ndarray]
 
 def _control_laws():
     """``(make_controller, Gains)`` of the project's control laws, or None when they are missing."""
-    for module in ("controllers.control_laws", "controllers.smc"):
+    for module in ("controllers.control_laws", "controllers.laws.smc"):
         try:
             mod = __import__(module, fromlist=["make_controller", "Gains"])
         except ImportError:
@@ -56,9 +56,9 @@ def scenario_gains():
     """The paper scenario's gains, with its switching gain designed once (Lambda = 80 1/s, Gamma over
     the +-30 % box, Phi = Gamma / 300 1/s, kp = Lambda^2, kd = 2 Lambda): the same controllers that
     ``cooparm run`` uses, so that the policies are scored as the project runs them."""
-    from controllers.closed_chain import ClosedChainModel
-    from cooparm_mj.loop import resolve_gains
-    from cooparm_mj.scenario import load_scenario
+    from controllers.model.closed_chain import ClosedChainModel
+    from cooparm_mj.closedloop.loop import resolve_gains
+    from cooparm_mj.closedloop.scenario import load_scenario
 
     scenario = load_scenario("paper")
     return resolve_gains(scenario, ClosedChainModel(scenario.params))

@@ -7,7 +7,7 @@ Shared by every task (:class:`CoopArmTask`):
   shape, outside the bounds or not finite is a ``ValueError`` (never a silent clip).
 * Observation (``OrderedDict`` of float64 arrays): ``joint_angles`` (6,) rad and ``joint_velocities``
   (6,) rad/s, ``q_f`` and ``dq_f`` (n,) m and m/s (the beam's flexible coordinates on the model's
-  B-spline basis) — these four from the :class:`cooparm_mj.observer.Observer`, the same one a project
+  B-spline basis) — these four from the :class:`cooparm_mj.plant.observer.Observer`, the same one a project
   controller uses (with its noise and delay, ticked once per control step); ``beam_pose`` (3,)
   (p_ox, p_oy, theta) in (m, m, rad) and ``beam_velocity`` (3,) (m/s, m/s, rad/s) of the chord frame;
   ``wrist_wrenches`` (2, 3) (f_x, f_y, m) in (N, N, N m) that each arm applies to the beam; the task's
@@ -36,9 +36,9 @@ from dm_control.suite import base
 from dm_control.utils import rewards
 from dm_env import specs
 
-from controllers.closed_chain import ClosedChainModel, ModelScaling
+from controllers.model.closed_chain import ClosedChainModel, ModelScaling
 from controllers.trajectory import Quintic, Sample, Sinusoid, carry, check_reachable
-from cooparm_mj.observer import Measurement, NoiseSpec, Observer
+from cooparm_mj.plant.observer import Measurement, NoiseSpec, Observer
 
 # Reward shapes: (bound, margin) of the tolerance; inside the bound the term is 1.
 TRACK_ERROR = (0.005, 0.05)  # m jaw-face error; gaussian, 0.1 at 5 cm beyond the bound
@@ -90,7 +90,7 @@ class CoopArmTask(base.Task):
 
     ``control_timestep`` s (set by the loader); ``time_limit`` s of simulated time; ``random`` a seed
     or ``numpy.random.RandomState`` (episodes, observer noise); ``noise`` a
-    :class:`~cooparm_mj.observer.NoiseSpec` (or its fields as a dict) and ``delay_ticks`` of the
+    :class:`~cooparm_mj.plant.observer.NoiseSpec` (or its fields as a dict) and ``delay_ticks`` of the
     observer; ``model_scaling`` the controller model's :class:`ModelScaling` (default:
     :func:`default_model_scaling`).
     """

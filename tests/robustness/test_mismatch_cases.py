@@ -3,7 +3,7 @@
 fastest part) in the MuJoCo plant, logging off.
 
 What theory promises (``cooparm_mj/mismatch_run.py``): with Gamma designed for the uncertainty box
-(``controllers.gains.design_gamma`` over ``ScalingBox()``), the boundary-layer law reaches its layer
+(``controllers.laws.design.design_gamma`` over ``ScalingBox()``), the boundary-layer law reaches its layer
 and stays, so after reaching ``|e_i| <= Phi_i / Lambda_i`` in every joint, and the beam pose stays
 within the bounds that implies through arm 1's grasp map. Cases outside the box but with bounded
 disturbances (friction, noise and delay, a push) must still meet the pose bound; a case far outside
@@ -21,9 +21,9 @@ import tempfile
 
 import pytest
 
-from cooparm_mj.mismatch import load_cases
-from cooparm_mj.mismatch_run import designed_gains, inside_box, run_case
-from cooparm_mj.scenario import load_scenario, with_overrides
+from cooparm_mj.closedloop.scenario import load_scenario, with_overrides
+from cooparm_mj.experiments.judge import designed_gains, inside_box, run_case
+from cooparm_mj.experiments.mismatch import load_cases
 
 pytestmark = pytest.mark.robustness
 

@@ -1,0 +1,536 @@
+"""Closed-chain model of two arms clamping the beam: phidd = A + B tau (Al-Yahmadi & Hsia 2007,
+eqs. 3-9).
+
+Coordinates: ``phi = (phi_1, phi_2)`` (6,) relative joint angles of arm 1 and arm 2 (rad); the beam
+``q_r = (p_ox, p_oy, theta)`` and ``q_f`` (n,) of :mod:`controllers.model.bspline_beam`; wrenches
+``f_j = (f_x, f_y, m)`` (N, N, N m) applied by arm j to the beam at its jaw face, world frame.
+
+Grasp maps (``params.py`` conventions, clamped ends where ``eps = eps' = 0``)::
+
+    x_1 = g_1(q_r) = (p_o + R(theta) (-l/2, 0),  theta + grasp_angle)
+    x_2 = g_2(q_r) = (p_o + R(theta) (+l/2, 0),  theta + pi - grasp_angle)
+
+``R0j = dx_j/dq_r`` (3, 3); the wrenches do no work on ``q_f`` (paper eq. 4: ``R = [[R01, 0], [R02,
+0]]``).
+
+Reduction (derived in ``docs/model_derivation.md``, proven by ``tests/test_model_closed_chain.py``
+against a direct solve of the full constrained system):
+
+* Beam, eq. (4)-(7): ``M0 qdd_r + h0 = R01^T f_1 + R02^T f_2`` with
+  ``M0 = M_rr - M_rf M_ff^-1 M_rf^T`` and ``h0 = h_r + c_r - M_rf M_ff^-1 (h_f + c_f + K_q q_f)``.
+* Grasp 1, eq. (8): ``J_1 phid_1 = R01 qd_r``, hence ``qd_r = W phid_1`` with ``W = R01^-1 J_1`` and
+  ``qdd_r = W phidd_1 + k``, ``k = R01^-1 (Jd_1 phid_1 - Rd01 qd_r)``.
+* Eq. (9): ``Mh phidd + Nh = tau + Rh^T f_2`` with
+  ``Mh = diag(M_1 + W^T M0 W, M_2)``, ``Nh = (N_1 phid_1 + G_1 + W^T (M0 k + h0), N_2 phid_2 + G_2)``,
+  ``Rh^T = (W^T R02^T, -J_2^T)`` (6, 3); so ``B = Mh^-1``, ``A = Mh^-1 (Rh^T f_2 - Nh)``.
+
+Where the printed paper differs: its ``Nh`` omits ``W^T h0`` (the beam's gravity, elastic and
+velocity terms reach arm 1 only through it), and its ``(J_1d - Rd01^-1 J_1) phid_1`` must read
+``J_1d phid_1 - Rd01 R01^-1 J_1 phid_1 = J_1d phid_1 - Rd01 qd_r`` (eq. 8). The signs of the
+``f_2`` terms, ``+W^T R02^T f_2`` for arm 1 and ``-J_2^T f_2`` for arm 2, agree with the paper.
+
+The model uses the measured state only: ``q_r, qd_r`` follow from arm 1's forward kinematics
+through ``g_1^-1``; arm 2's angles enter only its own dynamics.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from controllers.model.arm import PlanarArm, WorkspaceError
+from controllers.model.arm import check_vector as _check
+from controllers.model.bspline_beam import BSplineBeam
+from controllers.params import ConfigError, SystemParams
+
+__all__ = [
+    "BeamState",
+    "ClosedChainModel",
+    "JointSpaceModel",
+    "ModelScaling",
+    "bench_estimate",
+    "grasp_jacobian",
+    "grasp_jacobian_dot",
+    "grasp_pose",
+]
+
+
+# ---------------------------------------------------------------------- grasp maps, eq. (4)
+def _end_sign(j: int) -> float:
+    if j not in (1, 2):
+        raise ValueError(f"grasp index j = {j!r}: expected 1 or 2")
+    return -1.0 if j == 1 else 1.0
+
+
+def grasp_pose(j: int, q_r: np.ndarray, length: float, grasp_angle: float) -> np.ndarray:
+    """Gripper pose ``x_j = g_j(q_r) = (p_o + R(theta)(e l/2, 0), theta + gamma_j)`` with
+    ``e = -1, gamma_1 = grasp_angle`` (j = 1) and ``e = +1, gamma_2 = pi - grasp_angle`` (j = 2).
+    Shape (3,), (m, m, rad)."""
+    e = _end_sign(j)
+    px, py, th = q_r
+    gamma = grasp_angle if j == 1 else math.pi - grasp_angle
+    hl = 0.5 * e * length
+    return np.array([px + hl * math.cos(th), py + hl * math.sin(th), th + gamma])
+
+
+def grasp_jacobian(j: int, q_r: np.ndarray, length: float) -> np.ndarray:
+    """``R0j = d x_j / d q_r = [[1, 0, -e l/2 sin], [0, 1, e l/2 cos], [0, 0, 1]]``, shape (3, 3)."""
+    e = _end_sign(j)
+    th, hl = q_r[2], 0.5 * e * length
+    return np.array([[1.0, 0.0, -hl * math.sin(th)], [0.0, 1.0, hl * math.cos(th)], [0.0, 0.0, 1.0]])
+
+
+def grasp_jacobian_dot(j: int, q_r: np.ndarray, dq_r: np.ndarray, length: float) -> np.ndarray:
+    """``dR0j/dt = thetad [[0, 0, -e l/2 cos], [0, 0, -e l/2 sin], [0, 0, 0]]``, shape (3, 3)."""
+    e = _end_sign(j)
+    th, hl = q_r[2], 0.5 * e * length
+    out = np.zeros((3, 3))
+    out[0, 2] = -hl * math.cos(th) * dq_r[2]
+    out[1, 2] = -hl * math.sin(th) * dq_r[2]
+    return out
+
+
+# ---------------------------------------------------------------------- model errors on purpose
+class AffineEstimate(NamedTuple):
+    """``A = A0 + G f2`` (6,), ``B`` (6, 6), ``M_hat`` (6, 6), ``R_hat_T`` (6, 3): paper eq. (9)."""
+
+    A0: np.ndarray
+    G: np.ndarray
+    B: np.ndarray
+    M_hat: np.ndarray
+    R_hat_T: np.ndarray
+
+
+@dataclass(frozen=True)
+class ModelScaling:
+    """Factors that make the model differ from the plant on purpose (all 1: nominal model).
+
+    Each ``*`` factor multiplies the nominal value of ``SystemParams``: ``link_mass``,
+    ``link_inertia``, ``link_length`` (all links of both arms), ``beam_EI``, ``beam_rhoA``,
+    ``beam_length``, ``gravity``. ``n_knot_intervals`` and ``degree`` set the B-spline basis
+    (``n = n_knot_intervals + degree - 4`` flexible coordinates); ``payload_mass`` (kg) is a point
+    mass at the beam centre that the nominal system does not have.
+    """
+
+    link_mass: float = 1.0
+    link_inertia: float = 1.0
+    link_length: float = 1.0
+    beam_EI: float = 1.0  # noqa: N815 - the symbol of beam theory
+    beam_rhoA: float = 1.0  # noqa: N815
+    beam_length: float = 1.0
+    gravity: float = 1.0
+    n_knot_intervals: int = 12
+    degree: int = 3
+    payload_mass: float = 0.0
+
+    def __post_init__(self) -> None:
+        for f in (
+            "link_mass",
+            "link_inertia",
+            "link_length",
+            "beam_EI",
+            "beam_rhoA",
+            "beam_length",
+            "gravity",
+        ):
+            v = getattr(self, f)
+            if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v) or v <= 0:
+                raise ConfigError(f"ModelScaling.{f} = {v!r}: expected a positive finite scale factor")
+        d = self.degree
+        if not isinstance(d, int) or isinstance(d, bool) or d < 2:
+            raise ConfigError(f"ModelScaling.degree = {d!r}: expected an integer >= 2")
+        k = self.n_knot_intervals
+        if not isinstance(k, int) or isinstance(k, bool) or k + d - 4 < 1:
+            raise ConfigError(
+                f"ModelScaling.n_knot_intervals = {k!r}: expected an integer >= {5 - d} "
+                "(at least one flexible coordinate)"
+            )
+        m = self.payload_mass
+        if not isinstance(m, (int, float)) or isinstance(m, bool) or not math.isfinite(m) or m < 0:
+            raise ConfigError(f"ModelScaling.payload_mass = {m!r}: expected a non-negative mass in kg")
+
+
+class BeamState(NamedTuple):
+    """Beam pose ``q_r`` (3,) and rate ``qd_r`` (3,) derived from arm 1 (m, m, rad; m/s, rad/s)."""
+
+    q_r: np.ndarray
+    dq_r: np.ndarray
+
+
+class JointSpaceModel(NamedTuple):
+    """Paper eq. (9): ``M_hat phidd + N_hat = tau + R_hat_T f_2``; shapes (6, 6), (6,), (6, 3)."""
+
+    M_hat: np.ndarray
+    N_hat: np.ndarray
+    R_hat_T: np.ndarray
+
+
+def inv3_sym(a: np.ndarray) -> np.ndarray:
+    """Inverse of a symmetric 3x3 matrix by cofactors (no LAPACK call overhead)."""
+    (a00, a01, a02), (_, a11, a12), (_, _, a22) = a.tolist()
+    c00 = a11 * a22 - a12 * a12
+    c01 = a02 * a12 - a01 * a22
+    c02 = a01 * a12 - a02 * a11
+    c11 = a00 * a22 - a02 * a02
+    c12 = a01 * a02 - a00 * a12
+    c22 = a00 * a11 - a01 * a01
+    r = 1.0 / (a00 * c00 + a01 * c01 + a02 * c02)
+    return np.array([[c00, c01, c02], [c01, c11, c12], [c02, c12, c22]]) * r
+
+
+def solve3(a, b) -> tuple[float, float, float]:
+    """``x`` with ``a x = b`` for a 3x3 ``a`` (nested sequences of floats) by Cramer's rule: the hot
+    paths' 3x3 solves, where a LAPACK call costs more in overhead than the arithmetic."""
+    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a
+    b0, b1, b2 = b
+    c00, c01, c02 = a11 * a22 - a12 * a21, a12 * a20 - a10 * a22, a10 * a21 - a11 * a20
+    r = 1.0 / (a00 * c00 + a01 * c01 + a02 * c02)
+    x0 = (b0 * c00 + a01 * (a12 * b2 - b1 * a22) + a02 * (b1 * a21 - a11 * b2)) * r
+    x1 = (a00 * (b1 * a22 - a12 * b2) + b0 * c01 + a02 * (a10 * b2 - b1 * a20)) * r
+    x2 = (a00 * (a11 * b2 - b1 * a21) + a01 * (b1 * a20 - a10 * b2) + b0 * c02) * r
+    return x0, x1, x2
+
+
+class ClosedChainModel:
+    """The controller's model: two :class:`PlanarArm` and a :class:`BSplineBeam` clamped together.
+
+    Built from ``SystemParams`` and a :class:`ModelScaling`; it keeps its own scaled copies
+    (``self.arms``, ``self.beam``, ``self.grasp_angle``, ``self.length``).
+    """
+
+    def __init__(self, params: SystemParams, scaling: ModelScaling | None = None) -> None:
+        scaling = ModelScaling() if scaling is None else scaling
+        if not isinstance(scaling, ModelScaling):
+            raise ConfigError(f"scaling = {scaling!r}: expected a ModelScaling")
+        self.params = params
+        self.scaling = scaling
+        g = params.plant.gravity * scaling.gravity
+        a = params.arms
+        self.arms = tuple(
+            PlanarArm(
+                tuple(x * scaling.link_length for x in a.link_lengths),
+                tuple(x * scaling.link_mass for x in a.link_masses),
+                tuple(x * scaling.link_inertia for x in a.link_inertias),
+                a.base_positions[j],
+                gravity=g,
+            )
+            for j in range(2)
+        )
+        self.beam = BSplineBeam(
+            params.beam.length * scaling.beam_length,
+            params.beam.EI * scaling.beam_EI,
+            params.beam.rho_A * scaling.beam_rhoA,
+            gravity=g,
+            n_intervals=scaling.n_knot_intervals,
+            degree=scaling.degree,
+            payload_mass=scaling.payload_mass,
+        )
+        self.n_flex = self.beam.n
+        self.length = self.beam.length
+        self.grasp_angle = a.grasp_angle
+        self.elbow = a.elbow
+        self.margin = a.singularity_margin
+        self._precompute()
+
+    def _precompute(self) -> None:
+        """Constant pieces of ``M_rf M_ff^-1 (...)`` (M_rf = E(theta) [b, c]^T, E 3x2)."""
+        I = self.beam.integrals
+        bc = np.stack([I.b, I.c])  # (2, n)
+        P = self.beam.solve_Mff(bc.T).T  # [b, c]^T M_ff^-1, (2, n)
+        self._G2 = P @ bc.T  # (2, 2) = [b, c]^T M_ff^-1 [b, c]
+        self._Pb = P @ I.b  # (2,)
+        # One matrix-vector product per call: rows b, P Phi, P K, Phi.
+        self._stack = np.vstack([I.b, P @ I.Phi, P @ I.K, I.Phi])
+        self._b = I.b.copy()
+        self._G2_scalars = (float(self._G2[0, 0]), float(self._G2[0, 1]), float(self._G2[1, 1]))
+        self._Pb_scalars = (float(self._Pb[0]), float(self._Pb[1]))
+
+    # ------------------------------------------------------------------ kinematics
+    def beam_state(self, phi: np.ndarray, dphi: np.ndarray) -> BeamState:
+        """``q_r = g_1^-1(FK_1(phi_1))`` and ``qd_r = R01^-1 J_1 phid_1`` (eq. 8)."""
+        phi, dphi = _check("phi", phi, 6), _check("dphi", dphi, 6)
+        t1 = self.arms[0].terms(phi[:3], dphi[:3])
+        th = t1.pose[2] - self.grasp_angle
+        hl = 0.5 * self.length
+        q_r = np.array([t1.pose[0] + hl * math.cos(th), t1.pose[1] + hl * math.sin(th), th])
+        dq_r = np.linalg.solve(grasp_jacobian(1, q_r, self.length), t1.J @ dphi[:3])
+        return BeamState(q_r, dq_r)
+
+    def joint_state(self, q_r: np.ndarray, dq_r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Joint angles and rates (6,) holding the beam at ``q_r`` with rate ``dq_r``:
+        ``phi_j = IK_j(g_j(q_r))``, ``phid_j = J_j^-1 R0j qd_r``. Raises ``WorkspaceError``."""
+        q_r, dq_r = _check("q_r", q_r, 3), _check("dq_r", dq_r, 3)
+        phi, dphi = np.zeros(6), np.zeros(6)
+        for j in (1, 2):
+            arm = self.arms[j - 1]
+            try:
+                pj = arm.inverse_kinematics(
+                    grasp_pose(j, q_r, self.length, self.grasp_angle),
+                    elbow=self.elbow[j - 1],
+                    margin=self.margin,
+                )
+            except WorkspaceError as exc:
+                raise WorkspaceError(f"arm {j}: {exc}") from None
+            phi[3 * j - 3 : 3 * j] = pj
+            dphi[3 * j - 3 : 3 * j] = np.linalg.solve(arm.jacobian(pj), grasp_jacobian(j, q_r, self.length) @ dq_r)
+        return phi, dphi
+
+    # ------------------------------------------------------------------ eq. (4)-(9), readable form
+    def condensed_beam(
+        self, q_r: np.ndarray, dq_r: np.ndarray, q_f: np.ndarray, dq_f: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``M0`` (3, 3) and ``h0`` (3,) of paper eq. (7), from the full beam matrices."""
+        x = np.concatenate([_check("q_r", q_r, 3), _check("q_f", q_f, self.n_flex)])
+        dx = np.concatenate([_check("dq_r", dq_r, 3), _check("dq_f", dq_f, self.n_flex)])
+        b = self.beam
+        M = b.mass_matrix(x)
+        rhs = b.quadratic_velocity(x, dx) + b.gravity_force(x) + b.elastic_force(x)
+        Mrr, Mrf, Mff = M[:3, :3], M[:3, 3:], M[3:, 3:]
+        X = np.linalg.solve(Mff, np.column_stack([Mrf.T, rhs[3:]]))
+        return Mrr - Mrf @ X[:, :3], rhs[:3] - Mrf @ X[:, 3]
+
+    def joint_space(self, phi: np.ndarray, dphi: np.ndarray, q_f: np.ndarray, dq_f: np.ndarray) -> JointSpaceModel:
+        """``M_hat``, ``N_hat``, ``R_hat^T`` of paper eq. (9), written as in the derivation."""
+        phi, dphi = _check("phi", phi, 6), _check("dphi", dphi, 6)
+        q_r, dq_r = self.beam_state(phi, dphi)
+        t1 = self.arms[0].terms(phi[:3], dphi[:3])
+        t2 = self.arms[1].terms(phi[3:], dphi[3:])
+        M0, h0 = self.condensed_beam(q_r, dq_r, q_f, dq_f)
+        R01 = grasp_jacobian(1, q_r, self.length)
+        R02 = grasp_jacobian(2, q_r, self.length)
+        Rd01 = grasp_jacobian_dot(1, q_r, dq_r, self.length)
+        W = np.linalg.solve(R01, t1.J)
+        k = np.linalg.solve(R01, t1.Jd_phid - Rd01 @ dq_r)
+        M_hat = np.zeros((6, 6))
+        M_hat[:3, :3] = t1.M + W.T @ M0 @ W
+        M_hat[3:, 3:] = t2.M
+        N_hat = np.concatenate([t1.n + t1.G + W.T @ (M0 @ k + h0), t2.n + t2.G])
+        R_hat_T = np.vstack([W.T @ R02.T, -t2.J.T])
+        return JointSpaceModel(M_hat, N_hat, R_hat_T)
+
+    # ------------------------------------------------------------------ the hot path
+    def estimate(
+        self, phi: np.ndarray, dphi: np.ndarray, q_f: np.ndarray, dq_f: np.ndarray, f2: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``(A, B)`` with ``phidd = A + B tau`` (paper eq. 9): ``B = M_hat^-1`` (6, 6) and
+        ``A = M_hat^-1 (R_hat^T f_2 - N_hat)`` (6,), where ``f_2`` (3,) is the wrench that arm 2
+        applies to the beam (N, N, N m, world frame). See :meth:`estimate_affine`."""
+        f2 = _check("f2", f2, 3)
+        est = self.estimate_affine(phi, dphi, q_f, dq_f)
+        return est.A0 + est.G @ f2, est.B
+
+    def estimate_affine(self, phi: np.ndarray, dphi: np.ndarray, q_f: np.ndarray, dq_f: np.ndarray) -> AffineEstimate:
+        """The model at a state with the wrench left free: ``A(f_2) = A0 + G f_2`` (paper eq. 9;
+        ``A0 = -M_hat^-1 N_hat`` (6,), ``G = M_hat^-1 R_hat^T`` (6, 3)), ``B = M_hat^-1``, and
+        ``M_hat``, ``R_hat^T`` themselves (for load distribution).
+
+        Inputs are the measured state: ``phi``, ``dphi`` (6,), ``q_f``, ``dq_f`` (n,), the wrench
+        ``f_2`` (3,) that arm 2 applies to the beam (N, N, N m, world frame). ``M_hat``, ``N_hat``
+        and ``R_hat^T`` come from :meth:`inverse_dynamics`; ``M_hat`` is block diagonal, so ``B``
+        is two 3x3 inverses.
+        """
+        js = self.inverse_dynamics(phi, dphi, q_f, dq_f)
+        B = np.zeros((6, 6))
+        B[:3, :3] = inv3_sym(js.M_hat[:3, :3])
+        B[3:, 3:] = inv3_sym(js.M_hat[3:, 3:])
+        return AffineEstimate(-(B @ js.N_hat), B @ js.R_hat_T, B, js.M_hat, js.R_hat_T)
+
+    def inverse_dynamics(self, phi: np.ndarray, dphi: np.ndarray, q_f: np.ndarray, dq_f: np.ndarray) -> JointSpaceModel:
+        """``M_hat``, ``N_hat``, ``R_hat^T`` of paper eq. (9) at the measured state, so that the torque
+        for a joint acceleration ``phidd`` and a wrench ``f_2`` is ``M_hat phidd + N_hat - R_hat^T f_2``
+        (no inverse needed). The same quantities as :meth:`joint_space`, with the beam terms expanded
+        through the constant integrals and the 3x3 kinematics in scalar arithmetic: this is the
+        control tick's hot path.
+
+        Inputs: ``phi``, ``dphi`` (6,) rad, rad/s; ``q_f``, ``dq_f`` (n,) m, m/s.
+        """
+        phi, dphi = _check("phi", phi, 6), _check("dphi", dphi, 6)
+        n = self.n_flex
+        q_f, dq_f = _check("q_f", q_f, n), _check("dq_f", dq_f, n)
+        p, dp = phi.tolist(), dphi.tolist()
+        M1, n1, G1, pose1, J, Jd = self.arms[0].scalar_terms(p[:3], dp[:3])
+        M2, n2, G2, _, J2, _ = self.arms[1].scalar_terms(p[3:], dp[3:])
+        I = self.beam.integrals
+        g, hl = self.beam.gravity, 0.5 * self.length
+        th = pose1[2] - self.grasp_angle
+        c, s = math.cos(th), math.sin(th)
+        # flexible-coordinate scalars: b.q, P Phi q (2), P K q (2), Phi q (n)
+        y = self._stack @ q_f
+        bq, PPhiq0, PPhiq1, PKq0, PKq1 = y[:5].tolist()
+        Phiq = y[5:]
+        qPhiq = float(Phiq @ q_f)
+        qPhidq = float(Phiq @ dq_f)
+        bdq = float(self._b @ dq_f)
+        # qd_r = W phid_1, W = R01^-1 J_1 with R01^-1 = [[1, 0, -a], [0, 1, -bb], [0, 0, 1]]
+        a, bb = hl * s, -hl * c
+        (j00, j01, j02), (j10, j11, j12), (w20, w21, w22) = J
+        w00, w01, w02 = j00 - a * w20, j01 - a * w21, j02 - a * w22
+        w10, w11, w12 = j10 - bb * w20, j11 - bb * w21, j12 - bb * w22
+        d0, d1, d2 = dp[:3]
+        dth = w20 * d0 + w21 * d1 + w22 * d2
+        # k = R01^-1 (Jd_1 phid_1 - Rd01 qd_r), Rd01 qd_r = thetad^2 (hl c, hl s, 0)
+        dth2 = dth * dth
+        k2 = Jd[2]
+        k0, k1 = Jd[0] - dth2 * hl * c - a * k2, Jd[1] - dth2 * hl * s - bb * k2
+        # M0 = M_rr - E G2 E^T, E = [[-s, 0], [c, 0], [0, 1]] (symmetric)
+        s1, m = I.s1, I.mass
+        u0, u1 = -c * bq - s * s1, -s * bq + c * s1
+        g00, g01, g11 = self._G2_scalars
+        m00, m01, m02 = m - s * s * g00, s * c * g00, u0 + s * g01
+        m11, m12, m22 = m - c * c * g00, u1 - c * g01, I.J + qPhiq - g11
+        # h0 = h_r + c_r - E z,  z = P (h_f + c_f + K q) = -thd^2 P Phi q + g c P b + P K q
+        Pb0, Pb1 = self._Pb_scalars
+        z0 = -dth2 * PPhiq0 + g * c * Pb0 + PKq0
+        z1 = -dth2 * PPhiq1 + g * c * Pb1 + PKq1
+        hp0 = -dth2 * s1 - 2.0 * dth * bdq
+        hp1 = -dth2 * bq
+        h00 = c * hp0 - s * hp1 + s * z0
+        h01 = s * hp0 + c * hp1 + g * m - c * z0
+        h02 = 2.0 * dth * qPhidq + g * (s1 * c - s * bq) - z1
+        # arm 1 with the beam: M1 + W^T M0 W and n1 + G1 + W^T (M0 k + h0), unrolled (3x3 is too
+        # small for numpy's per-call cost): T = M0 W, v = M0 k + h0
+        t00, t01, t02 = (
+            m00 * w00 + m01 * w10 + m02 * w20,
+            m00 * w01 + m01 * w11 + m02 * w21,
+            m00 * w02 + m01 * w12 + m02 * w22,
+        )
+        t10, t11, t12 = (
+            m01 * w00 + m11 * w10 + m12 * w20,
+            m01 * w01 + m11 * w11 + m12 * w21,
+            m01 * w02 + m11 * w12 + m12 * w22,
+        )
+        t20, t21, t22 = (
+            m02 * w00 + m12 * w10 + m22 * w20,
+            m02 * w01 + m12 * w11 + m22 * w21,
+            m02 * w02 + m12 * w12 + m22 * w22,
+        )
+        v0 = m00 * k0 + m01 * k1 + m02 * k2 + h00
+        v1 = m01 * k0 + m11 * k1 + m12 * k2 + h01
+        v2 = m02 * k0 + m12 * k1 + m22 * k2 + h02
+        (a00, a01, a02), (_, a11, a12), (_, _, a22) = M1
+        M00 = a00 + w00 * t00 + w10 * t10 + w20 * t20
+        M01 = a01 + w00 * t01 + w10 * t11 + w20 * t21
+        M02 = a02 + w00 * t02 + w10 * t12 + w20 * t22
+        M11 = a11 + w01 * t01 + w11 * t11 + w21 * t21
+        M12 = a12 + w01 * t02 + w11 * t12 + w21 * t22
+        M22 = a22 + w02 * t02 + w12 * t12 + w22 * t22
+        (b00, b01, b02), (_, b11, b12), (_, _, b22) = M2
+        M_hat = np.array(
+            [
+                [M00, M01, M02, 0.0, 0.0, 0.0],
+                [M01, M11, M12, 0.0, 0.0, 0.0],
+                [M02, M12, M22, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, b00, b01, b02],
+                [0.0, 0.0, 0.0, b01, b11, b12],
+                [0.0, 0.0, 0.0, b02, b12, b22],
+            ]
+        )
+        N_hat = np.array(
+            [
+                n1[0] + G1[0] + w00 * v0 + w10 * v1 + w20 * v2,
+                n1[1] + G1[1] + w01 * v0 + w11 * v1 + w21 * v2,
+                n1[2] + G1[2] + w02 * v0 + w12 * v1 + w22 * v2,
+                n2[0] + G2[0],
+                n2[1] + G2[1],
+                n2[2] + G2[2],
+            ]
+        )
+        # R_hat^T (6, 3): rows of arm 1 W^T R02^T, R02^T = [[1, 0, 0], [0, 1, 0], [-hl s, hl c, 1]]
+        # = [[1, 0, 0], [0, 1, 0], [-a, -bb, 1]]; rows of arm 2 -J_2^T
+        (e00, e01, e02), (e10, e11, e12), (e20, e21, e22) = J2
+        R_hat_T = np.array(
+            [
+                [w00 - a * w20, w10 - bb * w20, w20],
+                [w01 - a * w21, w11 - bb * w21, w21],
+                [w02 - a * w22, w12 - bb * w22, w22],
+                [-e00, -e10, -e20],
+                [-e01, -e11, -e21],
+                [-e02, -e12, -e22],
+            ]
+        )
+        return JointSpaceModel(M_hat, N_hat, R_hat_T)
+
+    # ------------------------------------------------------------------ full system, eq. (3)
+    def full_mass_matrix(self, x: np.ndarray) -> np.ndarray:
+        """``M(x) = diag(M_1, M_2, M_beam)`` of paper eq. (3), ``x = (phi_1, phi_2, q_r, q_f)``,
+        shape (9+n, 9+n)."""
+        x = _check("x", x, 9 + self.n_flex)
+        M = np.zeros((9 + self.n_flex,) * 2)
+        M[:3, :3] = self.arms[0].mass_matrix(x[:3])
+        M[3:6, 3:6] = self.arms[1].mass_matrix(x[3:6])
+        M[6:, 6:] = self.beam.mass_matrix(x[6:])
+        return M
+
+    def full_coriolis_matrix(self, x: np.ndarray, dx: np.ndarray) -> np.ndarray:
+        """Block-diagonal velocity matrix ``N(x, xd)`` of eq. (3) with ``dM/dt - 2N`` skew."""
+        x, dx = _check("x", x, 9 + self.n_flex), _check("dx", dx, 9 + self.n_flex)
+        N = np.zeros((9 + self.n_flex,) * 2)
+        N[:3, :3] = self.arms[0].coriolis_matrix(x[:3], dx[:3])
+        N[3:6, 3:6] = self.arms[1].coriolis_matrix(x[3:6], dx[3:6])
+        N[6:, 6:] = self.beam.coriolis_matrix(x[6:], dx[6:])
+        return N
+
+    def full_potential_force(self, x: np.ndarray) -> np.ndarray:
+        """``G(x) = (G_1, G_2, c_r, c_f + K_q q_f)`` of eq. (3), shape (9+n,)."""
+        x = _check("x", x, 9 + self.n_flex)
+        return np.concatenate(
+            [
+                self.arms[0].gravity_torque(x[:3]),
+                self.arms[1].gravity_torque(x[3:6]),
+                self.beam.gravity_force(x[6:]) + self.beam.elastic_force(x[6:]),
+            ]
+        )
+
+    def free_acceleration(self, x: np.ndarray, dx: np.ndarray, tau: np.ndarray | None = None) -> np.ndarray:
+        """Right-hand side of eq. (3) with no grasp (``f = 0``): ``xdd = M^-1 (tau - N xd - G)``."""
+        rhs = -self.full_coriolis_matrix(x, dx) @ dx - self.full_potential_force(x)
+        if tau is not None:
+            rhs[:6] += _check("tau", tau, 6)
+        return np.linalg.solve(self.full_mass_matrix(x), rhs)
+
+    def energy(self, x: np.ndarray, dx: np.ndarray) -> float:
+        """Total mechanical energy of the (ungrasped) system of eq. (3), J."""
+        x, dx = _check("x", x, 9 + self.n_flex), _check("dx", dx, 9 + self.n_flex)
+        a1, a2, b = self.arms[0], self.arms[1], self.beam
+        return (
+            a1.kinetic_energy(x[:3], dx[:3])
+            + a1.potential_energy(x[:3])
+            + a2.kinetic_energy(x[3:6], dx[3:6])
+            + a2.potential_energy(x[3:6])
+            + b.kinetic_energy(x[6:], dx[6:])
+            + b.potential_energy(x[6:])
+        )
+
+    def replace(self, **scaling: float) -> ClosedChainModel:
+        """A model with some scale factors changed: ``model.replace(beam_EI=0.9)``."""
+        return ClosedChainModel(self.params, dataclasses.replace(self.scaling, **scaling))
+
+
+def bench_estimate(params: SystemParams, n: int = 2000, *, seed: int = 0) -> float:
+    """Median wall time (s) of one :meth:`ClosedChainModel.estimate` at a new random state."""
+    model = ClosedChainModel(params)
+    rng = np.random.default_rng(seed)
+    phi0, _ = model.joint_state(np.asarray(params.arms.initial_beam_pose), np.zeros(3))
+    nf = model.n_flex
+    states = [
+        (
+            phi0 + 0.05 * rng.standard_normal(6),
+            rng.standard_normal(6),
+            1e-5 * rng.standard_normal(nf),
+            1e-3 * rng.standard_normal(nf),
+            rng.standard_normal(3),
+        )
+        for _ in range(n)
+    ]
+    times = np.empty(n)
+    clock = time.perf_counter
+    for i, s in enumerate(states):
+        t0 = clock()
+        model.estimate(*s)
+        times[i] = clock() - t0
+    return float(np.median(times))

@@ -1,0 +1,37 @@
+"""The ``cooparm`` command line: ``run``, ``sweep``, ``verify``, ``bench``, ``export-mjcf``.
+
+One module per subcommand (``add_parser(sub)`` and its ``cmd_*``), the top layer of the package:
+each calls the library (``cooparm_mj.closedloop``, ``cooparm_mj.experiments``, ``cooparm_mj.bench``).
+Bad input (a :class:`~controllers.errors.CooparmError`) prints one line ``cooparm: error: ...`` and
+exits with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from controllers.params import ConfigError
+from cooparm_mj.cli import bench, export, run, sweep, verify
+from cooparm_mj.provenance import package_version
+
+__all__ = ["build_parser", "main"]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="cooparm", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"cooparm {package_version()}")
+    sub = parser.add_subparsers(dest="command", required=True)
+    for module in (verify, bench, export, run, sweep):
+        module.add_parser(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except ConfigError as exc:
+        print(f"cooparm: error: {exc}", file=sys.stderr)
+        return 2

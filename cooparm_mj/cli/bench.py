@@ -1,0 +1,28 @@
+"""``cooparm bench``: benchmarks (medians after warm-up), see :mod:`cooparm_mj.bench`."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from cooparm_mj import bench
+
+    rows = bench.run_benchmarks(args.only.split(",") if args.only else None, quick=args.quick)
+    if args.json:
+        from cooparm_mj.provenance import provenance
+
+        print(json.dumps({"provenance": provenance(), "rows": [r.as_dict() for r in rows]}, indent=1))
+    else:
+        for r in rows:
+            print(f"{r.name:<45} {r.value:>12.4g} {r.unit}")
+    return 0
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("bench", help="benchmarks: medians after warm-up")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--only", help="comma-separated benchmark groups")
+    p.add_argument("--quick", action="store_true", help="fewer repeats (for smoke tests)")
+    p.set_defaults(func=cmd_bench)

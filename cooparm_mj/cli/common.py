@@ -1,0 +1,18 @@
+"""Arguments shared by the subcommands that take a system configuration."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from controllers.params import PRESETS, SystemParams, load_config
+
+
+def params_from_args(args: argparse.Namespace) -> SystemParams:
+    """The configuration that ``--config`` / ``--preset`` name (default: the paper preset)."""
+    return load_config(args.config, preset=args.preset)
+
+
+def add_config_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--config", type=Path, help="TOML file of parameters (laid over its preset)")
+    p.add_argument("--preset", choices=PRESETS, help="named preset (default: paper, or the file's own)")

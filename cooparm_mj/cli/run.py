@@ -1,0 +1,68 @@
+"""``cooparm run``: one closed-loop run of a scenario into ``--out``."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from pathlib import Path
+
+from controllers.params import ConfigError
+from cooparm_mj.closedloop.run import run_scenario
+from cooparm_mj.closedloop.scenario import SCENARIOS, Scenario, load_scenario
+
+
+def scenario_from_args(args: argparse.Namespace) -> Scenario:
+    if args.scenario and args.config:
+        raise ConfigError("give --scenario or --config, not both")
+    scenario = load_scenario(args.scenario, path=args.config)
+    if args.duration is not None:
+        if not args.duration > 0:
+            raise ConfigError(f"--duration {args.duration!r}: expected a positive time in s")
+        scenario = dataclasses.replace(scenario, duration=args.duration)
+    return scenario
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    scenario = scenario_from_args(args)
+    m = run_scenario(
+        scenario,
+        Path(args.out),
+        controller=args.controller,
+        seed=args.seed,
+        log=not args.no_log,
+        log_decimation=args.log_decimation,
+    )
+    keys = (
+        "status",
+        "controller",
+        "scenario",
+        "reaching_time_s",
+        "rms_position_error_m",
+        "rms_theta_error_rad",
+        "peak_deflection_m",
+        "max_abs_torque_Nm",
+        "chattering_Nm_per_s",
+        "sliding_condition_fraction",
+        "real_time_factor",
+    )
+    for k in keys:
+        print(f"{k:<28} {m.get(k)}")
+    print(
+        f"wrote {args.out}/: metrics.json, timeseries.npz, config.toml"
+        + (", run.rrd" if not args.no_log else "")
+        + ", tracking.png, flex_rates.png"
+    )
+    return 0 if m["status"] in ("ok", "torque_saturated") else 1
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("run", help="one closed-loop run of a scenario (Rerun recording, metrics, figures)")
+    p.add_argument("--scenario", help=f"named scenario: {', '.join(SCENARIOS)} (default paper)")
+    p.add_argument("--config", type=Path, help="scenario TOML file")
+    p.add_argument("--controller", help="smc, smc-sat, ct or pd (default: the scenario's)")
+    p.add_argument("--duration", type=float, help="simulated time, s (default: the scenario's)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", type=Path, default=Path("runs/paper"))
+    p.add_argument("--no-log", action="store_true", help="no Rerun recording")
+    p.add_argument("--log-decimation", type=int, default=20, help="log the 3D scene every K control ticks")
+    p.set_defaults(func=cmd_run)

@@ -1,0 +1,47 @@
+"""``cooparm sweep``: a Monte Carlo robustness sweep (see :mod:`cooparm_mj.experiments.sweep`)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from cooparm_mj.experiments.sweep import load_sweep_config, run_sweep
+from cooparm_mj.experiments.sweep import table as sweep_table
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    config = load_sweep_config(
+        args.config,
+        samples=args.samples,
+        seed=args.seed,
+        duration=args.duration,
+        controllers=args.controllers.split(",") if args.controllers else None,
+    )
+    summary = run_sweep(
+        config,
+        args.out,
+        backend=args.backend,
+        workers=args.workers,
+        resume=args.resume,
+        address=args.address,
+        progress=not args.quiet,
+    )
+    print(sweep_table.format_summary(summary))
+    print(f"wrote {args.out}/: {sweep_table.TABLE}, summary.json, sweep.json, error_vs_*.png")
+    return 0
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("sweep", help="Monte Carlo robustness sweep over model mismatch (local pool or Ray)")
+    p.add_argument("--config", type=Path, help="sweep TOML file (default: the sliding-mode design box)")
+    p.add_argument("--samples", type=int, help="number of samples (default: the file's, or 16)")
+    p.add_argument("--seed", type=int, help="sweep seed (default: the file's, or 0)")
+    p.add_argument("--duration", type=float, help="simulated time per run, s")
+    p.add_argument("--controllers", help="comma-separated, e.g. smc-sat,ct")
+    p.add_argument("--backend", choices=("local", "ray"), default="local")
+    p.add_argument("--workers", type=int, default=2, help="parallel runs (processes or Ray tasks)")
+    p.add_argument("--out", type=Path, default=Path("runs/sweep"))
+    p.add_argument("--resume", action="store_true", help="skip runs already in DIR/runs.jsonl")
+    p.add_argument("--address", help="Ray cluster to join (host:port); default: start a local one")
+    p.add_argument("--quiet", action="store_true", help="no per-run progress lines")
+    p.set_defaults(func=cmd_sweep)

@@ -1,0 +1,300 @@
+"""The closed loop: MuJoCo plant at its physics step, observer and controller at the control rate,
+zero-order hold between ticks.
+
+At each tick k (t = k * control_dt) the observer samples the sensors, the controller computes the
+torque from the measurement and the reference (inverse kinematics of q_r,d(t)), and the plant steps
+``substeps`` times with that torque held. The loop stops within one tick when the run diverges:
+non-finite state, a MuJoCo warning, a grasp violation above ``GRASP_BOUND`` or a beam-pose error
+above ``ERROR_BOUND``. Every tick's signals are kept (``Signals``) whatever happens.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from controllers.laws.smc import Gains, make_controller
+from controllers.model.closed_chain import ClosedChainModel, ModelScaling
+from controllers.params import ConfigError
+from controllers.trajectory import beam_to_joint
+from cooparm_mj.closedloop.scenario import Scenario
+from cooparm_mj.plant.builder import build_spec
+from cooparm_mj.plant.observer import NoiseSpec, Observer
+from cooparm_mj.plant.view import Plant, rod_arc_length
+
+GRASP_BOUND = 1e-4  # m: a clamp this far off is no longer a rigid grasp
+ERROR_BOUND = 0.5  # m or rad: a beam this far from its reference has been lost
+
+
+class Signals:
+    """Per-tick signals of a run, packed one tick per row of a single array (one write per tick);
+    ``trimmed()`` returns each signal as its own array with the tick along axis 0 (SI units)."""
+
+    def __init__(self, names: dict[str, tuple[int, ...]], n: int) -> None:
+        self.columns: dict[str, tuple[slice, tuple[int, ...]]] = {}
+        start = 0
+        for name, shape in names.items():
+            size = math.prod(shape)
+            self.columns[name] = (slice(start, start + size), shape)
+            start += size
+        self.rows = np.full((n, start), np.nan)
+        self.count = 0
+
+    def append(self, row: np.ndarray) -> None:
+        """One tick: ``row`` is the concatenation of the signals, flattened, in the order of ``names``."""
+        self.rows[self.count] = row
+        self.count += 1
+
+    def trimmed(self) -> dict[str, np.ndarray]:
+        """The ticks recorded so far, one array per signal."""
+        rows = self.rows[: self.count]
+        return {k: rows[:, sl].reshape(-1, *shape) for k, (sl, shape) in self.columns.items()}
+
+
+@dataclass
+class RunResult:
+    status: str  # "ok", "torque_saturated", "diverged"
+    reason: str
+    diverged_at_s: float | None
+    signals: dict[str, np.ndarray]
+    wall_time_s: float
+    sim_time_s: float
+    controller: str
+    gains: Gains
+
+
+def _sliding_record(signals: dict[str, np.ndarray], phi_b: np.ndarray, dt: float) -> None:
+    """Fill ``outside_layer`` (some |r_i| > Phi_i) and ``sliding_ok`` (at such a tick, r_i rdot_i < 0
+    for every component outside its layer, rdot by backward difference; NaN elsewhere and at the
+    first tick), tick by tick, from the recorded r."""
+    r = signals["r"]
+    outside = np.abs(r) > phi_b
+    any_out = np.any(outside, axis=1)
+    ok = np.full(len(r), np.nan)
+    if len(r) > 1:
+        rdot = np.diff(r, axis=0) / dt
+        held = np.all((r[1:] * rdot < 0) | ~outside[1:], axis=1)
+        ok[1:] = np.where(any_out[1:], held.astype(float), np.nan)
+    signals["outside_layer"][:] = np.where(np.arange(len(r)) > 0, any_out, False)
+    signals["sliding_ok"][:] = ok
+
+
+def resolve_gains(scenario: Scenario, model: ClosedChainModel) -> Gains:
+    """The scenario's gains, with ``gamma = "design"`` and ``layer_bandwidth`` resolved (see
+    ``cooparm_mj.closedloop.scenario``). The design samples the trajectory every 0.25 s."""
+    cfg = dict(scenario.gains)
+    bandwidth = cfg.pop("layer_bandwidth", None)
+    if isinstance(cfg.get("gamma"), str):
+        if cfg["gamma"] != "design":
+            raise ConfigError(f'gains.gamma = {cfg["gamma"]!r}: expected numbers or "design"')
+        from controllers.laws.design import design_gamma
+
+        grid = np.arange(0.0, scenario.duration, 0.25)
+        cfg["gamma"] = design_gamma(model, scenario.trajectory(), grid, lam=cfg.get("lam", 20.0)).gamma
+    if bandwidth is not None:
+        if not (isinstance(bandwidth, (int, float)) and bandwidth > 0):
+            raise ConfigError(f"gains.layer_bandwidth = {bandwidth!r}: expected a positive rate in 1/s")
+        cfg["phi"] = np.broadcast_to(np.asarray(cfg.get("gamma", 10.0), dtype=float), (6,)) / bandwidth
+    return Gains(**{k: (tuple(np.atleast_1d(v).tolist()) if not np.isscalar(v) else v) for k, v in cfg.items()})
+
+
+def build_loop(scenario: Scenario, *, controller: str | None = None, seed: int = 0, plant_hook=None):
+    """Plant, observer, controller, model and reference of ``scenario`` (not yet run).
+
+    ``plant_hook`` (``cooparm_mj.experiments.mismatch.PlantHook``): plant-side effects the model does not know,
+    applied by ``edit_spec(spec, params)`` before the plant is compiled and ``on_step(plant, t)``
+    before each control tick's physics steps."""
+    scenario.check_reachable()
+    params = scenario.plant_params()
+    if plant_hook is not None and plant_hook.active:
+        spec = build_spec(params)
+        plant_hook.edit_spec(spec, params)
+        plant = Plant(params, model=spec.compile())
+    else:
+        plant = Plant(params)
+    plant.settle(scenario.settle_time)
+    try:
+        scaling = ModelScaling(**scenario.model)
+    except TypeError as exc:
+        raise ConfigError(f"scenario [model]: {exc}") from None
+    model = ClosedChainModel(scenario.params, scaling)
+    obs_cfg = dict(scenario.observer)
+    delay = obs_cfg.pop("delay_ticks", 0)
+    try:
+        noise = NoiseSpec(**obs_cfg) if obs_cfg else None
+        observer = Observer(plant.view, model, noise=noise, delay_ticks=delay, seed=seed)
+        gains = resolve_gains(scenario, model)
+    except TypeError as exc:
+        raise ConfigError(f"scenario [observer] or [gains]: {exc}") from None
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
+    name = controller or scenario.controller
+    try:
+        law = make_controller(name, model, gains=gains, **scenario.controller_options)
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
+    return plant, observer, law, model, scenario.trajectory()
+
+
+def _derived_signals(packed, times, ref_samples, ref_joint, law, length) -> dict[str, np.ndarray]:
+    """The run's signals (see ``run_closed_loop``) from the packed per-tick rows: the reference and
+    time from the precomputed samples, ``e = phi_d - phi`` and the saturated torque ``tau`` as the
+    law computed them (``Controller.limit`` is elementwise, so it applies row by row), the peak
+    deflection and the rod's arc-length stretch from the recorded vertices."""
+    k = len(packed["phi"])
+    phi_d = np.array([r.phi for r in ref_joint[:k]]).reshape(k, 6)
+    tau, _ = law.limit(packed["tau_unsat"])
+    return {
+        "t": np.asarray(times[:k], dtype=float),
+        "q_r": packed["q_r"],
+        "dq_r": packed["dq_r"],
+        "q_r_d": np.array([s.q for s in ref_samples[:k]]).reshape(k, 3),
+        "dq_r_d": np.array([s.dq for s in ref_samples[:k]]).reshape(k, 3),
+        "phi": packed["phi"],
+        "phi_d": phi_d,
+        "e": phi_d - packed["phi"],
+        "r": packed["r"],
+        "tau": tau,
+        "tau_unsat": packed["tau_unsat"],
+        "saturated": np.any(tau != packed["tau_unsat"], axis=1).astype(float),
+        "q_f": packed["q_f"],
+        "dq_f": packed["dq_f"],
+        "f2": packed["f2"],
+        "sliding_ok": np.full(k, np.nan),
+        "outside_layer": np.full(k, np.nan),
+        "max_deflection": np.max(np.abs(packed["w"]), axis=1, initial=0.0),
+        "grasp_violation": packed["grasp_violation"][:, 0],
+        "rod_stretch": rod_arc_length(packed["rod_vertices"]) - length,
+    }
+
+
+def run_closed_loop(
+    scenario: Scenario,
+    *,
+    controller: str | None = None,
+    seed: int = 0,
+    on_tick: Callable[[float, Plant, Any, Any, Any, np.ndarray], None] | None = None,
+    on_start: Callable[[Plant, ClosedChainModel], None] | None = None,
+    progress: bool | None = None,
+    plant_hook=None,
+) -> RunResult:
+    """Run ``scenario`` to its end (or to divergence). ``on_start(plant, model)`` is called once, with
+    the settled plant and the controller's own model, before the first tick; ``on_tick(t, plant,
+    meas, ref, out, q_r_d)`` after each control tick (both for logging)."""
+    plant, observer, law, model, reference = build_loop(
+        scenario, controller=controller, seed=seed, plant_hook=plant_hook
+    )
+    if on_start is not None:
+        on_start(plant, model)
+    on_step = plant_hook.on_step if plant_hook is not None and plant_hook.active else None
+    nsub = scenario.substeps
+    dt = scenario.control_dt
+    nticks = int(math.floor(scenario.duration / dt + 1e-9)) + 1
+    n = model.n_flex
+    view = plant.view
+    nvert = view.layout.nvert
+    # What is written per tick (one packed row); everything else is derived after the loop.
+    sig = Signals(
+        {
+            "q_r": (3,),
+            "dq_r": (3,),
+            "phi": (6,),
+            "r": (6,),
+            "tau_unsat": (6,),
+            "q_f": (n,),
+            "dq_f": (n,),
+            "f2": (3,),
+            "w": (len(view.layout.free_vertices),),
+            "rod_vertices": (nvert, 3),
+            "grasp_violation": (1,),
+        },
+        nticks,
+    )
+    # The reference is known in advance (as a planner's output would be): its samples and their
+    # inverse kinematics are computed once, before the loop.
+    times = np.arange(nticks) * dt
+    ref_samples = [reference(t) for t in times]
+    ref_joint = [beam_to_joint(q, scenario.params, t=t) for q, t in zip(ref_samples, times, strict=True)]
+    ref_pose = [sample.q.tolist() for sample in ref_samples]
+    phi_b = law.gains.vector("phi") if law.name in ("smc-sat",) else np.zeros(6)
+    if progress is None:
+        progress = sys.stderr.isatty()
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=nticks, desc=f"{scenario.name}/{law.name}", unit="tick", leave=False)
+    status, reason, t_div = "ok", "", None
+    view_has_warnings = plant.has_warnings
+    rod_vertices = view.rod_vertices
+    t0 = time.perf_counter()
+    for k in range(nticks):
+        t = times[k]
+        snap = view.beam_snapshot()
+        meas = observer.measure(snap)
+        ref = ref_joint[k]
+        out = law.compute(t, meas, ref)
+        frame = snap.frame
+        viol, _ = view.grasp_violation(snap.grasp_poses)
+        row = np.concatenate(
+            (
+                frame.pose,
+                frame.velocity,
+                meas.phi,
+                out.r,
+                out.tau_unsat,
+                meas.q_f,
+                meas.dq_f,
+                meas.f2,
+                snap.w,
+                rod_vertices().ravel(),
+                (viol,),
+            )
+        )
+        sig.append(row)
+        if on_tick is not None:
+            on_tick(t, plant, meas, ref, out, ref_samples[k].q)
+        px, py, th = frame.pose.tolist()
+        qx, qy, qth = ref_pose[k]
+        pose_err = max(abs(px - qx), abs(py - qy), abs(th - qth))
+        # the row holds the state's images (encoders, vertices, deflections) and the torque: any
+        # non-finite value in the state or the law shows in its sum
+        if not math.isfinite(row.sum()) or not np.isfinite(plant.data.qvel).all():
+            status, reason, t_div = "diverged", "non-finite state or torque", t
+        elif view_has_warnings():
+            status, reason, t_div = "diverged", f"MuJoCo warnings {plant.warnings()}", t
+        elif viol > GRASP_BOUND:
+            status, reason, t_div = "diverged", f"grasp violation {viol:.3g} m > {GRASP_BOUND:g} m", t
+        elif pose_err > ERROR_BOUND:
+            status, reason, t_div = "diverged", f"beam-pose error {pose_err:.3g} > {ERROR_BOUND:g}", t
+        if status == "diverged":
+            break
+        if k < nticks - 1:
+            if on_step is not None:
+                on_step(plant, t)
+            plant.step(out.tau, nsub)
+        if bar is not None:
+            bar.update(1)
+    wall = time.perf_counter() - t0
+    if bar is not None:
+        bar.close()
+    signals = _derived_signals(sig.trimmed(), times, ref_samples, ref_joint, law, scenario.params.beam.length)
+    _sliding_record(signals, phi_b, dt)
+    if status == "ok" and np.nanmax(signals["saturated"], initial=0.0) > 0:
+        status, reason = "torque_saturated", "the torque limits were reached (torques saturated and recorded)"
+    return RunResult(
+        status=status,
+        reason=reason,
+        diverged_at_s=t_div,
+        signals=signals,
+        wall_time_s=wall,
+        sim_time_s=float(signals["t"][-1]) if len(signals["t"]) else 0.0,
+        controller=law.name,
+        gains=law.gains,
+    )

@@ -1,0 +1,143 @@
+"""Metrics, figures and raw signals of a closed-loop run.
+
+Definitions (SI units; angles in rad):
+
+* reaching phase: it ends at ``reaching_time_s``, the first tick from which every sliding variable
+  stays inside the boundary layer, |r_i| <= Phi_i, until the end (Phi from the scenario's gains,
+  used as the yardstick for every controller). When that never happens, ``reached`` is false and
+  the "after reaching" figures are taken over the second half of the run.
+* position error: the Euclidean norm of (p_ox, p_oy) - reference; theta error: |theta - theta_d|;
+  both from the plant's chord frame (truth), RMS and max after the reaching phase.
+* deflection: the largest |w| over the free vertices relative to the chord (plant truth); its peak
+  over the run and its RMS over the last second.
+* chattering: total variation of the applied torques per second, sum_j sum_k |tau_j,k+1 - tau_j,k| / T.
+* sliding_condition_fraction: the fraction of ticks with some |r_i| > Phi_i (for ``smc``, Phi = 0)
+  at which r_i * r_dot_i < 0 held for every such component (r_dot by backward difference).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cooparm_mj.closedloop.loop import RunResult
+
+
+def _finite(x: float) -> float | None:
+    return None if x is None or not math.isfinite(x) else float(x)
+
+
+def compute_metrics(result: RunResult, *, scenario: str, seed: int, phi_layer: np.ndarray) -> dict[str, Any]:
+    s = result.signals
+    t = s["t"]
+    n = len(t)
+    out: dict[str, Any] = {
+        "status": result.status,
+        "reason": result.reason,
+        "diverged_at_s": result.diverged_at_s,
+        "controller": result.controller,
+        "scenario": scenario,
+        "seed": seed,
+        "n_ticks": n,
+        "sim_time_s": result.sim_time_s,
+        "wall_time_s": result.wall_time_s,
+        "real_time_factor": result.sim_time_s / result.wall_time_s if result.wall_time_s > 0 else None,
+    }
+    if n == 0:
+        return out
+    inside = np.all(np.abs(s["r"]) <= phi_layer, axis=1)
+    # first index from which `inside` holds to the end
+    bad = np.flatnonzero(~inside)
+    k_reach = 0 if len(bad) == 0 else int(bad[-1]) + 1
+    reached = k_reach < n
+    out["reached"] = bool(reached)
+    out["reaching_time_s"] = float(t[k_reach]) if reached else None
+    k0 = k_reach if reached else n // 2
+    err = s["q_r_d"] - s["q_r"]
+    pos = np.linalg.norm(err[k0:, :2], axis=1)
+    th = np.abs(err[k0:, 2])
+    out["rms_position_error_m"] = float(np.sqrt(np.mean(pos**2))) if len(pos) else None
+    out["max_position_error_m"] = float(np.max(pos)) if len(pos) else None
+    out["rms_theta_error_rad"] = float(np.sqrt(np.mean(th**2))) if len(th) else None
+    out["max_theta_error_rad"] = float(np.max(th)) if len(th) else None
+    dfl = s["max_deflection"]
+    last = t >= t[-1] - 1.0
+    out["peak_deflection_m"] = float(np.max(dfl))
+    out["rms_deflection_last_1s_m"] = float(np.sqrt(np.mean(dfl[last] ** 2)))
+    out["max_grasp_violation_m"] = float(np.max(s["grasp_violation"]))
+    out["max_rod_stretch_m"] = float(np.max(np.abs(s["rod_stretch"])))
+    out["max_abs_torque_Nm"] = float(np.max(np.abs(s["tau"])))
+    T = float(t[-1] - t[0]) if n > 1 else float("nan")
+    tv = float(np.sum(np.abs(np.diff(s["tau"], axis=0)))) if n > 1 else 0.0
+    out["chattering_Nm_per_s"] = _finite(tv / T) if n > 1 else None
+    ok = s["sliding_ok"][~np.isnan(s["sliding_ok"])]
+    out["sliding_ticks_outside_layer"] = int(len(ok))
+    out["sliding_condition_fraction"] = float(np.mean(ok)) if len(ok) else None
+    out["saturated_fraction"] = float(np.mean(s["saturated"]))
+    return out
+
+
+def save_timeseries(result: RunResult, path: Path) -> None:
+    np.savez_compressed(path, **result.signals)
+
+
+def make_figures(result: RunResult, out_dir: Path, *, title: str) -> list[Path]:
+    """The paper's Fig. 2 (``tracking.png``: p_ox, p_oy, theta against their references) and Fig. 3
+    (``flex_rates.png``: dq_f1..3 over time)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    s = result.signals
+    t = s["t"]
+    paths = []
+    fig, axes = plt.subplots(4, 1, figsize=(7, 8.5), sharex=True)
+    for i, (ax, name, unit) in enumerate(zip(axes[:3], ("p_ox", "p_oy", "theta"), ("m", "m", "rad"), strict=True)):
+        ax.plot(t, s["q_r_d"][:, i], "k--", lw=1.2, label="reference")
+        ax.plot(t, s["q_r"][:, i], lw=1.0, label="plant")
+        ax.set_ylabel(f"{name} [{unit}]")
+        ax.grid(alpha=0.3)
+    err = s["q_r_d"] - s["q_r"]
+    ax = axes[3]
+    ax.plot(t, 1e3 * err[:, 0], lw=0.8, label="p_ox error [mm]")
+    ax.plot(t, 1e3 * err[:, 1], lw=0.8, label="p_oy error [mm]")
+    ax.plot(t, 1e3 * err[:, 2], lw=0.8, label="theta error [mrad]")
+    ax.set_ylabel("error [mm, mrad]")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    axes[0].legend(loc="best")
+    axes[0].set_title(f"Position tracking of p_ox, p_oy and theta ({title})")
+    axes[-1].set_xlabel("time [s]")
+    fig.tight_layout()
+    p = out_dir / "tracking.png"
+    fig.savefig(p, dpi=120)
+    plt.close(fig)
+    paths.append(p)
+
+    nshow = min(3, s["dq_f"].shape[1])
+    fig, axes = plt.subplots(nshow, 1, figsize=(7, 2.0 + 1.6 * nshow), sharex=True, squeeze=False)
+    for k in range(nshow):
+        ax = axes[k, 0]
+        ax.plot(t, 1e3 * s["dq_f"][:, k], lw=0.8, color=f"C{k}")
+        ax.set_ylabel(f"dq_f{k + 1} [mm/s]")
+        ax.grid(alpha=0.3)
+    axes[0, 0].set_title(f"Rates of the first three flexible coordinates ({title})")
+    axes[-1, 0].set_xlabel("time [s]")
+    fig.tight_layout()
+    p = out_dir / "flex_rates.png"
+    fig.savefig(p, dpi=120)
+    plt.close(fig)
+    paths.append(p)
+    return paths
+
+
+def write_metrics(metrics: dict[str, Any], path: Path) -> None:
+    """``metrics`` as JSON at ``path``, with the run's :func:`~cooparm_mj.provenance.provenance`."""
+    from cooparm_mj.provenance import provenance
+
+    path.write_text(json.dumps({**metrics, "provenance": provenance()}, indent=1, default=float))

@@ -1,0 +1,220 @@
+"""Closed-loop scenarios: named TOML files in ``cooparm_mj/scenarios/`` (or any file), in the same
+form as the parameter presets.
+
+A scenario file has top-level keys ``preset``, ``duration`` (s), ``control_rate`` (Hz),
+``controller``, ``initial_error`` (beam pose (m, m, rad) by which the plant starts away from the
+reference), ``settle_time`` (s the plant is held still before t = 0 so that the beam starts at its
+static sag, default 0.3), and tables:
+
+* ``[trajectory]``: ``kind = "carry"`` (``waypoints``, ``durations``, ``dwell``), ``"quintic"``
+  (``start``, ``goal``, ``duration``, ``t0``) or ``"sinusoid"`` (``centre``, ``amplitude``,
+  ``frequency``, ``phase``, ``ramp``); beam poses are absolute (m, m, rad);
+* ``[gains]``: the controller's gains (``controllers.laws.smc.Gains``: ``lam``, ``gamma``, ``phi``, ``kp``,
+  ``kd``); ``gamma = "design"`` designs the switching gain for the scenario's trajectory over the
+  uncertainty box of ``controllers.laws.design.ScalingBox`` (+-30 % on link masses, inertias, EI, rho A
+  and a payload up to 0.5 kg), and ``layer_bandwidth`` (1/s) sets ``phi = gamma / layer_bandwidth``;
+* ``f2_source``, ``f2_blend``: how the controller uses the wrist wrench, ``layer``: ``"joint"`` or
+  ``"vector"`` boundary layer (``controllers.laws.smc.Controller``);
+* ``[observer]``: ``delay_ticks`` and per-channel noise standard deviations;
+* ``[model]``: ``ModelScaling`` factors, to make the controller's model wrong on purpose;
+* ``[beam]``, ``[arms]``, ``[plant]``: overrides of the preset's system parameters.
+
+Unknown keys are errors naming the key and what was expected.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from controllers import trajectory as traj_mod
+from controllers.params import ConfigError, SystemParams, load_preset
+
+SCENARIOS = ("paper", "point-to-point", "sinusoid", "soft-carry")
+_TOP_KEYS = {
+    "preset",
+    "duration",
+    "control_rate",
+    "controller",
+    "initial_error",
+    "trajectory",
+    "gains",
+    "observer",
+    "model",
+    "beam",
+    "arms",
+    "plant",
+    "f2_source",
+    "f2_blend",
+    "layer",
+    "settle_time",
+}
+_TRAJ_KEYS = {
+    "carry": {"kind", "waypoints", "durations", "dwell"},
+    "quintic": {"kind", "start", "goal", "duration", "t0"},
+    "sinusoid": {"kind", "centre", "amplitude", "frequency", "phase", "ramp"},
+}
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A resolved scenario: system parameters, reference trajectory and loop settings."""
+
+    name: str
+    params: SystemParams
+    trajectory_spec: dict[str, Any]
+    duration: float
+    control_rate: float = 1000.0
+    controller: str = "smc-sat"
+    initial_error: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    gains: dict[str, Any] = field(default_factory=dict)
+    observer: dict[str, Any] = field(default_factory=dict)
+    model: dict[str, Any] = field(default_factory=dict)
+    controller_options: dict[str, Any] = field(default_factory=dict)
+    settle_time: float = 0.3
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.duration, (int, float)) and math.isfinite(self.duration) and self.duration > 0):
+            raise ConfigError(f"scenario.duration = {self.duration!r}: expected a positive time in s")
+        rate = self.control_rate
+        if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate > 0):
+            raise ConfigError(f"scenario.control_rate = {rate!r}: expected a positive rate in Hz")
+        ratio = 1.0 / (rate * self.params.plant.timestep)
+        if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
+            raise ConfigError(
+                f"control timestep {1.0 / rate:g} s (control_rate {rate:g} Hz) is not a multiple of the "
+                f"physics timestep {self.params.plant.timestep:g} s"
+            )
+        st = self.settle_time
+        if not (isinstance(st, (int, float)) and math.isfinite(st) and st >= 0):
+            raise ConfigError(f"scenario.settle_time = {st!r}: expected a non-negative time in s")
+        if len(self.initial_error) != 3:
+            raise ConfigError(f"scenario.initial_error = {self.initial_error!r}: expected 3 numbers (m, m, rad)")
+        self.trajectory()  # validates the trajectory table
+
+    @property
+    def control_dt(self) -> float:
+        return 1.0 / self.control_rate
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per control tick."""
+        return int(round(1.0 / (self.control_rate * self.params.plant.timestep)))
+
+    def trajectory(self):
+        """The reference beam-pose trajectory q_r,d(t) (callable returning a ``Sample``)."""
+        spec = dict(self.trajectory_spec)
+        kind = spec.get("kind")
+        if kind not in _TRAJ_KEYS:
+            raise ConfigError(f"trajectory.kind = {kind!r}: expected one of {sorted(_TRAJ_KEYS)}")
+        unknown = set(spec) - _TRAJ_KEYS[kind]
+        if unknown:
+            raise ConfigError(
+                f"unknown key trajectory.{sorted(unknown)[0]} for kind {kind!r}; expected {sorted(_TRAJ_KEYS[kind])}"
+            )
+        spec.pop("kind")
+        try:
+            if kind == "carry":
+                return traj_mod.carry(spec["waypoints"], spec["durations"], dwell=spec.get("dwell", 0.0))
+            if kind == "quintic":
+                return traj_mod.Quintic(spec["start"], spec["goal"], spec["duration"], t0=spec.get("t0", 0.0))
+            return traj_mod.Sinusoid(
+                spec["centre"],
+                spec["amplitude"],
+                spec["frequency"],
+                phase=spec.get("phase", 0.0),
+                ramp=spec.get("ramp", 0.0),
+            )
+        except KeyError as exc:
+            raise ConfigError(f"trajectory ({kind}) is missing the key {exc.args[0]!r}") from None
+        except (ValueError, TypeError) as exc:
+            raise ConfigError(f"trajectory ({kind}): {exc}") from None
+
+    def plant_params(self) -> SystemParams:
+        """System parameters with the plant's initial beam pose = reference start - initial error."""
+        q0 = self.trajectory()(0.0).q - np.asarray(self.initial_error, dtype=float)
+        return self.params.replace(arms={"initial_beam_pose": tuple(float(v) for v in q0)})
+
+    def check_reachable(self, dt: float = 0.01) -> None:
+        """Raise ConfigError if the reference leaves the workspace or nears a singularity."""
+        grid = np.arange(0.0, self.duration + 0.5 * dt, dt)
+        res = traj_mod.check_reachable(self.trajectory(), self.params, grid)
+        if not res.ok:
+            raise ConfigError(f"scenario {self.name!r}: trajectory out of reach: {res.message}")
+
+    def to_dict(self) -> dict[str, Any]:
+        """The resolved configuration (TOML-serialisable), saved beside each run's results."""
+        return {
+            "name": self.name,
+            "duration": self.duration,
+            "control_rate": self.control_rate,
+            "controller": self.controller,
+            "initial_error": list(self.initial_error),
+            "settle_time": self.settle_time,
+            "trajectory": self.trajectory_spec,
+            "gains": self.gains,
+            "observer": self.observer,
+            "model": self.model,
+            **self.controller_options,
+            "system": self.params.to_dict(),
+        }
+
+
+def _from_mapping(data: dict[str, Any], *, name: str, source: str) -> Scenario:
+    unknown = set(data) - _TOP_KEYS
+    if unknown:
+        raise ConfigError(f"{source}: unknown key {sorted(unknown)[0]!r}; expected one of {sorted(_TOP_KEYS)}")
+    params = load_preset(data.get("preset", "paper"))
+    overrides = {k: data[k] for k in ("beam", "arms", "plant") if k in data}
+    if overrides:
+        params = params.replace(**overrides)
+    params = dataclasses.replace(params, name=name)
+    if "trajectory" not in data:
+        raise ConfigError(f"{source}: missing table [trajectory]")
+    for key in ("gains", "observer", "model", "trajectory"):
+        if key in data and not isinstance(data[key], dict):
+            raise ConfigError(f"{source}: {key} = {data[key]!r}: expected a table")
+    return Scenario(
+        name=name,
+        params=params,
+        trajectory_spec=dict(data["trajectory"]),
+        duration=data.get("duration", 5.0),
+        control_rate=data.get("control_rate", 1000.0),
+        controller=data.get("controller", "smc-sat"),
+        initial_error=tuple(data.get("initial_error", (0.0, 0.0, 0.0))),
+        gains=dict(data.get("gains", {})),
+        observer=dict(data.get("observer", {})),
+        model=dict(data.get("model", {})),
+        controller_options={k: data[k] for k in ("f2_source", "f2_blend", "layer") if k in data},
+        settle_time=data.get("settle_time", 0.3),
+    )
+
+
+def load_scenario(name: str | None = None, *, path: str | Path | None = None) -> Scenario:
+    """A named scenario (``SCENARIOS``) or one from a TOML file."""
+    if path is not None:
+        path = Path(path)
+        try:
+            data = tomllib.loads(path.read_text())
+        except FileNotFoundError:
+            raise ConfigError(f"scenario file {str(path)!r} does not exist") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise ConfigError(f"scenario file {str(path)!r} is not valid TOML: {exc}") from None
+        return _from_mapping(data, name=path.stem, source=str(path))
+    name = name or "paper"
+    if name not in SCENARIOS:
+        raise ConfigError(f"scenario {name!r} is unknown; expected one of {list(SCENARIOS)}")
+    text = resources.files("cooparm_mj.closedloop.scenarios").joinpath(f"{name}.toml").read_text()
+    return _from_mapping(tomllib.loads(text), name=name, source=f"scenario {name!r}")
+
+
+def with_overrides(scenario: Scenario, **changes: Any) -> Scenario:
+    """A copy with top-level fields replaced (``duration``, ``controller``, ``model``, ...)."""
+    return dataclasses.replace(scenario, **changes)

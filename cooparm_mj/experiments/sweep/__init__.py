@@ -1,0 +1,146 @@
+"""``cooparm sweep``: Monte Carlo robustness sweeps over the mismatch space, on one machine or a Ray cluster.
+
+A sweep file (TOML) has a ``[sweep]`` table and the space of :mod:`cooparm_mj.experiments.mismatch`::
+
+    [sweep]
+    scenario = "point-to-point"   # a named scenario, or scenario_file = "path.toml"
+    duration = 1.0                # s simulated per run
+    seed = 0                      # sample i draws from SeedSequence(seed).spawn(...)[i]
+    samples = 32
+    controllers = ["smc-sat", "ct"]
+    gains = "designed"            # Gamma designed for the default box, or "scenario" (its own gains)
+    timeout_s = 600.0             # per run
+    [base]                        # fixed mismatch parameters of every sample (optional)
+    [ranges]                      # uniform ranges
+    link_mass = [0.7, 1.3]
+
+Without a file the space is the sliding-mode design box (link mass, EI, rho A +-30 %, payload 0 to 0.5 kg).
+Every (sample, controller) is one task that re-imports the project and builds its own plant in a
+worker: a spawn-context process pool (``--backend local``) or Ray tasks (``--backend ray``, joining
+``--address`` or starting a local cluster); same seeds give the same rows on either. Rows go to
+``DIR/runs.jsonl`` as they finish (:mod:`cooparm_mj.experiments.sweep_table`); ``--resume`` skips the keys already
+there. A task that raises, whose worker dies, or that runs past ``timeout_s`` costs one row with
+``status = "failed"`` and the reason; the sweep goes on (a dead worker breaks a process pool: the pool
+is rebuilt, and the tasks that were in flight with it are re-run one at a time to find the culprit).
+At the end: ``summary.json`` (per controller: success rate, i.e. runs that meet their bound, error
+quantiles, and where they miss: met/runs in five slices of each swept parameter's range and the
+extent of the misses), ``error_vs_<parameter>.png``, and the summary on stdout.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from controllers.params import ConfigError
+from cooparm_mj.experiments.sweep import table as sweep_table
+from cooparm_mj.experiments.sweep.config import DEFAULT_RANGES, SweepConfig, load_sweep_config
+from cooparm_mj.experiments.sweep.local import run_local
+from cooparm_mj.experiments.sweep.ray_backend import check_ray_address, run_ray
+from cooparm_mj.experiments.sweep.tasks import _scenario, failed_row, make_tasks, run_task
+
+__all__ = [
+    "DEFAULT_RANGES",
+    "SweepConfig",
+    "failed_row",
+    "load_sweep_config",
+    "make_tasks",
+    "run_local",
+    "run_ray",
+    "run_sweep",
+    "run_task",
+]
+
+
+def run_sweep(
+    config: SweepConfig,
+    out_dir: Path,
+    *,
+    backend: str = "local",
+    workers: int = 2,
+    resume: bool = False,
+    address: str | None = None,
+    task_fn: Callable[[dict[str, Any]], dict[str, Any]] = run_task,
+    plots: bool = True,
+    progress: bool = False,
+) -> dict[str, Any]:
+    """Run (or resume) the sweep into ``out_dir``; returns the summary. Bad input raises ConfigError
+    before any run starts."""
+    if backend not in ("local", "ray"):
+        raise ConfigError(f"--backend {backend!r}: expected 'local' or 'ray'")
+    if not (isinstance(workers, int) and workers >= 1):
+        raise ConfigError(f"--workers {workers!r}: expected an integer >= 1")
+    if address is not None and backend != "ray":
+        raise ConfigError(f"--address {address!r}: only with --backend ray")
+    if backend == "ray":
+        try:
+            import ray  # noqa: F401
+        except ImportError:
+            raise ConfigError(
+                "--backend ray: the package 'ray' is not installed (pip install 'cooparm[ray]')"
+            ) from None
+        if address:
+            check_ray_address(address)
+    out_dir = Path(out_dir)
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"--out {str(out_dir)!r} cannot be written: {exc.strerror}") from None
+    table, meta = out_dir / sweep_table.TABLE, out_dir / "sweep.json"
+    done_rows = sweep_table.read_rows(table)
+    if done_rows and not resume:
+        raise ConfigError(f"--out {str(out_dir)!r} already holds a sweep table: expected --resume or a new folder")
+    if resume and meta.exists():
+        before = json.loads(meta.read_text())
+        if before != config.identity():
+            raise ConfigError(f"--resume: {str(meta)!r} describes another sweep; expected the same configuration")
+    meta.write_text(json.dumps(config.identity(), indent=1))
+    gains = None
+    if config.gains == "designed":
+        from cooparm_mj.experiments.judge import designed_gains
+
+        gains = designed_gains(
+            _scenario(
+                {
+                    "scenario": config.scenario,
+                    "scenario_file": config.scenario_file,
+                    "duration": config.duration,
+                    "gains": None,
+                }
+            )
+        )
+    have = {sweep_table.key(r) for r in done_rows}
+    tasks = [t for t in make_tasks(config, gains) if sweep_table.key(t) not in have]
+    writer = sweep_table.TableWriter(table)
+    count = [0]
+
+    def emit(row: dict[str, Any]) -> None:
+        writer.write(row)
+        count[0] += 1
+        if progress:
+            print(
+                f"[{count[0]}/{len(tasks)}] sample {row['index']} {row['controller']}: {row['status']}"
+                + (f" ({row['reason']})" if row["status"] == "failed" else ""),
+                file=sys.stderr,
+                flush=True,
+            )
+
+    try:
+        if backend == "local":
+            run_local(tasks, workers=workers, timeout=config.timeout_s, emit=emit, task_fn=task_fn)
+        else:
+            run_ray(tasks, workers=workers, timeout=config.timeout_s, emit=emit, task_fn=task_fn, address=address)
+    finally:
+        writer.close()
+    rows = sorted(sweep_table.read_rows(table), key=sweep_table.key)
+    summary = sweep_table.summarise(rows, ranges=dict(config.space.ranges))
+    from cooparm_mj.provenance import provenance
+
+    record = {"provenance": provenance(extra=("ray",)), "backend": backend, "controllers": summary}
+    (out_dir / "summary.json").write_text(json.dumps(record, indent=1))
+    if plots:
+        sweep_table.plot_errors(rows, list(config.space.ranges), out_dir)
+    return summary

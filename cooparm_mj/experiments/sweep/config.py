@@ -1,0 +1,103 @@
+"""What a sweep file says: ``[sweep]`` settings and the mismatch space (``[base]``, ``[ranges]``)."""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from controllers.params import ConfigError
+from cooparm_mj.experiments.mismatch import SweepSpace, load_sweep_space
+
+_SWEEP_KEYS = {
+    "scenario",
+    "scenario_file",
+    "duration",
+    "seed",
+    "samples",
+    "controllers",
+    "gains",
+    "timeout_s",
+}
+_CONTROLLERS = ("smc", "smc-sat", "ct", "pd")
+DEFAULT_RANGES = {
+    "link_mass": [0.7, 1.3],
+    "beam_EI": [0.7, 1.3],
+    "beam_rhoA": [0.7, 1.3],
+    "payload": [0.0, 0.5],
+}
+
+
+@dataclass(frozen=True)
+class SweepConfig:
+    space: SweepSpace
+    scenario: str = "point-to-point"
+    scenario_file: str | None = None
+    duration: float = 1.0
+    seed: int = 0
+    samples: int = 16
+    controllers: tuple[str, ...] = ("smc-sat", "ct")
+    gains: str = "designed"
+    timeout_s: float = 600.0
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.samples, int) and not isinstance(self.samples, bool) and self.samples >= 1):
+            raise ConfigError(f"sweep.samples = {self.samples!r}: expected an integer >= 1")
+        if not (isinstance(self.seed, int) and not isinstance(self.seed, bool) and self.seed >= 0):
+            raise ConfigError(f"sweep.seed = {self.seed!r}: expected a non-negative integer")
+        for name in ("duration", "timeout_s"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ConfigError(f"sweep.{name} = {v!r}: expected a positive time in s")
+        if not self.controllers:
+            raise ConfigError("sweep.controllers = []: expected at least one controller")
+        for c in self.controllers:
+            if c not in _CONTROLLERS:
+                raise ConfigError(
+                    f"sweep.controllers: controller {c!r} is unknown; expected one of {list(_CONTROLLERS)}"
+                )
+        if self.gains not in ("designed", "scenario"):
+            raise ConfigError(f"sweep.gains = {self.gains!r}: expected 'designed' or 'scenario'")
+
+    def identity(self) -> dict[str, Any]:
+        """What determines the rows (stored in ``sweep.json``; ``--resume`` must match it)."""
+        return {
+            "scenario": self.scenario,
+            "scenario_file": self.scenario_file,
+            "duration": self.duration,
+            "seed": self.seed,
+            "gains": self.gains,
+            "base": dict(self.space.base.values),
+            "ranges": {k: list(v) for k, v in self.space.ranges.items()},
+        }
+
+
+def load_sweep_config(path: Path | None = None, **overrides: Any) -> SweepConfig:
+    """A :class:`SweepConfig` from a sweep file (or the defaults) with non-``None`` ``overrides``."""
+    data: dict[str, Any] = {}
+    source = "sweep defaults"
+    if path is not None:
+        source = str(path)
+        try:
+            data = tomllib.loads(Path(path).read_text())
+        except FileNotFoundError:
+            raise ConfigError(f"sweep file {source!r} does not exist") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise ConfigError(f"sweep file {source!r} is not valid TOML: {exc}") from None
+    unknown = set(data) - {"sweep", "base", "ranges"}
+    if unknown:
+        raise ConfigError(f"{source}: unknown key {sorted(unknown)[0]!r}; expected [sweep], [base], [ranges]")
+    top = dict(data.get("sweep", {}))
+    bad = set(top) - _SWEEP_KEYS
+    if bad:
+        raise ConfigError(f"{source}: unknown key sweep.{sorted(bad)[0]}; expected one of {sorted(_SWEEP_KEYS)}")
+    top.update({k: v for k, v in overrides.items() if v is not None})
+    if "controllers" in top:
+        top["controllers"] = tuple(top["controllers"])
+    if "ranges" not in data and "base" not in data:
+        data = {**data, "ranges": DEFAULT_RANGES}
+    space = load_sweep_space(data, source=source)
+    return SweepConfig(space=space, **top)

@@ -1,0 +1,117 @@
+"""The local backend: tasks on spawned worker processes of this machine."""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import multiprocessing.connection as mp_connection
+import time
+from collections import deque
+from collections.abc import Callable
+from typing import Any
+
+from cooparm_mj.experiments.sweep.tasks import _exc_line, failed_row, run_task
+
+Emit = Callable[[dict[str, Any]], None]
+
+
+def _serve(conn, task_fn: Callable[[dict[str, Any]], dict[str, Any]], parent: int) -> None:
+    """A worker process: run the tasks that arrive on ``conn`` one at a time and send back
+    ``("row", row)`` or ``("error", reason)``, until ``None`` arrives or the sweep's process is gone
+    (then it exits at once, even in the middle of a task, so that no worker outlives its sweep)."""
+    import os
+    import threading
+
+    def watch_parent() -> None:
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(1)
+
+    threading.Thread(target=watch_parent, daemon=True).start()
+    while True:
+        try:
+            task = conn.recv()
+        except EOFError:
+            return
+        if task is None:
+            return
+        try:
+            reply = ("row", task_fn(task))
+        except Exception as exc:  # the row says why; the worker goes on
+            reply = ("error", _exc_line(exc))
+        conn.send(reply)
+
+
+class _Worker:
+    """One spawned process of :func:`run_local` with the pipe it takes tasks from; it runs one task
+    at a time, so a death or a timeout is that task's alone."""
+
+    def __init__(self, ctx, task_fn) -> None:
+        import os
+
+        self.conn, child = ctx.Pipe()
+        self.proc = ctx.Process(target=_serve, args=(child, task_fn, os.getpid()), daemon=True)
+        self.proc.start()
+        child.close()
+        self.task: dict[str, Any] | None = None
+        self.started = 0.0
+
+    def submit(self, task: dict[str, Any]) -> None:
+        self.task, self.started = task, time.monotonic()
+        self.conn.send(task)
+
+    def stop(self, *, kill: bool) -> None:
+        if kill:
+            self.proc.kill()
+        else:
+            try:
+                self.conn.send(None)
+            except OSError:
+                pass
+        self.proc.join(timeout=10)
+        self.conn.close()
+
+
+def run_local(tasks, *, workers: int, timeout: float, emit: Emit, task_fn=run_task) -> None:
+    """Tasks on ``workers`` spawned processes, one task per process at a time, so that each task's
+    timeout counts from its start. A task that raises costs one failed row; a task whose process
+    dies, or that runs past ``timeout``, costs one failed row and that process (a new one takes its
+    place). Uses only ``multiprocessing``'s public API."""
+    ctx = mp.get_context("spawn")
+    pending = deque(tasks)
+    idle: list[_Worker] = []
+    busy: dict[Any, _Worker] = {}  # the busy worker's pipe -> the worker
+    try:
+        while pending or busy:
+            while pending and len(busy) < workers:
+                w = idle.pop() if idle else _Worker(ctx, task_fn)
+                w.submit(pending.popleft())
+                busy[w.conn] = w
+            sentinels = {w.proc.sentinel: w for w in busy.values()}
+            ready = mp_connection.wait([*busy, *sentinels], timeout=0.1)
+            finished = {busy[r] if r in busy else sentinels[r] for r in ready}
+            for w in finished:
+                task = w.task
+                try:
+                    kind, value = w.conn.recv()
+                except (EOFError, OSError):  # the process died before it answered
+                    busy.pop(w.conn)
+                    w.stop(kill=True)
+                    emit(failed_row(task, "worker process died (killed or crashed)"))
+                    continue
+                busy.pop(w.conn)
+                if w.proc.is_alive():
+                    idle.append(w)
+                else:  # answered, then died
+                    w.stop(kill=True)
+                emit(value if kind == "row" else failed_row(task, value))
+            now = time.monotonic()
+            for conn, w in list(busy.items()):
+                if now - w.started > timeout:
+                    busy.pop(conn)
+                    w.stop(kill=True)
+                    emit(failed_row(w.task, f"timeout: no result after {timeout:g} s"))
+    finally:
+        for w in busy.values():
+            w.stop(kill=True)
+        for w in idle:
+            w.stop(kill=False)

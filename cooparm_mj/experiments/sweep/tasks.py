@@ -1,0 +1,87 @@
+"""One task of a sweep: a (sample, controller) pair as a plain picklable dict, and running it
+into a row (a failure becomes a failed row that says why)."""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from cooparm_mj.experiments.mismatch import MismatchCase
+from cooparm_mj.experiments.sweep.config import SweepConfig
+
+_TIMING = ("wall_time_s", "real_time_factor")
+
+
+def make_tasks(config: SweepConfig, gains: dict[str, Any]) -> list[dict[str, Any]]:
+    """Every (sample, controller) task, in order; each a plain picklable dict."""
+    tasks = []
+    for i in range(config.samples):
+        case, run_seed = config.space.sample(i, config.seed)
+        for ctrl in config.controllers:
+            tasks.append(
+                {
+                    "index": i,
+                    "controller": ctrl,
+                    "seed": run_seed,
+                    "params": dict(case.values),
+                    "scenario": config.scenario,
+                    "scenario_file": config.scenario_file,
+                    "duration": config.duration,
+                    "gains": gains,
+                }
+            )
+    return tasks
+
+
+def _scenario(task: dict[str, Any]):
+    from cooparm_mj.closedloop.scenario import load_scenario, with_overrides
+
+    scenario = load_scenario(task["scenario"], path=task.get("scenario_file"))
+    scenario = with_overrides(scenario, duration=task["duration"])
+    return with_overrides(scenario, gains=task["gains"]) if task["gains"] is not None else scenario
+
+
+def _exc_line(exc: BaseException) -> str:
+    """An exception in one line: its type and the first line of its message."""
+    return f"{type(exc).__name__}: {exc}".strip().splitlines()[0]
+
+
+def failed_row(task: dict[str, Any], reason: str) -> dict[str, Any]:
+    return {
+        "index": task["index"],
+        "controller": task["controller"],
+        "seed": task["seed"],
+        "params": task["params"],
+        "status": "failed",
+        "meets_bound": False,
+        "reason": reason,
+        "metrics": {},
+        "timing": {},
+    }
+
+
+def run_task(task: dict[str, Any]) -> dict[str, Any]:
+    """Run one task in this process and return its row (a failure becomes a failed row)."""
+    from cooparm_mj.experiments.judge import run_case
+
+    try:
+        case = MismatchCase(f"sample{task['index']}", task["params"])
+        with tempfile.TemporaryDirectory(prefix="cooparm-sweep-") as out:
+            m = run_case(_scenario(task), case, Path(out), controller=task["controller"], seed=task["seed"])
+    except Exception as exc:  # the row says why; the sweep goes on
+        return failed_row(task, _exc_line(exc))
+    timing = {k: m.pop(k, None) for k in _TIMING}
+    m.pop("gains", None)
+    reason = m.get("bound_reason") or m.get("reason", "")
+    return {
+        "index": task["index"],
+        "controller": task["controller"],
+        "seed": task["seed"],
+        "params": task["params"],
+        "status": m["status"],
+        "meets_bound": bool(m["meets_bound"]),
+        "reason": reason,
+        "metrics": m,
+        "timing": timing,
+    }

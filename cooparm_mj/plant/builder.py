@@ -1,0 +1,312 @@
+"""The MuJoCo plant: two planar three-link arms rigidly grasping a MuJoCo 4 elastic rod.
+
+``build_spec(params)`` loads ``models/arms.xml`` and edits it with ``MjSpec`` to the parameters (link
+lengths, masses, inertias, base positions, torque limits, initial pose, time step, gravity), then
+adds the beam with ``add_rod``. ``add_rod`` is also what the beam-theory verification uses, with the
+grippers fixed in place, so that the verified beam is the plant's beam.
+
+The beam is a raw 1D ``<flex>`` with ``elasticity section="box"`` (a discrete elastic rod). The
+clamps follow docs/physics.md (Clamp geometry): the rod has ``N = plant.segments`` edges and
+``N + 1`` vertices with spacing ``h = l / (N - 1)``; the first edge (vertices 0, 1) and the last
+(N - 1, N) belong to the two gripper bodies, with the jaw face at the middle of each, so the free
+span between the jaw faces is exactly ``l``. A flex whose first and last edge lie in bodies clamps
+position and material frame there: the grasp is rigid by construction (violation 0), which a
+``weld`` to a vertex body would not give. Free vertices are world bodies with three slide joints
+(the fast Newton path); each carries ``rho A h``; the beam between a jaw face and the first free
+vertex's Voronoi cell (length h, mass ``rho A h``) is a rigid stub on the gripper. The rod does not
+model stretching, so edge equality constraints keep it inextensible, at the stiff
+``solref``/``solimp`` of ``plant.edge_solref``/``edge_solimp``.
+"""
+
+from __future__ import annotations
+
+import importlib.resources
+import math
+from pathlib import Path
+from typing import NamedTuple
+
+import mujoco
+import numpy as np
+
+from controllers.params import SystemParams
+from cooparm_mj.plant.geometry import closed_chain_ik, grasp_poses
+
+
+def _models_dir():
+    """The MJCF sources: the package ``cooparm_mj.models`` of an installed wheel (or of an editable
+    install, which maps it to the top-level ``models/``), else ``models/`` beside this source tree
+    when it is imported without being installed (e.g. from the checkout's root)."""
+    try:
+        return importlib.resources.files("cooparm_mj.models")
+    except ModuleNotFoundError:
+        return Path(__file__).resolve().parent.parent / "models"
+
+
+MODELS = _models_dir()
+FLEX_NAME = "beam"  # MuJoCo binds the rod's twist joints by this name: beam_twist_1, ...
+ARMS = ("arm1", "arm2")
+
+
+def _quat_about_minus_y(angle: float) -> list[float]:
+    """Quaternion of a rotation by ``angle`` about -y: turns +x toward +z (the paper's +y)."""
+    return [math.cos(0.5 * angle), 0.0, -math.sin(0.5 * angle), 0.0]
+
+
+def _plane_to_mj(xy, y_out: float = 0.0) -> list[float]:
+    """Paper-plane point (x, y) to a MuJoCo 3-vector (x, 0, y)."""
+    return [float(xy[0]), y_out, float(xy[1])]
+
+
+class Clamp(NamedTuple):
+    """A body that clamps one rod end, and that body's world pose (x, y, psi) when the rod is built."""
+
+    body: str
+    pose: tuple[float, float, float]
+
+
+def rod_vertex_coordinates(params: SystemParams, *, cantilever: bool = False) -> np.ndarray:
+    """Positions v_i (m) of the rod's N+1 vertices along the beam axis, beam centre at 0.
+
+    Clamped-clamped: spacing l/(N-1), jaw faces at the middle of the first and last edge, v = -+l/2.
+    Cantilever: spacing l/(N - 1/2), jaw face at the middle of the first edge (v = -l/2), free end at
+    the last vertex (v = +l/2).
+    """
+    n = params.plant.segments
+    length = params.beam.length
+    h = length / (n - 0.5) if cantilever else length / (n - 1)
+    return -0.5 * length - 0.5 * h + h * np.arange(n + 1)
+
+
+def centre_vertices(params: SystemParams) -> list[int]:
+    """Indices of the free rod vertex (N even) or two vertices (N odd) nearest the beam centre."""
+    v = rod_vertex_coordinates(params)
+    d = np.abs(v)
+    return [int(i) for i in np.flatnonzero(d <= d.min() + 1e-12 * params.beam.length)]
+
+
+def add_rod(
+    spec: mujoco.MjSpec,
+    params: SystemParams,
+    *,
+    beam_pose,
+    clamp1: Clamp,
+    clamp2: Clamp | None,
+) -> None:
+    """Add the beam to ``spec`` as a straight rod at ``beam_pose`` (p_ox, p_oy, theta).
+
+    ``clamp1`` holds the end at v = -l/2; ``clamp2`` the end at v = +l/2, or ``None`` for a
+    cantilever (free far end). Adds bodies ``beam/v{i}`` (free vertices), the rod's twist bodies and
+    joints, the flex ``beam``, its edge equality, and sensors ``beam/v{i}_pos``, ``beam/v{i}_vel``.
+    """
+    beam, plant = params.beam, params.plant
+    cantilever = clamp2 is None
+    n = plant.segments
+    v = rod_vertex_coordinates(params, cantilever=cantilever)
+    h = v[1] - v[0]
+    px, py, th = (float(x) for x in beam_pose)
+    t_plane = np.array([math.cos(th), math.sin(th)])
+    rho_a = beam.rho_A
+    half_w, half_t = 0.5 * beam.width, 0.5 * beam.thickness
+
+    def local(clamp: Clamp, vi: float) -> list[float]:
+        """Vertex at beam coordinate vi in the clamp body's frame."""
+        cx, cy, psi = clamp.pose
+        world = np.array([px, py]) + vi * t_plane - np.array([cx, cy])
+        c, s = math.cos(psi), math.sin(psi)
+        return _plane_to_mj((c * world[0] + s * world[1], -s * world[0] + c * world[1]))
+
+    pinned = {0: clamp1, 1: clamp1}
+    if not cantilever:
+        pinned.update({n - 1: clamp2, n: clamp2})
+    vertbody: list[str] = []
+    vert: list[float] = []
+    world = spec.worldbody
+    # a payload at the beam centre goes to the vertex (or the two vertices) nearest to v = 0
+    centre = centre_vertices(params) if not cantilever else []
+    for i, vi in enumerate(v):
+        if i in pinned:
+            vertbody.append(pinned[i].body)
+            vert.extend(local(pinned[i], vi))
+            continue
+        name = f"beam/v{i}"
+        mass = rho_a * h * (0.5 if (cantilever and i == n) else 1.0)
+        if i in centre:
+            mass += plant.payload_mass / len(centre)
+        body = world.add_body(name=name, pos=_plane_to_mj((px, py) + vi * t_plane))
+        body.mass = mass
+        body.ipos = [0.0, 0.0, 0.0]
+        body.inertia = [mass * h * h / 6.0] * 3  # point mass; rotational inertia unused (sliders)
+        body.explicitinertial = True
+        for axis, tag in (([1, 0, 0], "x"), ([0, 1, 0], "y"), ([0, 0, 1], "z")):
+            body.add_joint(name=f"{name}_{tag}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis)
+        vertbody.append(name)
+        vert.extend([0.0, 0.0, 0.0])
+        spec.add_sensor(
+            name=f"{name}_pos",
+            type=mujoco.mjtSensor.mjSENS_FRAMEPOS,
+            objtype=mujoco.mjtObj.mjOBJ_BODY,
+            objname=name,
+        )
+        spec.add_sensor(
+            name=f"{name}_vel",
+            type=mujoco.mjtSensor.mjSENS_FRAMELINVEL,
+            objtype=mujoco.mjtObj.mjOBJ_BODY,
+            objname=name,
+        )
+
+    # Twist joints of the unclamped edges (MuJoCo binds them by name; docs/physics.md, XMLreference
+    # flex-elasticity): polar inertia m_e (a^2 + b^2) / 3 of a box edge.
+    tangent = _plane_to_mj(t_plane)
+    polar = rho_a * h * (half_w**2 + half_t**2) / 3.0
+    last_free = n - 1 if cantilever else n - 2
+    for e in range(1, last_free + 1):
+        jname = f"{FLEX_NAME}_twist" if (cantilever and e == n - 1) else f"{FLEX_NAME}_twist_{e}"
+        body = world.add_body(name=jname)
+        body.mass = 1e-9
+        body.ipos = [0.0, 0.0, 0.0]
+        body.inertia = [polar] * 3
+        body.explicitinertial = True
+        body.add_joint(name=jname, type=mujoco.mjtJoint.mjJNT_HINGE, axis=tangent)
+
+    # The clamped stubs of beam between each jaw face and the first free vertex's cell.
+    stub_mass = rho_a * h
+    for clamp, vc in ((clamp1, -0.5 * beam.length + 0.5 * h), (clamp2, 0.5 * beam.length - 0.5 * h)):
+        if clamp is None:
+            continue
+        body = spec.body(clamp.body)
+        body.mass = stub_mass
+        body.ipos = local(clamp, vc)
+        # in-plane (about MuJoCo y): a bar of length h and thickness t; the other two axes do not
+        # move in this planar system and take the larger out-of-plane value, a valid inertia
+        i_plane = stub_mass * (h * h + 4 * half_t**2) / 12
+        i_other = stub_mass * (h * h + 4 * half_w**2) / 12
+        body.inertia = [i_other, i_plane, i_other]
+        body.explicitinertial = True
+
+    flex = spec.add_flex(name=FLEX_NAME)
+    flex.dim = 1
+    flex.vertbody = vertbody
+    flex.vert = vert
+    flex.elem = [k for e in range(n) for k in (e, e + 1)]
+    flex.young = beam.young
+    flex.poisson = beam.poisson
+    flex.section = mujoco.mjtFlexSection.mjFLEXSECTION_BOX
+    # (out-of-plane half-width, in-plane half-thickness): the second half-size's cube sets the
+    # stiffness of bending in the plane of motion (docs/physics.md).
+    flex.sectionsize = [half_w, half_t]
+    flex.radius = half_t
+    flex.damping = plant.beam_damping
+    flex.contype = 0
+    flex.conaffinity = 0
+    flex.rgba = [0.85, 0.55, 0.2, 1.0]
+    spec.add_equality(
+        type=mujoco.mjtEq.mjEQ_FLEX,
+        name1=FLEX_NAME,
+        solref=list(plant.edge_solref),
+        solimp=list(plant.edge_solimp),
+    )
+
+
+def _configure_arms(spec: mujoco.MjSpec, params: SystemParams, phi0: np.ndarray) -> None:
+    arms = params.arms
+    for j, arm in enumerate(ARMS):
+        spec.body(f"{arm}/base").pos = _plane_to_mj(arms.base_positions[j])
+        for k in range(3):
+            body = spec.body(f"{arm}/link{k + 1}")
+            if k > 0:
+                body.pos = [arms.link_lengths[k - 1], 0.0, 0.0]
+            angle = float(phi0[3 * j + k])
+            body.alt.axisangle = [0.0, -1.0, 0.0, angle]
+            joint = spec.joint(f"{arm}/j{k + 1}")
+            joint.ref = angle
+            joint.damping = [params.plant.joint_damping, 0.0, 0.0]
+            joint.frictionloss = params.plant.joint_frictionloss
+            length, mass, inertia = arms.link_lengths[k], arms.link_masses[k], arms.link_inertias[k]
+            body.mass = mass
+            body.ipos = [0.5 * length, 0.0, 0.0]
+            body.inertia = [1e-4, inertia, inertia]
+            body.explicitinertial = True
+            spec.geom(f"{arm}/link{k + 1}").fromto = [0, 0, 0, length, 0, 0]
+            act = spec.actuator(f"{arm}/m{k + 1}")
+            act.ctrlrange = [-arms.torque_limits[k], arms.torque_limits[k]]
+        spec.body(f"{arm}/gripper").pos = [arms.link_lengths[2], 0.0, 0.0]
+
+
+def arms_spec() -> mujoco.MjSpec:
+    """``models/arms.xml`` (the two arms, grippers, motors and sensors) as an ``MjSpec``, read through
+    ``importlib.resources`` so that an installed wheel finds it wherever it is run from."""
+    return mujoco.MjSpec.from_string(MODELS.joinpath("arms.xml").read_text())
+
+
+def build_spec(params: SystemParams) -> mujoco.MjSpec:
+    """The two-arm plant for ``params`` as an ``MjSpec`` (not yet compiled).
+
+    qpos0 is the closed-chain pose of ``arms.initial_beam_pose`` (the joints' ``ref``), so the rod is
+    straight and unstressed there. Raises ``ConfigError`` when the initial pose is unreachable.
+    """
+    beam_pose = params.arms.initial_beam_pose
+    phi0 = closed_chain_ik(params, beam_pose, what="arms.initial_beam_pose")
+    spec = arms_spec()
+    spec.modelname = f"cooparm_{params.name}"
+    spec.option.timestep = params.plant.timestep
+    spec.option.gravity = [0.0, 0.0, -params.plant.gravity]
+    _configure_arms(spec, params, phi0)
+    poses = grasp_poses(params, beam_pose)
+    add_rod(
+        spec,
+        params,
+        beam_pose=beam_pose,
+        clamp1=Clamp("arm1/gripper", tuple(poses[0])),
+        clamp2=Clamp("arm2/gripper", tuple(poses[1])),
+    )
+    return spec
+
+
+def build_model(params: SystemParams) -> mujoco.MjModel:
+    """The compiled two-arm plant for ``params``."""
+    return build_spec(params).compile()
+
+
+def fixed_beam_spec(params: SystemParams, *, cantilever: bool = False, pull_axis: bool = False) -> mujoco.MjSpec:
+    """The plant's beam alone, built by the same ``add_rod``, with fixed grippers at the paper's
+    initial beam pose: clamped-clamped, or a cantilever when ``cantilever``. With ``pull_axis`` the
+    second gripper may slide along the beam axis (joint ``pull``) so that a force can stretch the rod.
+    """
+    spec = arms_spec()
+    for arm in ARMS:  # keep options and defaults, drop the arms
+        spec.delete(spec.body(f"{arm}/base"))
+    for a in list(spec.actuators):
+        spec.delete(a)
+    for s in list(spec.sensors):
+        spec.delete(s)
+    spec.option.timestep = params.plant.timestep
+    spec.option.gravity = [0.0, 0.0, -params.plant.gravity]
+    beam_pose = params.arms.initial_beam_pose
+    poses = grasp_poses(params, beam_pose)
+    clamps = []
+    for j in range(1 if cantilever else 2):
+        x, y, psi = poses[j]
+        body = spec.worldbody.add_body(name=f"fixed{j + 1}/gripper", pos=_plane_to_mj((x, y)))
+        body.quat = _quat_about_minus_y(psi)
+        if pull_axis and j == 1:
+            th = beam_pose[2]
+            axis_local = [math.cos(th - psi), 0.0, math.sin(th - psi)]
+            body.add_joint(name="pull", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis_local)
+        body.add_site(name=f"fixed{j + 1}/grasp", size=[0.005, 0, 0])
+        clamps.append(Clamp(f"fixed{j + 1}/gripper", (x, y, psi)))
+    add_rod(spec, params, beam_pose=beam_pose, clamp1=clamps[0], clamp2=None if cantilever else clamps[1])
+    return spec
+
+
+def export_mjcf(params: SystemParams, path) -> None:
+    """Write the complete compiled plant for ``params`` as one MJCF file that loads on its own."""
+    spec = build_spec(params)
+    spec.compile()
+    header = (
+        f"<!-- cooparm plant, preset/config {params.name!r}: generated by `cooparm export-mjcf` from "
+        "models/arms.xml (arms; every number's source is commented there) and cooparm_mj.plant.builder.add_rod "
+        "(beam: vertex spacing l/(N-1), vertex mass rho*A*h, stub mass rho*A*h on each gripper, "
+        "section half-sizes (w/2, t/2), E and poisson from controllers/presets/*.toml: Table I with the "
+        "density corrected, docs/physics.md). Do not edit by hand: regenerate. -->\n"
+    )
+    Path(path).write_text(header + spec.to_xml())

@@ -1,0 +1,44 @@
+"""Plane geometry of the closed chain as the plant builder needs it: grasp poses of a beam pose and
+the inverse kinematics of each arm, in the paper's (x, y) plane (MuJoCo's x-z plane).
+
+The kinematics are the model's own (``controllers.model.arm``, ``controllers.model.closed_chain.grasp_pose``):
+one implementation of the conventions in ``controllers.params``. The plant does not trust it blindly:
+``tests/test_plant.py`` checks MuJoCo's forward kinematics against it and that its inverse
+kinematics closes the chain in MuJoCo to below a micrometre.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from controllers.model.arm import WorkspaceError
+from controllers.model.closed_chain import grasp_pose
+from controllers.params import ConfigError, SystemParams
+from controllers.trajectory import arms_of
+
+
+def grasp_poses(params: SystemParams, beam_pose) -> np.ndarray:
+    """Gripper poses (x, y, psi) of both arms, shape (2, 3), for a rigid beam at
+    ``beam_pose = (p_ox, p_oy, theta)`` (m, m, rad)."""
+    q_r = np.asarray(beam_pose, dtype=float)
+    return np.stack([grasp_pose(j, q_r, params.beam.length, params.arms.grasp_angle) for j in (1, 2)])
+
+
+def arm_fk(params: SystemParams, arm: int, phi) -> np.ndarray:
+    """Gripper pose (x, y, psi) of arm ``arm`` (0 or 1) at relative joint angles ``phi`` (3,)."""
+    return arms_of(params)[arm].forward_kinematics(np.asarray(phi, dtype=float))
+
+
+def closed_chain_ik(params: SystemParams, beam_pose, *, what: str = "beam pose") -> np.ndarray:
+    """Joint angles of both arms (rad, shape (6,)) holding a straight beam at ``beam_pose``;
+    ConfigError naming ``what``, the pose and the arm when it is out of reach or closer to the
+    elbow singularity than ``arms.singularity_margin`` allows."""
+    poses = grasp_poses(params, beam_pose)
+    a = params.arms
+    out = []
+    for j, arm in enumerate(arms_of(params)):
+        try:
+            out.append(arm.inverse_kinematics(poses[j], elbow=a.elbow[j], margin=a.singularity_margin))
+        except WorkspaceError as exc:
+            raise ConfigError(f"{what} {list(beam_pose)}: arm {j + 1}: {exc}") from None
+    return np.concatenate(out)
