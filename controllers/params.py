@@ -31,6 +31,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from controllers.errors import ConfigError
+
 __all__ = [
     "ArmParams",
     "BeamParams",
@@ -41,10 +43,6 @@ __all__ = [
     "load_config",
     "load_preset",
 ]
-
-
-class ConfigError(ValueError):
-    """A parameter or configuration file is invalid; the message is one line naming field and value."""
 
 
 def _positive(name: str, value: float, unit: str) -> None:

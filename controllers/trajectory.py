@@ -21,7 +21,7 @@ from typing import NamedTuple
 import numpy as np
 
 from controllers.model.arm import PlanarArm, WorkspaceError
-from controllers.model.closed_chain import grasp_jacobian, grasp_jacobian_dot, grasp_pose
+from controllers.model.closed_chain import chain_inverse_kinematics, grasp_jacobian, grasp_jacobian_dot
 from controllers.params import SystemParams
 
 __all__ = [
@@ -213,23 +213,23 @@ def beam_to_joint(sample: Sample, params: SystemParams, *, t: float | None = Non
     pose is out of reach or ``|sin phi_j2| < params.arms.singularity_margin``.
     """
     q, dq, ddq = (np.asarray(x, dtype=float) for x in sample)
-    a, length = params.arms, params.beam.length
-    phi, dphi, ddphi = np.zeros(6), np.zeros(6), np.zeros(6)
+    a, length, arms = params.arms, params.beam.length, arms_of(params)
+    try:
+        phi = chain_inverse_kinematics(
+            arms, q, length=length, grasp_angle=a.grasp_angle, elbow=a.elbow, margin=a.singularity_margin
+        )
+    except WorkspaceError as exc:
+        when = "" if t is None else f"at t = {t:.6g} s, "
+        raise WorkspaceError(f"{when}{exc}") from None
+    dphi, ddphi = np.zeros(6), np.zeros(6)
     for j in (1, 2):
-        arm = arms_of(params)[j - 1]
-        try:
-            pj = arm.inverse_kinematics(
-                grasp_pose(j, q, length, a.grasp_angle), elbow=a.elbow[j - 1], margin=a.singularity_margin
-            )
-        except WorkspaceError as exc:
-            when = "" if t is None else f"at t = {t:.6g} s, "
-            raise WorkspaceError(f"{when}arm {j}: {exc}") from None
+        arm, sl = arms[j - 1], slice(3 * j - 3, 3 * j)
+        pj = phi[sl]
         R, Rd = grasp_jacobian(j, q, length), grasp_jacobian_dot(j, q, dq, length)
         J = arm.jacobian(pj)
         dpj = np.linalg.solve(J, R @ dq)
         ddpj = np.linalg.solve(J, R @ ddq + Rd @ dq - arm.jacobian_dot(pj, dpj) @ dpj)
-        sl = slice(3 * j - 3, 3 * j)
-        phi[sl], dphi[sl], ddphi[sl] = pj, dpj, ddpj
+        dphi[sl], ddphi[sl] = dpj, ddpj
     return JointSample(phi, dphi, ddphi)
 
 

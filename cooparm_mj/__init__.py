@@ -1,5 +1,18 @@
-"""The MuJoCo side of cooparm: plant, sensors, observer, simulation loop, dm_control environment,
-Rerun logging and the command line.
+"""cooparm's MuJoCo side, and the Python API of the project.
+
+    import cooparm_mj as ca
+
+    scenario = ca.load_scenario("paper").replace(duration=1.0)   # a name, path=..., or ca.scenario_from_mapping
+    run = ca.simulate(scenario, controller="smc-sat")             # or "my_pkg.laws:make", or a factory
+    print(run.metrics["status"], run.metrics["rms_position_error_m"])
+    run.save("runs/mine")                                         # metrics.json, timeseries.npz, figures
+
+Layers, bottom to top: :mod:`cooparm_mj.plant` (the MuJoCo plant, its accessors and the observer),
+:mod:`cooparm_mj.closedloop` (scenarios, the loop, metrics, figures, Rerun recording),
+:mod:`cooparm_mj.experiments` (verification, mismatch cases, judged runs, sweeps) and
+:mod:`cooparm_mj.suite` (the dm_control environment), :mod:`cooparm_mj.bench`, :mod:`cooparm_mj.cli`.
+The model side is the package ``controllers`` (no MuJoCo); controllers follow the contract of
+:mod:`controllers.laws.contract` and are found through :mod:`controllers.laws.registry`.
 
 The models here are small (6x6 solves, a few hundred degrees of freedom): BLAS threads only add
 contention, and in a sweep with one process per core they oversubscribe it. Unless the user set
@@ -10,3 +23,30 @@ import os as _os
 
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     _os.environ.setdefault(_var, "1")
+
+from controllers.errors import ConfigError, CooparmError  # noqa: E402
+from controllers.laws import ControlContext, Controller, ControlOutput, Gains, Measurement, register  # noqa: E402
+from cooparm_mj.closedloop.run import Run, run_scenario, simulate  # noqa: E402
+from cooparm_mj.closedloop.scenario import SCENARIOS, Scenario, load_scenario, scenario_from_mapping  # noqa: E402
+from cooparm_mj.provenance import package_version as _package_version  # noqa: E402
+
+__version__ = _package_version()
+
+__all__ = [
+    "SCENARIOS",
+    "ConfigError",
+    "ControlContext",
+    "ControlOutput",
+    "Controller",
+    "CooparmError",
+    "Gains",
+    "Measurement",
+    "Run",
+    "Scenario",
+    "__version__",
+    "load_scenario",
+    "register",
+    "run_scenario",
+    "scenario_from_mapping",
+    "simulate",
+]

@@ -33,7 +33,7 @@ def main() -> None:
     )
     for law in ("smc", "smc-sat"):
         res = run_closed_loop(scenario, controller=law, progress=False)
-        m = compute_metrics(res, scenario="paper", seed=0, phi_layer=res.gains.vector("phi"))
+        m = compute_metrics(res, scenario="paper", seed=0, phi_layer=res.gains.vector("layer_width"))
         s = res.signals
         print(
             f"{law:<8} {m['chattering_Nm_per_s']:>12.4g} {m['max_abs_torque_Nm']:>10.4g} "

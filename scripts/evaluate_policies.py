@@ -12,7 +12,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from controllers.params import PRESETS
+from controllers.laws import resolve
+from controllers.params import PRESETS, ConfigError
 from cooparm_mj import suite
 from cooparm_mj.suite import policies
 
@@ -30,13 +31,22 @@ def main(argv: list[str] | None = None) -> int:
         help="s (default: the preset's, 1 ms at paper and soft, 20 ms at fast; the controllers are designed for 1 ms)",
     )
     ap.add_argument("--tasks", nargs="+", default=list(suite.TASKS), choices=suite.TASKS)
-    ap.add_argument("--policies", nargs="+", default=list(policies.POLICIES), choices=policies.POLICIES)
+    ap.add_argument(
+        "--policies",
+        nargs="+",
+        default=list(policies.BASELINE_POLICIES),
+        help="'zero', controller names or package.module:factory references (default: %(default)s)",
+    )
     args = ap.parse_args(argv)
     if args.episodes < 1:
         ap.error(f"--episodes {args.episodes}: expected at least 1")
-    names = [p for p in args.policies if p == "zero" or policies.controllers_available()]
-    if len(names) < len(args.policies):
-        print("controllers has no make_controller: evaluating only the zero policy", file=sys.stderr)
+    names = args.policies
+    for name in names:
+        if name != "zero":
+            try:
+                resolve(name)
+            except ConfigError as exc:
+                ap.error(str(exc))
     kwargs = {} if args.time_limit is None else {"time_limit": args.time_limit}
     if args.control_timestep is not None:
         kwargs["control_timestep"] = args.control_timestep

@@ -18,9 +18,9 @@ import numpy as np
 import pytest
 from test_model_closed_chain import _solve_full_constrained
 
+from controllers.laws import Gains, Measurement, make_controller, sliding_condition_held
 from controllers.laws.design import design_gamma
-from controllers.laws.smc import Gains, Measurement, make_controller, min_norm_wrench, sliding_condition_held
-from controllers.model.closed_chain import ClosedChainModel, ModelScaling, grasp_jacobian
+from controllers.model.closed_chain import ClosedChainModel, ModelScaling, grasp_jacobian, min_norm_wrench
 from controllers.params import load_preset
 from controllers.trajectory import Quintic, beam_to_joint
 
@@ -72,7 +72,8 @@ def simulate(name, gains, truth, *, q0_offset=(0.0, 0.0, 0.0), f2_source="measur
         out = ctrl.compute(t, meas, ref)
         _, _, _, phidd, f2_now = _plant(truth, y, out.tau)
         r_dot = ctrl.lam * (ref.dphi - dphi) + ref.ddphi - phidd  # rd = Lambda ed + edd at the tick
-        rows.append((t, out.e, out.r, r_dot, out.saturated, f2_now, sliding_condition_held(out.r, r_dot, gains.phi)))
+        held = sliding_condition_held(out.r, r_dot, gains.layer_width)
+        rows.append((t, out.e, out.r, r_dot, out.saturated, f2_now, held))
         for _ in range(SUBSTEPS):
             k1 = _plant(truth, y, out.tau)[0]
             k2 = _plant(truth, y + 0.5 * h * k1, out.tau)[0]
@@ -91,7 +92,7 @@ def design():
 @pytest.fixture(scope="module")
 def gains(design):
     # boundary layer sized to the control rate: Gamma_i / Phi_i = 1 / (4 DT) = 250 1/s inside the layer
-    return Gains(lam=LAM, gamma=design.gamma, phi=design.gamma * 4 * DT, kp=LAM**2, kd=2 * LAM)
+    return Gains(lam=LAM, gamma=design.gamma, layer_width=design.gamma * 4 * DT, kp=LAM**2, kd=2 * LAM)
 
 
 @pytest.fixture(scope="module")
@@ -105,7 +106,7 @@ def test_nominal_reaching_then_sliding(gains):
     for every joint outside its boundary layer; the layer, once reached, is never left; (b) then
     |e_i| <= Phi_i / Lambda_i + |e_i(t_in)| exp(-Lambda (t - t_in)) (from e' = -Lambda e + r)."""
     log = simulate("smc-sat", gains, ClosedChainModel(PARAMS, BASIS), q0_offset=(0.002, 0.002, 0.005))
-    phi_b = np.array(gains.phi)
+    phi_b = np.array(gains.layer_width)
     assert np.any(np.abs(log.r[0]) > phi_b), "the run must start outside the layer to test reaching"
     assert log.held.all(), f"sliding condition violated at ticks {np.flatnonzero(~log.held)[:10]}"
     inside = np.all(np.abs(log.r) <= phi_b, axis=1)
@@ -123,7 +124,7 @@ def test_mismatch_smc_within_designed_bound_and_better_than_ct(gains, mismatch_r
     bandwidth (K_p = Lambda^2, K_d = 2 Lambda) on the same model."""
     smc, ct = mismatch_runs["smc-sat"], mismatch_runs["ct"]
     assert smc.held.all()
-    assert np.all(np.abs(smc.r) <= np.array(gains.phi))
+    assert np.all(np.abs(smc.r) <= np.array(gains.layer_width))
     assert np.all(np.abs(smc.e) <= gains.error_bound())
     assert np.max(np.abs(smc.e)) < 0.5 * np.max(np.abs(ct.e))
     assert not smc.saturated.any() and not ct.saturated.any()

@@ -1,20 +1,13 @@
-"""Unit properties of controllers.laws.smc (the laws, gains, registry, saturation) and controllers.laws.design."""
+"""Unit properties of controllers.laws (the laws, gains, registry, saturation) and controllers.laws.design."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
+from controllers.laws import BUILTIN, Gains, Measurement, make_controller, sliding_condition_held
 from controllers.laws.design import ScalingBox, design_gamma
-from controllers.laws.smc import (
-    CONTROLLERS,
-    Gains,
-    Measurement,
-    make_controller,
-    min_norm_wrench,
-    sliding_condition_held,
-)
-from controllers.model.closed_chain import ClosedChainModel, ModelScaling
+from controllers.model.closed_chain import ClosedChainModel, ModelScaling, min_norm_wrench
 from controllers.params import load_preset
 from controllers.trajectory import JointSample, Quintic, beam_to_joint
 
@@ -50,7 +43,7 @@ def test_unknown_name_lists_known_names():
         ("lam", 0.0),
         ("lam", [1.0, 2.0]),
         ("gamma", -1.0),
-        ("phi", float("nan")),
+        ("layer_width", float("nan")),
         ("kp", "big"),
         ("kd", np.ones((6, 1))),
     ],
@@ -62,12 +55,12 @@ def test_bad_gains_raise_one_line_value_error(field, value):
 
 
 def test_gains_broadcast_and_bound():
-    g = Gains(lam=[10, 20, 30, 10, 20, 30], phi=0.3)
-    assert g.phi == (0.3,) * 6
+    g = Gains(lam=[10, 20, 30, 10, 20, 30], layer_width=0.3)
+    assert g.layer_width == (0.3,) * 6
     assert np.allclose(g.error_bound(), [0.03, 0.015, 0.01, 0.03, 0.015, 0.01])
 
 
-@pytest.mark.parametrize("name", sorted(CONTROLLERS))
+@pytest.mark.parametrize("name", sorted(law.name for law in BUILTIN))
 def test_every_law_returns_a_control_output(name, rng):
     m, ref = _meas(rng)
     out = make_controller(name, MODEL, gains=Gains()).compute(0.4, m, ref)
@@ -83,7 +76,7 @@ def test_model_based_laws_command_their_acceleration(name, f2_source, blend, rng
     """A_hat(f_2) + B_hat tau equals the commanded acceleration (the laws invert the model exactly),
     with f_2 the wrench the law is documented to use: sensed, least-norm, or blended between them."""
     m, ref = _meas(rng)
-    g = Gains(gamma=5.0, phi=0.2)
+    g = Gains(gamma=5.0, layer_width=0.2)
     ctrl = make_controller(name, MODEL, gains=g, f2_source=f2_source, f2_blend=blend)
     out = ctrl.compute(0.4, m, ref)
     if name == "ct":

@@ -36,7 +36,7 @@ from controllers.model.closed_chain import ClosedChainModel
 from controllers.params import load_preset
 from controllers.trajectory import Quintic, beam_to_joint
 from cooparm_mj.plant.observer import NoiseSpec, Observer
-from cooparm_mj.plant.view import Plant
+from cooparm_mj.plant.view import Plant, hold_torque
 
 
 def _hold_torque(plant: Plant, kp: float = 4000.0, kd: float = 400.0) -> np.ndarray:
@@ -102,8 +102,7 @@ def _carry(params, *, duration: float = 2.0):
         js = beam_to_joint(traj(k * h), params)
         vec[dof] = js.ddphi
         mujoco.mj_mulM(m, d, ff, vec)
-        tau = ff[dof] + 4000.0 * (js.phi - view.joint_angles()) + 400.0 * (js.dphi - view.joint_velocities())
-        d.ctrl[:] = tau + d.qfrc_bias[dof]
+        d.ctrl[:] = ff[dof] + hold_torque(m, d, js.phi, js.dphi)
         mujoco.mj_forward(m, d)
         frame = view.chord_frame()
         qr[k], dqr[k], qf[k] = frame.pose, frame.velocity, obs.sample().q_f

@@ -9,17 +9,16 @@ import pytest
 
 from controllers.params import PRESETS, load_preset
 from cooparm_mj.plant.geometry import arm_fk, closed_chain_ik, grasp_poses
-from cooparm_mj.plant.view import Plant
+from cooparm_mj.plant.view import Plant, hold_torque
 
 MODELS = sorted((Path(__file__).resolve().parent.parent / "models").glob("*.xml"))
 
 
 def _hold_step(model: mujoco.MjModel, data: mujoco.MjData, nstep: int) -> None:
-    """Step while every actuated joint is held at qpos0 by a stiff PD plus MuJoCo's bias force."""
-    joints = model.actuator_trnid[:, 0]
-    qadr, dadr = model.jnt_qposadr[joints], model.jnt_dofadr[joints]
+    """Step while every actuated joint is held at qpos0 (``hold_torque``)."""
+    qadr = model.jnt_qposadr[model.actuator_trnid[:, 0]]
     for _ in range(nstep):
-        data.ctrl[:] = 4000.0 * (model.qpos0[qadr] - data.qpos[qadr]) - 400.0 * data.qvel[dadr] + data.qfrc_bias[dadr]
+        data.ctrl[:] = hold_torque(model, data, model.qpos0[qadr])
         mujoco.mj_step(model, data)
 
 

@@ -101,7 +101,7 @@ def test_a_diverging_run_stops_and_keeps_its_recording(tmp_path):
     scenario = with_overrides(
         base,
         duration=1.0,
-        gains={"lam": 5000.0, "gamma": 0.0, "phi": 1.0},
+        gains={"lam": 5000.0, "gamma": 0.0, "layer_width": 1.0},
         params=base.params.replace(arms={"torque_limits": [1e9, 1e9, 1e9]}),
     )
     m = run_scenario(scenario, tmp_path, seed=0, progress=False)

@@ -15,7 +15,7 @@ DEG = math.pi / 180
 def _run(name: str, duration: float, controller: str | None = None):
     scenario = with_overrides(load_scenario(name), duration=duration)
     result = run_closed_loop(scenario, controller=controller, progress=False)
-    phi = result.gains.vector("phi")
+    phi = result.gains.vector("layer_width")
     return result, compute_metrics(result, scenario=name, seed=0, phi_layer=phi)
 
 
@@ -42,7 +42,7 @@ def test_sliding_condition_holds_outside_the_layer(paper_nominal):
     component outside its layer shrinks (the per-joint form the metric reports)."""
     result, m = paper_nominal
     r = result.signals["r"]
-    phi = result.gains.vector("phi")
+    phi = result.gains.vector("layer_width")
     rdot = np.diff(r, axis=0) / 1e-3
     outside = np.any(np.abs(r[1:]) > phi, axis=1)
     assert outside.sum() >= 5  # the reaching phase is there to be checked

@@ -263,7 +263,6 @@ def test_zero_torque_scores_low_on_track():
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(not policies.controllers_available(), reason="controllers has no make_controller yet")
 def test_smc_sat_scores_high_on_track():
     env = suite.load("track", preset="paper", task_kwargs={"random": 0})
     policy = policies.make_policy("smc-sat", env)
@@ -271,12 +270,11 @@ def test_smc_sat_scores_high_on_track():
     assert all(s["mean_reward"] > 0.9 for s in stats), stats
 
 
-@pytest.mark.skipif(not policies.controllers_available(), reason="controllers has no make_controller yet")
 @pytest.mark.parametrize("task", suite.TASKS)
 def test_controller_policies_act_within_spec(task):
     env = _env(task, random=0, time_limit=0.02)
     spec = env.action_spec()
-    for name in policies.CONTROLLER_POLICIES:
+    for name in policies.BASELINE_POLICIES[1:]:
         policy = policies.make_policy(name, env)
         ts = env.reset()
         while not ts.last():
@@ -287,7 +285,7 @@ def test_controller_policies_act_within_spec(task):
 
 
 def test_unknown_policy():
-    with pytest.raises(ValueError, match=r"policy 'lqr' is unknown.*'smc-sat'"):
+    with pytest.raises(ValueError, match=r"controller 'lqr' is unknown.*'smc-sat'"):
         policies.make_policy("lqr", _env())
 
 

@@ -1,0 +1,47 @@
+"""Control laws and the contract they follow.
+
+A controller is made by a factory from a :class:`ControlContext` and called each control tick as
+``compute(t, meas, ref)`` (:mod:`controllers.laws.contract`); the registry finds it by name,
+``"package.module:factory"`` reference or entry point (:mod:`controllers.laws.registry`). The
+built-in laws register below through the same path a user's would:
+
+* ``smc``, ``smc-sat``: the paper's sliding-mode law, pure switching and with a boundary layer
+  (:mod:`controllers.laws.smc`), on the shared surface of :mod:`controllers.laws.surface`;
+* ``ct``: computed torque on the same model (:mod:`controllers.laws.computed_torque`);
+* ``pd``: PD with gravity compensation, no beam model (:mod:`controllers.laws.pd`).
+
+The switching-gain design over an uncertainty box is :mod:`controllers.laws.design`.
+"""
+
+from controllers.laws.computed_torque import ComputedTorque
+from controllers.laws.contract import ControlContext, Controller, ControllerFactory, ControlOutput, Measurement
+from controllers.laws.gains import Gains
+from controllers.laws.pd import PDGravity
+from controllers.laws.registry import available, make, make_controller, register, resolve
+from controllers.laws.smc import SlidingMode, SlidingModeSat
+from controllers.laws.surface import LawBase, sliding_condition_held
+
+BUILTIN = (SlidingMode, SlidingModeSat, ComputedTorque, PDGravity)
+for _law in BUILTIN:
+    register(_law.name, _law.from_context)
+
+__all__ = [
+    "BUILTIN",
+    "ComputedTorque",
+    "ControlContext",
+    "ControlOutput",
+    "Controller",
+    "ControllerFactory",
+    "Gains",
+    "LawBase",
+    "Measurement",
+    "PDGravity",
+    "SlidingMode",
+    "SlidingModeSat",
+    "available",
+    "make",
+    "make_controller",
+    "register",
+    "resolve",
+    "sliding_condition_held",
+]

@@ -49,8 +49,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from controllers.laws.smc import min_norm_wrench
-from controllers.model.closed_chain import ClosedChainModel, ModelScaling
+from controllers.model.closed_chain import ClosedChainModel, ModelScaling, min_norm_wrench
 from controllers.params import ConfigError
 from controllers.trajectory import Sample, beam_to_joint
 

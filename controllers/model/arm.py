@@ -25,11 +25,9 @@ from typing import NamedTuple
 
 import numpy as np
 
+from controllers.errors import WorkspaceError
+
 __all__ = ["ArmTerms", "PlanarArm", "WorkspaceError"]
-
-
-class WorkspaceError(ValueError):
-    """A pose is out of an arm's reach or too close to its elbow singularity."""
 
 
 class ArmTerms(NamedTuple):

@@ -54,9 +54,12 @@ __all__ = [
     "JointSpaceModel",
     "ModelScaling",
     "bench_estimate",
+    "chain_inverse_kinematics",
     "grasp_jacobian",
     "grasp_jacobian_dot",
     "grasp_pose",
+    "least_squares_wrench",
+    "min_norm_wrench",
 ]
 
 
@@ -96,6 +99,23 @@ def grasp_jacobian_dot(j: int, q_r: np.ndarray, dq_r: np.ndarray, length: float)
 
 
 # ---------------------------------------------------------------------- model errors on purpose
+def chain_inverse_kinematics(
+    arms, q_r: np.ndarray, *, length: float, grasp_angle: float, elbow, margin: float
+) -> np.ndarray:
+    """Joint angles (6,) rad of both ``arms`` holding a straight beam at ``q_r = (p_ox, p_oy, theta)``:
+    ``phi_j = IK_j(g_j(q_r))`` on each arm's ``elbow`` branch (eq. 4). Raises ``WorkspaceError``
+    naming the arm when a grasp pose is out of reach or ``|sin phi_j2| < margin``."""
+    phi = np.zeros(6)
+    for j in (1, 2):
+        try:
+            phi[3 * j - 3 : 3 * j] = arms[j - 1].inverse_kinematics(
+                grasp_pose(j, q_r, length, grasp_angle), elbow=elbow[j - 1], margin=margin
+            )
+        except WorkspaceError as exc:
+            raise WorkspaceError(f"arm {j}: {exc}") from None
+    return phi
+
+
 class AffineEstimate(NamedTuple):
     """``A = A0 + G f2`` (6,), ``B`` (6, 6), ``M_hat`` (6, 6), ``R_hat_T`` (6, 3): paper eq. (9)."""
 
@@ -265,19 +285,15 @@ class ClosedChainModel:
         """Joint angles and rates (6,) holding the beam at ``q_r`` with rate ``dq_r``:
         ``phi_j = IK_j(g_j(q_r))``, ``phid_j = J_j^-1 R0j qd_r``. Raises ``WorkspaceError``."""
         q_r, dq_r = _check("q_r", q_r, 3), _check("dq_r", dq_r, 3)
-        phi, dphi = np.zeros(6), np.zeros(6)
+        phi = chain_inverse_kinematics(
+            self.arms, q_r, length=self.length, grasp_angle=self.grasp_angle, elbow=self.elbow, margin=self.margin
+        )
+        dphi = np.zeros(6)
         for j in (1, 2):
-            arm = self.arms[j - 1]
-            try:
-                pj = arm.inverse_kinematics(
-                    grasp_pose(j, q_r, self.length, self.grasp_angle),
-                    elbow=self.elbow[j - 1],
-                    margin=self.margin,
-                )
-            except WorkspaceError as exc:
-                raise WorkspaceError(f"arm {j}: {exc}") from None
-            phi[3 * j - 3 : 3 * j] = pj
-            dphi[3 * j - 3 : 3 * j] = np.linalg.solve(arm.jacobian(pj), grasp_jacobian(j, q_r, self.length) @ dq_r)
+            pj = phi[3 * j - 3 : 3 * j]
+            dphi[3 * j - 3 : 3 * j] = np.linalg.solve(
+                self.arms[j - 1].jacobian(pj), grasp_jacobian(j, q_r, self.length) @ dq_r
+            )
         return phi, dphi
 
     # ------------------------------------------------------------------ eq. (4)-(9), readable form
@@ -534,3 +550,26 @@ def bench_estimate(params: SystemParams, n: int = 2000, *, seed: int = 0) -> flo
         model.estimate(*s)
         times[i] = clock() - t0
     return float(np.median(times))
+
+
+def least_squares_wrench(RT: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """``argmin_f |R^T f - rhs|`` (3,) for ``R^T`` (6, 3) of full column rank, by the 3x3 normal
+    equations: the wrench ``f_2`` whose torque image ``R_hat^T f_2`` best matches ``rhs`` (N m)."""
+    return np.array(solve3((RT.T @ RT).tolist(), (rhs @ RT).tolist()))
+
+
+def min_norm_wrench(
+    model: ClosedChainModel,
+    phi: np.ndarray,
+    dphi: np.ndarray,
+    q_f: np.ndarray,
+    dq_f: np.ndarray,
+    accel: np.ndarray,
+) -> np.ndarray:
+    """The wrench ``f_2`` (3,) (N, N, N m) for which the torque producing ``phidd = accel`` is least:
+    ``tau = M_hat (accel - A(f_2))`` with ``A(f_2) = A_0 + M_hat^-1 R_hat^T f_2`` (paper eq. 9), so
+    ``f_2 = argmin |M_hat accel + N_hat - R_hat^T f_2|`` (:func:`least_squares_wrench`). The closed
+    chain leaves the internal wrench free (6 torques, 3 rigid-body accelerations); this is the
+    least-norm load distribution between the two arms."""
+    js = model.inverse_dynamics(phi, dphi, q_f, dq_f)
+    return least_squares_wrench(js.R_hat_T, js.M_hat @ np.asarray(accel, dtype=float) + js.N_hat)

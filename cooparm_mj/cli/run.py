@@ -6,6 +6,7 @@ import argparse
 import dataclasses
 from pathlib import Path
 
+from controllers.laws import resolve
 from controllers.params import ConfigError
 from cooparm_mj.closedloop.run import run_scenario
 from cooparm_mj.closedloop.scenario import SCENARIOS, Scenario, load_scenario
@@ -23,6 +24,8 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    if args.controller is not None:
+        resolve(args.controller)  # before any work: a name, entry point or importable reference
     scenario = scenario_from_args(args)
     m = run_scenario(
         scenario,
@@ -59,7 +62,10 @@ def add_parser(sub) -> None:
     p = sub.add_parser("run", help="one closed-loop run of a scenario (Rerun recording, metrics, figures)")
     p.add_argument("--scenario", help=f"named scenario: {', '.join(SCENARIOS)} (default paper)")
     p.add_argument("--config", type=Path, help="scenario TOML file")
-    p.add_argument("--controller", help="smc, smc-sat, ct or pd (default: the scenario's)")
+    p.add_argument(
+        "--controller",
+        help="a registered name (smc, smc-sat, ct, pd) or package.module:factory (default: the scenario's)",
+    )
     p.add_argument("--duration", type=float, help="simulated time, s (default: the scenario's)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", type=Path, default=Path("runs/paper"))

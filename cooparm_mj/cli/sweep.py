@@ -15,7 +15,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         samples=args.samples,
         seed=args.seed,
         duration=args.duration,
-        controllers=args.controllers.split(",") if args.controllers else None,
+        controllers=args.controllers.split(",") if args.controllers is not None else None,
     )
     summary = run_sweep(
         config,
@@ -37,7 +37,7 @@ def add_parser(sub) -> None:
     p.add_argument("--samples", type=int, help="number of samples (default: the file's, or 16)")
     p.add_argument("--seed", type=int, help="sweep seed (default: the file's, or 0)")
     p.add_argument("--duration", type=float, help="simulated time per run, s")
-    p.add_argument("--controllers", help="comma-separated, e.g. smc-sat,ct")
+    p.add_argument("--controllers", help="comma-separated names or package.module:factory references, e.g. smc-sat,ct")
     p.add_argument("--backend", choices=("local", "ray"), default="local")
     p.add_argument("--workers", type=int, default=2, help="parallel runs (processes or Ray tasks)")
     p.add_argument("--out", type=Path, default=Path("runs/sweep"))

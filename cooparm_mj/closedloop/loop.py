@@ -19,7 +19,9 @@ from typing import Any
 
 import numpy as np
 
-from controllers.laws.smc import Gains, make_controller
+from controllers.laws import ControlContext, Gains
+from controllers.laws import make as make_controller
+from controllers.laws.contract import as_output
 from controllers.model.closed_chain import ClosedChainModel, ModelScaling
 from controllers.params import ConfigError
 from controllers.trajectory import beam_to_joint
@@ -100,12 +102,15 @@ def resolve_gains(scenario: Scenario, model: ClosedChainModel) -> Gains:
     if bandwidth is not None:
         if not (isinstance(bandwidth, (int, float)) and bandwidth > 0):
             raise ConfigError(f"gains.layer_bandwidth = {bandwidth!r}: expected a positive rate in 1/s")
-        cfg["phi"] = np.broadcast_to(np.asarray(cfg.get("gamma", 10.0), dtype=float), (6,)) / bandwidth
+        cfg["layer_width"] = np.broadcast_to(np.asarray(cfg.get("gamma", 10.0), dtype=float), (6,)) / bandwidth
     return Gains(**{k: (tuple(np.atleast_1d(v).tolist()) if not np.isscalar(v) else v) for k, v in cfg.items()})
 
 
 def build_loop(scenario: Scenario, *, controller: str | None = None, seed: int = 0, plant_hook=None):
-    """Plant, observer, controller, model and reference of ``scenario`` (not yet run).
+    """Plant, observer, controller, its :class:`~controllers.laws.ControlContext` (its model, gains,
+    control step, torque limits and options) and the reference of ``scenario`` (not yet run).
+    ``controller``: a controller spec (:mod:`controllers.laws.registry`) or factory; default the
+    scenario's.
 
     ``plant_hook`` (``cooparm_mj.experiments.mismatch.PlantHook``): plant-side effects the model does not know,
     applied by ``edit_spec(spec, params)`` before the plant is compiled and ``on_step(plant, t)``
@@ -134,22 +139,20 @@ def build_loop(scenario: Scenario, *, controller: str | None = None, seed: int =
         raise ConfigError(f"scenario [observer] or [gains]: {exc}") from None
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
-    name = controller or scenario.controller
-    try:
-        law = make_controller(name, model, gains=gains, **scenario.controller_options)
-    except ValueError as exc:
-        raise ConfigError(str(exc)) from None
-    return plant, observer, law, model, scenario.trajectory()
+    limits = np.tile(params.arms.torque_limits, 2)
+    context = ControlContext(model, gains, scenario.control_dt, limits, dict(scenario.controller_options))
+    law = make_controller(controller or scenario.controller, context)
+    return plant, observer, law, context, scenario.trajectory()
 
 
-def _derived_signals(packed, times, ref_samples, ref_joint, law, length) -> dict[str, np.ndarray]:
+def _derived_signals(packed, times, ref_samples, ref_joint, length) -> dict[str, np.ndarray]:
     """The run's signals (see ``run_closed_loop``) from the packed per-tick rows: the reference and
-    time from the precomputed samples, ``e = phi_d - phi`` and the saturated torque ``tau`` as the
-    law computed them (``Controller.limit`` is elementwise, so it applies row by row), the peak
-    deflection and the rod's arc-length stretch from the recorded vertices."""
+    time from the precomputed samples, ``e = phi_d - phi``, the ticks where the applied torque
+    differs from the law's unsaturated one, the peak deflection and the rod's arc-length stretch
+    from the recorded vertices."""
     k = len(packed["phi"])
     phi_d = np.array([r.phi for r in ref_joint[:k]]).reshape(k, 6)
-    tau, _ = law.limit(packed["tau_unsat"])
+    tau = packed["tau"]
     return {
         "t": np.asarray(times[:k], dtype=float),
         "q_r": packed["q_r"],
@@ -187,9 +190,10 @@ def run_closed_loop(
     """Run ``scenario`` to its end (or to divergence). ``on_start(plant, model)`` is called once, with
     the settled plant and the controller's own model, before the first tick; ``on_tick(t, plant,
     meas, ref, out, q_r_d)`` after each control tick (both for logging)."""
-    plant, observer, law, model, reference = build_loop(
+    plant, observer, law, context, reference = build_loop(
         scenario, controller=controller, seed=seed, plant_hook=plant_hook
     )
+    model = context.model
     if on_start is not None:
         on_start(plant, model)
     on_step = plant_hook.on_step if plant_hook is not None and plant_hook.active else None
@@ -207,6 +211,7 @@ def run_closed_loop(
             "phi": (6,),
             "r": (6,),
             "tau_unsat": (6,),
+            "tau": (6,),
             "q_f": (n,),
             "dq_f": (n,),
             "f2": (3,),
@@ -222,7 +227,9 @@ def run_closed_loop(
     ref_samples = [reference(t) for t in times]
     ref_joint = [beam_to_joint(q, scenario.params, t=t) for q, t in zip(ref_samples, times, strict=True)]
     ref_pose = [sample.q.tolist() for sample in ref_samples]
-    phi_b = law.gains.vector("phi") if law.name in ("smc-sat",) else np.zeros(6)
+    # the law's boundary layer, if it has one: outside it the sliding condition is recorded
+    phi_b = np.asarray(getattr(law, "layer_width", np.zeros(6)), dtype=float)
+    lam, limits = context.gains.vector("lam"), context.torque_limits
     if progress is None:
         progress = sys.stderr.isatty()
     bar = None
@@ -239,7 +246,8 @@ def run_closed_loop(
         snap = view.beam_snapshot()
         meas = observer.measure(snap)
         ref = ref_joint[k]
-        out = law.compute(t, meas, ref)
+        out = as_output(law.compute(t, meas, ref), meas, ref, lam)
+        tau = np.minimum(np.maximum(out.tau, -limits), limits)  # the motors' limits
         frame = snap.frame
         viol, _ = view.grasp_violation(snap.grasp_poses)
         row = np.concatenate(
@@ -249,6 +257,7 @@ def run_closed_loop(
                 meas.phi,
                 out.r,
                 out.tau_unsat,
+                tau,
                 meas.q_f,
                 meas.dq_f,
                 meas.f2,
@@ -259,7 +268,7 @@ def run_closed_loop(
         )
         sig.append(row)
         if on_tick is not None:
-            on_tick(t, plant, meas, ref, out, ref_samples[k].q)
+            on_tick(t, plant, meas, ref, out._replace(tau=tau), ref_samples[k].q)
         px, py, th = frame.pose.tolist()
         qx, qy, qth = ref_pose[k]
         pose_err = max(abs(px - qx), abs(py - qy), abs(th - qth))
@@ -278,13 +287,13 @@ def run_closed_loop(
         if k < nticks - 1:
             if on_step is not None:
                 on_step(plant, t)
-            plant.step(out.tau, nsub)
+            plant.step(tau, nsub)
         if bar is not None:
             bar.update(1)
     wall = time.perf_counter() - t0
     if bar is not None:
         bar.close()
-    signals = _derived_signals(sig.trimmed(), times, ref_samples, ref_joint, law, scenario.params.beam.length)
+    signals = _derived_signals(sig.trimmed(), times, ref_samples, ref_joint, scenario.params.beam.length)
     _sliding_record(signals, phi_b, dt)
     if status == "ok" and np.nanmax(signals["saturated"], initial=0.0) > 0:
         status, reason = "torque_saturated", "the torque limits were reached (torques saturated and recorded)"
@@ -296,5 +305,5 @@ def run_closed_loop(
         wall_time_s=wall,
         sim_time_s=float(signals["t"][-1]) if len(signals["t"]) else 0.0,
         controller=law.name,
-        gains=law.gains,
+        gains=context.gains,
     )

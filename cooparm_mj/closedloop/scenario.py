@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from controllers import trajectory as traj_mod
+from controllers.laws import resolve
 from controllers.params import ConfigError, SystemParams, load_preset
 
 SCENARIOS = ("paper", "point-to-point", "sinusoid", "soft-carry")
@@ -98,6 +99,7 @@ class Scenario:
         if len(self.initial_error) != 3:
             raise ConfigError(f"scenario.initial_error = {self.initial_error!r}: expected 3 numbers (m, m, rad)")
         self.trajectory()  # validates the trajectory table
+        resolve(self.controller)  # a name, entry point or importable reference
 
     @property
     def control_dt(self) -> float:
@@ -137,6 +139,10 @@ class Scenario:
         except (ValueError, TypeError) as exc:
             raise ConfigError(f"trajectory ({kind}): {exc}") from None
 
+    def replace(self, **changes: Any) -> Scenario:
+        """A copy with fields replaced (``duration``, ``controller``, ``gains``, ``params``, ...)."""
+        return dataclasses.replace(self, **changes)
+
     def plant_params(self) -> SystemParams:
         """System parameters with the plant's initial beam pose = reference start - initial error."""
         q0 = self.trajectory()(0.0).q - np.asarray(self.initial_error, dtype=float)
@@ -167,7 +173,10 @@ class Scenario:
         }
 
 
-def _from_mapping(data: dict[str, Any], *, name: str, source: str) -> Scenario:
+def scenario_from_mapping(data: dict[str, Any], *, name: str, source: str | None = None) -> Scenario:
+    """A scenario from the contents of a scenario file (module docstring), e.g. ``tomllib.load``'s
+    result or a dict built in code; ``source`` names it in error messages (default ``name``)."""
+    source = source or f"scenario {name!r}"
     unknown = set(data) - _TOP_KEYS
     if unknown:
         raise ConfigError(f"{source}: unknown key {sorted(unknown)[0]!r}; expected one of {sorted(_TOP_KEYS)}")
@@ -207,14 +216,14 @@ def load_scenario(name: str | None = None, *, path: str | Path | None = None) ->
             raise ConfigError(f"scenario file {str(path)!r} does not exist") from None
         except tomllib.TOMLDecodeError as exc:
             raise ConfigError(f"scenario file {str(path)!r} is not valid TOML: {exc}") from None
-        return _from_mapping(data, name=path.stem, source=str(path))
+        return scenario_from_mapping(data, name=path.stem, source=str(path))
     name = name or "paper"
     if name not in SCENARIOS:
         raise ConfigError(f"scenario {name!r} is unknown; expected one of {list(SCENARIOS)}")
     text = resources.files("cooparm_mj.closedloop.scenarios").joinpath(f"{name}.toml").read_text()
-    return _from_mapping(tomllib.loads(text), name=name, source=f"scenario {name!r}")
+    return scenario_from_mapping(tomllib.loads(text), name=name, source=f"scenario {name!r}")
 
 
 def with_overrides(scenario: Scenario, **changes: Any) -> Scenario:
     """A copy with top-level fields replaced (``duration``, ``controller``, ``model``, ...)."""
-    return dataclasses.replace(scenario, **changes)
+    return scenario.replace(**changes)

@@ -27,8 +27,8 @@ from typing import Any
 
 import numpy as np
 
+from controllers.laws import Gains
 from controllers.laws.design import ScalingBox
-from controllers.laws.smc import Gains
 from controllers.model.closed_chain import ClosedChainModel, grasp_jacobian
 from controllers.trajectory import beam_to_joint
 from cooparm_mj.closedloop.loop import resolve_gains

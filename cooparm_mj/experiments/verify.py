@@ -256,27 +256,20 @@ def _hold_and_carry(params: SystemParams, *, carry: bool, duration: float = 1.0)
     own bias forces (a privileged tracker used only for verification). Returns the largest grasp
     violation (m), clamp angle error (rad), |rod arc length - l| (m), and the largest axial force in
     the beam (N, mean of the two wrist wrenches' components along the chord) seen."""
-    from cooparm_mj.plant.geometry import closed_chain_ik
-    from cooparm_mj.plant.view import Plant
+    from controllers.trajectory import Quintic, beam_to_joint
+    from cooparm_mj.plant.view import Plant, hold_torque
 
     plant = Plant(params)
     view = plant.view
     q0 = np.array(params.arms.initial_beam_pose)
     dq = np.array([0.2, 0.0, math.radians(10.0)]) if carry else np.zeros(3)
+    path = Quintic(q0, q0 + dq, duration)  # minimum jerk
     dt = params.plant.timestep
-    kp, kd = 4000.0, 400.0
     worst = np.zeros(4)
     nstep = int(round(duration / dt))
     for k in range(nstep):
-        t = k * dt
-        sigma = min(t / duration, 1.0)
-        s = 10 * sigma**3 - 15 * sigma**4 + 6 * sigma**5
-        s_next = min((t + dt) / duration, 1.0)
-        s_next = 10 * s_next**3 - 15 * s_next**4 + 6 * s_next**5
-        phi_d = closed_chain_ik(params, q0 + s * dq)
-        dphi_d = (closed_chain_ik(params, q0 + s_next * dq) - phi_d) / dt
-        tau = kp * (phi_d - view.joint_angles()) + kd * (dphi_d - view.joint_velocities())
-        tau += plant.data.qfrc_bias[view.layout.dof_arm]
+        js = beam_to_joint(path(k * dt), params)
+        tau = hold_torque(plant.model, plant.data, js.phi, js.dphi)
         plant.step(tau)
         dist, ang = view.grasp_violation()
         th = view.chord_frame().pose[2]

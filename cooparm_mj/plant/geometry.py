@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from controllers.model.arm import WorkspaceError
-from controllers.model.closed_chain import grasp_pose
+from controllers.model.closed_chain import chain_inverse_kinematics, grasp_pose
 from controllers.params import ConfigError, SystemParams
 from controllers.trajectory import arms_of
 
@@ -33,12 +33,15 @@ def closed_chain_ik(params: SystemParams, beam_pose, *, what: str = "beam pose")
     """Joint angles of both arms (rad, shape (6,)) holding a straight beam at ``beam_pose``;
     ConfigError naming ``what``, the pose and the arm when it is out of reach or closer to the
     elbow singularity than ``arms.singularity_margin`` allows."""
-    poses = grasp_poses(params, beam_pose)
     a = params.arms
-    out = []
-    for j, arm in enumerate(arms_of(params)):
-        try:
-            out.append(arm.inverse_kinematics(poses[j], elbow=a.elbow[j], margin=a.singularity_margin))
-        except WorkspaceError as exc:
-            raise ConfigError(f"{what} {list(beam_pose)}: arm {j + 1}: {exc}") from None
-    return np.concatenate(out)
+    try:
+        return chain_inverse_kinematics(
+            arms_of(params),
+            np.asarray(beam_pose, dtype=float),
+            length=params.beam.length,
+            grasp_angle=a.grasp_angle,
+            elbow=a.elbow,
+            margin=a.singularity_margin,
+        )
+    except WorkspaceError as exc:
+        raise ConfigError(f"{what} {list(beam_pose)}: {exc}") from None

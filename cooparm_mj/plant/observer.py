@@ -52,7 +52,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.laws.smc import Measurement
+from controllers.laws import Measurement
 from controllers.model.bspline_beam import BSplineBeam, DeflectionProjector
 from controllers.model.closed_chain import ClosedChainModel
 from cooparm_mj.plant.view import BeamSnapshot, PlantView

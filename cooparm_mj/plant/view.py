@@ -334,6 +334,19 @@ def rod_arc_length(vertices: np.ndarray) -> np.ndarray:
     return n.sum(axis=-1) - 0.5 * (n[..., 0] + n[..., -1])
 
 
+HOLD_KP, HOLD_KD = 4000.0, 400.0  # N m/rad, N m s/rad: the stiff joint PD of a privileged hold
+
+
+def hold_torque(model: mujoco.MjModel, data: mujoco.MjData, phi_d, dphi_d=0.0, *, kp=HOLD_KP, kd=HOLD_KD):
+    """Torques (one per actuated joint, N m) that hold the arms at ``phi_d`` (rad) with rate
+    ``dphi_d``: a stiff joint PD plus MuJoCo's own bias forces, ``kp (phi_d - phi) + kd (dphi_d -
+    dphi) + qfrc_bias``. A privileged tracker (it reads the plant's state and bias forces), used only
+    to settle, verify and test the plant, never as a controller."""
+    joints = model.actuator_trnid[:, 0]
+    qadr, dadr = model.jnt_qposadr[joints], model.jnt_dofadr[joints]
+    return kp * (phi_d - data.qpos[qadr]) + kd * (dphi_d - data.qvel[dadr]) + data.qfrc_bias[dadr]
+
+
 class Plant:
     """A compiled plant with its data and accessors: ``Plant(params).view.joint_angles()``."""
 
@@ -357,7 +370,7 @@ class Plant:
     def time(self) -> float:
         return float(self.data.time)
 
-    def settle(self, duration: float, *, kp: float = 4000.0, kd: float = 400.0) -> None:
+    def settle(self, duration: float, *, kp: float = HOLD_KP, kd: float = HOLD_KD) -> None:
         """Bring the plant to rest at its initial pose before a run: the arms hold qpos0 (stiff joint
         PD plus MuJoCo's own bias forces) while the beam sags to its static shape under gravity and
         its transient decays; then the clock is reset to 0. The beam starts straight in qpos0 (its
@@ -365,7 +378,7 @@ class Plant:
         lay, m, d = self.view.layout, self.model, self.data
         q0 = m.qpos0[lay.qpos_arm]
         for _ in range(int(round(duration / m.opt.timestep))):
-            d.ctrl[:] = kp * (q0 - d.qpos[lay.qpos_arm]) - kd * d.qvel[lay.dof_arm] + d.qfrc_bias[lay.dof_arm]
+            d.ctrl[:] = hold_torque(m, d, q0, kp=kp, kd=kd)
             mujoco.mj_step(m, d)
         d.time = 0.0
         mujoco.mj_forward(m, d)

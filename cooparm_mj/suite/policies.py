@@ -1,16 +1,17 @@
-"""Project controllers as dm_control policies: ``policy(time_step) -> action``.
+"""Controllers as dm_control policies: ``policy(time_step) -> action``.
 
-``make_policy(name, env)`` wraps the controller ``name`` (``"smc-sat"``, ``"ct"``, ``"pd"``, built by the
-project's ``make_controller`` on the task's own model ``env.task.model``) or the zero-torque baseline
-``"zero"``. At each call, at time ``t = env.physics.time()``:
+``make_policy(spec, env)`` wraps any controller the registry knows (a built-in name such as
+``"smc-sat"``, ``"ct"``, ``"pd"``, a ``"package.module:factory"`` reference, an entry point, or a
+factory; :mod:`controllers.laws.registry`), made on the task's own model ``env.task.model``, or the
+zero-torque baseline ``"zero"``. At each call, at time ``t = env.physics.time()``:
 
 * the measurement is the task's observer output for the current state (``env.task.measure``), the
   very one the observation was built from;
 * the reference is the task's beam-pose reference ``env.task.reference(t)`` (the trajectory of
   ``track``, the minimum-jerk plan to the goal of ``carry``, the initial pose of ``hold``) mapped to
   joint space by ``controllers.trajectory.beam_to_joint`` (nominal parameters, paper eq. 8);
-* the action is the controller's torque (already saturated to the limits by the controller) divided
-  by the torque limits, so it lies in the action spec [-1, 1].
+* the action is the controller's torque divided by the torque limits, clipped to the action spec
+  [-1, 1] (the motors' saturation).
 
 The controllers and their gains (the paper scenario's) are designed for 1 kHz control, the ``paper``
 and ``soft`` presets' control step. The ``fast`` preset's environments step at 20 ms by default (for
@@ -26,33 +27,21 @@ from typing import Any
 import dm_env
 import numpy as np
 
+from controllers.laws import ControlContext, Gains, make, resolve
+from controllers.laws.contract import as_output
 from controllers.trajectory import beam_to_joint
 
-CONTROLLER_POLICIES = ("smc-sat", "ct", "pd")
-POLICIES = ("zero", *CONTROLLER_POLICIES)
+BASELINE_POLICIES = ("zero", "smc-sat", "ct", "pd")  # what scripts/evaluate_policies.py scores
 
 Policy = Callable[[dm_env.TimeStep], np.ndarray]
 
-
-def _control_laws():
-    """``(make_controller, Gains)`` of the project's control laws, or None when they are missing."""
-    for module in ("controllers.control_laws", "controllers.laws.smc"):
-        try:
-            mod = __import__(module, fromlist=["make_controller", "Gains"])
-        except ImportError:
-            continue
-        if hasattr(mod, "make_controller") and hasattr(mod, "Gains"):
-            return mod.make_controller, mod.Gains
-    return None
-
-
-# What the closed-loop scenarios use (cooparm_mj/scenarios/*.toml): the wrist wrench drawn 10 % toward
-# the least-norm load distribution, and the vector boundary layer.
+# What the closed-loop scenarios use (cooparm_mj/closedloop/scenarios/*.toml): the wrist wrench drawn
+# 10 % toward the least-norm load distribution, and the vector boundary layer.
 SCENARIO_OPTIONS = {"f2_source": "measured", "f2_blend": 0.1, "layer": "vector"}
 
 
 @functools.cache
-def scenario_gains():
+def scenario_gains() -> Gains:
     """The paper scenario's gains, with its switching gain designed once (Lambda = 80 1/s, Gamma over
     the +-30 % box, Phi = Gamma / 300 1/s, kp = Lambda^2, kd = 2 Lambda): the same controllers that
     ``cooparm run`` uses, so that the policies are scored as the project runs them."""
@@ -64,26 +53,15 @@ def scenario_gains():
     return resolve_gains(scenario, ClosedChainModel(scenario.params))
 
 
-def controllers_available() -> bool:
-    """Whether ``controllers`` provides ``make_controller`` (and its ``Gains``)."""
-    return _control_laws() is not None
-
-
 class ControllerPolicy:
-    """The project controller ``name`` driving ``env`` (see the module docstring). ``gains``: a
-    ``Gains`` or a dict of its fields (default gains when None); ``options`` go to ``make_controller``.
-    The controller is rebuilt whenever the task's model changes (a new preset)."""
+    """The controller ``spec`` driving ``env`` (see the module docstring). ``gains``: a ``Gains`` or a
+    dict of its fields (default: the paper scenario's); ``options`` are the controller options (default:
+    the scenarios'). The controller is rebuilt whenever the task's model changes (a new episode's)."""
 
-    def __init__(self, name: str, env: Any, *, gains: Any = None, **options: Any) -> None:
-        laws = _control_laws()
-        if laws is None:
-            raise ImportError("controllers has no make_controller: the controller policies need it")
-        if name not in CONTROLLER_POLICIES:
-            raise ValueError(f"policy {name!r} is unknown; expected one of {list(POLICIES)}")
-        self._make, gains_cls = laws
-        self.gains = gains_cls(**gains) if isinstance(gains, dict) else (gains or scenario_gains())
-        options = {**SCENARIO_OPTIONS, **options}
-        self.name, self.env, self.options = name, env, options
+    def __init__(self, spec: Any, env: Any, *, gains: Any = None, **options: Any) -> None:
+        self.name, self._factory = resolve(spec)
+        self.gains = Gains(**gains) if isinstance(gains, dict) else (gains or scenario_gains())
+        self.env, self.options = env, {**SCENARIO_OPTIONS, **options}
         self.controller = None
         self._model = None
         self.last_output = None
@@ -92,14 +70,17 @@ class ControllerPolicy:
         task, physics = self.env.task, self.env.physics
         if task.model is None:
             raise RuntimeError("the environment has not been reset: call env.reset() first")
+        limits = physics.torque_limits()
         if self.controller is None or self._model is not task.model:
-            self.controller = self._make(self.name, task.model, gains=self.gains, **self.options)
+            dt = self.env.control_timestep()
+            context = ControlContext(task.model, self.gains, dt, np.asarray(limits, dtype=float), self.options)
+            self.controller = make(self._factory, context)
             self._model = task.model
         t = physics.time()
         meas = task.measure(physics)
         ref = beam_to_joint(task.reference(t), physics.params, t=t)
-        self.last_output = self.controller.compute(t, meas, ref)
-        return np.clip(self.last_output.tau / physics.torque_limits(), -1.0, 1.0)
+        self.last_output = as_output(self.controller.compute(t, meas, ref), meas, ref, self.gains.vector("lam"))
+        return np.clip(self.last_output.tau / limits, -1.0, 1.0)
 
 
 def zero_policy(time_step: dm_env.TimeStep) -> np.ndarray:
@@ -107,13 +88,11 @@ def zero_policy(time_step: dm_env.TimeStep) -> np.ndarray:
     return np.zeros(6)
 
 
-def make_policy(name: str, env: Any, **kwargs: Any) -> Policy:
-    """The policy ``name`` (one of :data:`POLICIES`) for ``env``."""
-    if name == "zero":
+def make_policy(spec: Any, env: Any, **kwargs: Any) -> Policy:
+    """The policy ``spec`` for ``env``: ``"zero"``, or any controller spec (module docstring)."""
+    if spec == "zero":
         return zero_policy
-    if name not in CONTROLLER_POLICIES:
-        raise ValueError(f"policy {name!r} is unknown; expected one of {list(POLICIES)}")
-    return ControllerPolicy(name, env, **kwargs)
+    return ControllerPolicy(spec, env, **kwargs)
 
 
 class EpisodeStats(dict):

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from controllers.laws import resolve
 from controllers.params import ConfigError
 from cooparm_mj.experiments.mismatch import SweepSpace, load_sweep_space
 
@@ -21,7 +22,6 @@ _SWEEP_KEYS = {
     "gains",
     "timeout_s",
 }
-_CONTROLLERS = ("smc", "smc-sat", "ct", "pd")
 DEFAULT_RANGES = {
     "link_mass": [0.7, 1.3],
     "beam_EI": [0.7, 1.3],
@@ -55,10 +55,12 @@ class SweepConfig:
         if not self.controllers:
             raise ConfigError("sweep.controllers = []: expected at least one controller")
         for c in self.controllers:
-            if c not in _CONTROLLERS:
-                raise ConfigError(
-                    f"sweep.controllers: controller {c!r} is unknown; expected one of {list(_CONTROLLERS)}"
-                )
+            if not isinstance(c, str):
+                raise ConfigError(f"sweep.controllers: {c!r}: expected a name or 'package.module:factory'")
+            try:  # a name, entry point or importable reference: each worker imports it the same way
+                resolve(c)
+            except ConfigError as exc:
+                raise ConfigError(f"sweep.controllers: {exc}") from None
         if self.gains not in ("designed", "scenario"):
             raise ConfigError(f"sweep.gains = {self.gains!r}: expected 'designed' or 'scenario'")
 
@@ -96,6 +98,8 @@ def load_sweep_config(path: Path | None = None, **overrides: Any) -> SweepConfig
         raise ConfigError(f"{source}: unknown key sweep.{sorted(bad)[0]}; expected one of {sorted(_SWEEP_KEYS)}")
     top.update({k: v for k, v in overrides.items() if v is not None})
     if "controllers" in top:
+        if not isinstance(top["controllers"], (list, tuple)):
+            raise ConfigError(f"{source}: sweep.controllers = {top['controllers']!r}: expected a list of controllers")
         top["controllers"] = tuple(top["controllers"])
     if "ranges" not in data and "base" not in data:
         data = {**data, "ranges": DEFAULT_RANGES}

@@ -1,0 +1,125 @@
+"""Finding a controller by name: registered names, ``"package.module:factory"`` references and the
+``cooparm.controllers`` entry-point group, one path for the built-in laws and a user's.
+
+A *spec* names a controller factory (see :mod:`controllers.laws.contract`):
+
+* a registered name (``"smc"``, ``"smc-sat"``, ``"ct"``, ``"pd"``, or one added with :func:`register`);
+* ``"package.module:attribute"``: the attribute of an importable module, imported on demand. This
+  is the form to use for a controller of your own in ``cooparm run --controller``, a scenario's
+  ``controller`` key or a sweep: spawned and Ray workers import it by itself, whereas a name
+  registered in one process is unknown in another;
+* a name that an installed distribution declares in the entry-point group ``cooparm.controllers``
+  (``[project.entry-points."cooparm.controllers"] my-law = "my_pkg.laws:make"``);
+* in Python, the factory itself (any callable taking a ``ControlContext``).
+
+``resolve(spec)`` checks a spec without building anything (call it before a run starts);
+``make(spec, context)`` builds the controller.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+from importlib import metadata
+from typing import Any
+
+import numpy as np
+
+from controllers.errors import ConfigError
+from controllers.laws.contract import ControlContext, Controller, ControllerFactory
+from controllers.laws.gains import Gains, joint_vector
+from controllers.model.closed_chain import ClosedChainModel
+
+__all__ = ["ENTRY_POINT_GROUP", "available", "make", "make_controller", "register", "resolve"]
+
+ENTRY_POINT_GROUP = "cooparm.controllers"
+_REGISTRY: dict[str, ControllerFactory] = {}
+
+
+def register(name: str, factory: ControllerFactory, *, replace: bool = False) -> None:
+    """Make ``factory`` known as ``name`` in this process (``replace`` to redefine a name)."""
+    if not (isinstance(name, str) and name and ":" not in name):
+        raise ConfigError(f"controller name {name!r}: expected a non-empty string without ':'")
+    if not callable(factory):
+        raise ConfigError(f"controller {name!r}: factory {factory!r} is not callable")
+    if name in _REGISTRY and not replace and _REGISTRY[name] is not factory:
+        raise ConfigError(f"controller {name!r} is registered already (pass replace=True to redefine it)")
+    _REGISTRY[name] = factory
+
+
+def _entry_points() -> dict[str, Any]:
+    return {ep.name: ep for ep in metadata.entry_points(group=ENTRY_POINT_GROUP)}
+
+
+def available() -> list[str]:
+    """The names a spec may use: registered in this process or declared by an entry point."""
+    return sorted({*_REGISTRY, *_entry_points()})
+
+
+def _import_reference(spec: str) -> ControllerFactory:
+    module_name, _, attr = spec.partition(":")
+    if not module_name or not attr:
+        raise ConfigError(f"controller {spec!r}: expected 'package.module:factory'")
+    try:
+        obj: Any = importlib.import_module(module_name)
+    except ImportError as exc:
+        raise ConfigError(f"controller {spec!r}: cannot import module {module_name!r} ({exc})") from None
+    for part in attr.split("."):
+        if not hasattr(obj, part):
+            raise ConfigError(f"controller {spec!r}: module {module_name!r} has no attribute {attr!r}")
+        obj = getattr(obj, part)
+    if not callable(obj):
+        raise ConfigError(f"controller {spec!r}: {attr!r} is not callable; expected a controller factory")
+    return obj
+
+
+def resolve(spec: str | ControllerFactory) -> tuple[str, ControllerFactory]:
+    """``(name, factory)`` for ``spec`` (module docstring); a one-line ``ConfigError`` naming the spec
+    and what was expected when it names nothing."""
+    if callable(spec) and not isinstance(spec, str):
+        return getattr(spec, "name", getattr(spec, "__name__", repr(spec))), spec
+    if not isinstance(spec, str) or not spec:
+        raise ConfigError(f"controller {spec!r}: expected a name or 'package.module:factory'")
+    if ":" in spec:
+        return spec, _import_reference(spec)
+    if spec in _REGISTRY:
+        return spec, _REGISTRY[spec]
+    eps = _entry_points()
+    if spec in eps:
+        factory = eps[spec].load()
+        if not callable(factory):
+            raise ConfigError(f"controller {spec!r}: entry point {eps[spec].value!r} is not callable")
+        return spec, factory
+    raise ConfigError(f"controller {spec!r} is unknown; expected one of {available()} or 'package.module:factory'")
+
+
+def make(spec: str | ControllerFactory, context: ControlContext) -> Controller:
+    """The controller ``spec`` names, made for ``context``; it must have ``compute``."""
+    name, factory = resolve(spec)
+    controller = factory(context)
+    if not callable(getattr(controller, "compute", None)):
+        raise ConfigError(
+            f"controller {name!r}: its factory returned {controller!r}, which has no compute(t, meas, ref)"
+        )
+    if not isinstance(getattr(controller, "name", None), str):
+        try:
+            controller.name = name
+        except AttributeError:
+            pass
+    return controller
+
+
+def make_controller(
+    spec: str | ControllerFactory,
+    model: ClosedChainModel,
+    *,
+    gains: Gains,
+    control_dt: float = 1e-3,
+    torque_limits: Callable[[], Any] | Any | None = None,
+    **options: Any,
+) -> Controller:
+    """Shorthand for :func:`make` with a context built from its parts: ``torque_limits`` default to
+    the model's parameters' (both arms); ``options`` are the controller options."""
+    limits = np.tile(model.params.arms.torque_limits, 2) if torque_limits is None else torque_limits
+    limits = np.asarray(joint_vector("torque_limits", limits, strict=True, owner="controller"))
+    return make(spec, ControlContext(model, gains, float(control_dt), limits, dict(options)))

@@ -1,0 +1,156 @@
+"""What the built-in laws share (:class:`LawBase`): the sliding surface and its boundary layer
+(paper eq. 10), the model-based torque ``tau = B_hat^-1 (accel - A_hat)`` with the wrist wrench it
+uses, and the torque limits. Each law (``smc``, ``smc-sat``, ``ct``, ``pd``) adds only its torque.
+
+All vectors are the six joints ``(phi_1, phi_2)``: angles in rad, rates rad/s, accelerations
+rad/s^2, torques N m. ``meas`` is a :class:`~controllers.laws.contract.Measurement`, ``ref`` a
+:class:`controllers.trajectory.JointSample`.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import numpy as np
+
+from controllers.errors import ConfigError
+from controllers.laws.contract import ControlContext, ControlOutput
+from controllers.laws.gains import N_JOINTS, Gains, joint_vector
+from controllers.model.closed_chain import ClosedChainModel, least_squares_wrench
+
+__all__ = ["LawBase", "sliding_condition_held"]
+
+
+class LawBase:
+    """Base class of the built-in laws: the sliding surface, the boundary layer, the model-based
+    torque and the torque limits.
+
+    Subclasses implement :meth:`torque` (the unsaturated torque of the law). ``f2_blend`` in [0, 1]
+    (with ``f2_source="measured"``): the wrench used in ``A_hat`` is ``f2_meas + f2_blend (f2_ln -
+    f2_meas)`` with ``f2_ln`` the least-norm wrench. The closed chain leaves the internal (squeeze)
+    wrench uncontrolled: six torques move three rigid-body coordinates, and with the sensed wrench
+    fed back any model error in the squeeze directions accumulates tick by tick (measured on the
+    MuJoCo plant: 120 N of squeeze and saturated torques within 3 s of the paper scenario). A small
+    blend (0.1) makes that drift decay toward the least-norm distribution; 0 is the paper's law.
+    ``f2_source``:
+    ``"measured"`` (the paper: ``A_hat`` uses the sensed wrench ``meas.f2``) or ``"min-norm"`` (``A_hat``
+    uses the ``f_2`` that minimises ``|tau|`` for the commanded acceleration, see :meth:`model_terms`).
+    """
+
+    name: ClassVar[str] = "base"
+    layer_width: np.ndarray = np.zeros(N_JOINTS)  # no boundary layer: the sliding record checks every r
+
+    def __init__(
+        self,
+        model: ClosedChainModel,
+        *,
+        gains: Gains,
+        torque_limits: Any | None = None,
+        f2_source: str = "measured",
+        f2_blend: float = 0.0,
+        layer: str = "joint",
+    ) -> None:
+        if not isinstance(gains, Gains):
+            raise ConfigError(f"gains = {gains!r}: expected a controllers.laws.smc.Gains")
+        if f2_source not in ("measured", "min-norm"):
+            raise ConfigError(f"f2_source = {f2_source!r}: expected 'measured' or 'min-norm'")
+        if not (isinstance(f2_blend, (int, float)) and 0.0 <= f2_blend <= 1.0):
+            raise ConfigError(f"f2_blend = {f2_blend!r}: expected a fraction in [0, 1]")
+        self.model, self.gains, self.f2_source, self.f2_blend = model, gains, f2_source, float(f2_blend)
+        if layer not in ("joint", "vector"):
+            raise ConfigError(f"layer = {layer!r}: expected 'joint' or 'vector'")
+        self.layer = layer
+        lim = np.tile(model.params.arms.torque_limits, 2) if torque_limits is None else torque_limits
+        self.torque_limits = np.asarray(joint_vector("torque_limits", lim, strict=True, owner="controller"))
+        self.lam, self.gamma, self.phi_b = gains.vector("lam"), gains.vector("gamma"), gains.vector("layer_width")
+
+    @classmethod
+    def from_context(cls, context: ControlContext) -> LawBase:
+        """The law made from a :class:`~controllers.laws.contract.ControlContext` (the factory that
+        the registry holds): its model, gains and torque limits, and the scenario's options."""
+        try:
+            return cls(context.model, gains=context.gains, torque_limits=context.torque_limits, **context.options)
+        except TypeError as exc:  # an option this law does not take
+            raise ConfigError(f"controller {cls.name!r}: {exc}".replace("__init__() ", "")) from None
+
+    # ---------------------------------------------------------------- shared math
+    def surface(self, meas: Any, ref: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``e = phi_d - phi``, ``ed = phid_d - phid``, ``r = Lambda e + ed`` (paper eq. 10)."""
+        e = np.subtract(ref.phi, meas.phi, dtype=float)
+        de = np.subtract(ref.dphi, meas.dphi, dtype=float)
+        r = self.lam * e
+        r += de
+        return e, de, r
+
+    def boundary_layer(self, r: np.ndarray) -> np.ndarray:
+        """``sat(r_i / Phi_i)`` elementwise (``layer="joint"``, the usual cure), or ``r / Phi``
+        scaled as a whole so that its largest component is at most 1 (``layer="vector"``): in [-1, 1].
+
+        With ``Gamma_i / Phi_i`` equal for all joints, the vector layer keeps ``Gamma s`` parallel to
+        ``r``. The closed chain's joint errors lie (to first order) on the motions the chain can
+        make, so ``Gamma s`` then asks only for such motions; the elementwise clip does not, and the
+        difference goes into squeezing the beam."""
+        x = r / self.phi_b
+        if self.layer == "vector":
+            peak = float(np.abs(x).max())
+            return x / peak if peak > 1.0 else x
+        return np.clip(x, -1.0, 1.0)
+
+    def model_terms(self, meas: Any, accel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(A_hat, B_hat)`` at the measured state. With ``f2_source="min-norm"`` the wrench is
+        ``f_2 = argmin |M_hat accel + N_hat - R_hat^T f_2|`` (the least-norm torque that produces the
+        commanded ``accel``); ``A_hat`` is linear in ``f_2``, so this is one 6x3 least-squares solve."""
+        est = self.model.estimate_affine(meas.phi, meas.dphi, meas.q_f, meas.dq_f)
+        f2 = self._wrench(meas, est.R_hat_T, est.M_hat @ (np.asarray(accel, dtype=float) - est.A0))
+        return est.A0 + est.G @ f2, est.B
+
+    def _wrench(self, meas: Any, RT: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+        """The wrench ``f_2`` this controller puts in ``A_hat``, given ``R_hat^T`` and ``rhs = M_hat accel
+        + N_hat`` (the torque that ``accel`` needs with no wrench)."""
+        if self.f2_source == "measured" and self.f2_blend == 0.0:
+            return np.asarray(meas.f2, dtype=float)
+        f2 = least_squares_wrench(RT, rhs)
+        if self.f2_source == "measured":
+            # internal-force regulation: move the wrench used in A_hat a fraction f2_blend of the
+            # way from the sensed one toward the least-norm load distribution
+            f2_meas = np.asarray(meas.f2, dtype=float)
+            f2 = f2_meas + self.f2_blend * (f2 - f2_meas)
+        return f2
+
+    def _torque_for(self, meas: Any, accel: np.ndarray) -> np.ndarray:
+        """``tau = B_hat^-1 (accel - A_hat)``, evaluated without inverses as ``M_hat accel + N_hat -
+        R_hat^T f_2`` (paper eq. 9: ``A_hat = M_hat^-1 (R_hat^T f_2 - N_hat)``, ``B_hat = M_hat^-1``) (6,)."""
+        js = self.model.inverse_dynamics(meas.phi, meas.dphi, meas.q_f, meas.dq_f)
+        rhs = js.M_hat @ accel
+        rhs += js.N_hat
+        return rhs - js.R_hat_T @ self._wrench(meas, js.R_hat_T, rhs)
+
+    def limit(self, tau: np.ndarray) -> tuple[np.ndarray, bool]:
+        """Elementwise saturation to ``+-torque_limits``; returns the torque and whether it clipped."""
+        out = np.minimum(np.maximum(tau, -self.torque_limits), self.torque_limits)
+        return out, bool((out != tau).any())
+
+    def compute(self, t: float, meas: Any, ref: Any) -> ControlOutput:
+        """One control tick at time ``t`` (s): the law's torque, saturated."""
+        e, de, r = self.surface(meas, ref)
+        tau_unsat, switching = self.torque(meas, ref, e, de, r)
+        tau, sat = self.limit(tau_unsat)
+        return ControlOutput(tau, tau_unsat, r, sat, e, de, switching)
+
+    def torque(
+        self, meas: Any, ref: Any, e: np.ndarray, de: np.ndarray, r: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Unsaturated torque (6,) and the switching term (6,); implemented by each law."""
+        raise NotImplementedError
+
+
+def sliding_condition_held(r: np.ndarray, r_dot: np.ndarray, phi_boundary: Any) -> bool:
+    """Per tick: ``r_i rd_i < 0`` for every joint outside its boundary layer (``|r_i| > Phi_i``).
+
+    This per-component condition is what :func:`controllers.laws.design.design_gamma` guarantees; it
+    implies ``d/dt (|r_i| - Phi_i) < 0`` outside the layer for each joint and hence ``r^T rd < 0``
+    whenever every component lies outside. True when no component is outside (nothing to check).
+    """
+    r, r_dot = np.asarray(r, dtype=float), np.asarray(r_dot, dtype=float)
+    out = np.abs(r) > np.broadcast_to(np.asarray(phi_boundary, dtype=float), r.shape)
+    return bool(np.all(r[out] * r_dot[out] < 0.0))
