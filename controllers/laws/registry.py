@@ -4,10 +4,11 @@
 A *spec* names a controller factory (see :mod:`controllers.laws.contract`):
 
 * a registered name (``"smc"``, ``"smc-sat"``, ``"ct"``, ``"pd"``, or one added with :func:`register`);
-* ``"package.module:attribute"``: the attribute of an importable module, imported on demand. This
-  is the form to use for a controller of your own in ``cooparm run --controller``, a scenario's
-  ``controller`` key or a sweep: spawned and Ray workers import it by itself, whereas a name
-  registered in one process is unknown in another;
+* ``"package.module:attribute"``: the attribute of an importable module, imported on demand, or
+  ``"path/to/file.py:attribute"``: the attribute of a Python file (relative paths from the current
+  directory). These are the forms to use for a controller of your own in ``cooparm run
+  --controller``, a scenario's ``controller`` key or a sweep: spawned and Ray workers import it by
+  themselves, whereas a name registered in one process is unknown in another;
 * a name that an installed distribution declares in the entry-point group ``cooparm.controllers``
   (``[project.entry-points."cooparm.controllers"] my-law = "my_pkg.laws:make"``);
 * in Python, the factory itself (any callable taking a ``ControlContext``).
@@ -19,8 +20,11 @@ A *spec* names a controller factory (see :mod:`controllers.laws.contract`):
 from __future__ import annotations
 
 import importlib
+import importlib.util
+import sys
 from collections.abc import Callable
 from importlib import metadata
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -30,7 +34,7 @@ from controllers.laws.contract import ControlContext, Controller, ControllerFact
 from controllers.laws.gains import Gains, joint_vector
 from controllers.model.closed_chain import ClosedChainModel
 
-__all__ = ["ENTRY_POINT_GROUP", "available", "make", "make_controller", "register", "resolve"]
+__all__ = ["ENTRY_POINT_GROUP", "available", "canonical", "make", "make_controller", "register", "resolve"]
 
 ENTRY_POINT_GROUP = "cooparm.controllers"
 _REGISTRY: dict[str, ControllerFactory] = {}
@@ -56,14 +60,38 @@ def available() -> list[str]:
     return sorted({*_REGISTRY, *_entry_points()})
 
 
-def _import_reference(spec: str) -> ControllerFactory:
-    module_name, _, attr = spec.partition(":")
-    if not module_name or not attr:
-        raise ConfigError(f"controller {spec!r}: expected 'package.module:factory'")
+def _load_file(spec: str, path: Path) -> Any:
+    """The module of the Python file ``path`` (imported once per process, under a name of its own)."""
+    path = path.expanduser().resolve()
+    if not path.is_file():
+        raise ConfigError(f"controller {spec!r}: file {str(path)!r} does not exist")
+    name = f"cooparm_user_controller_{abs(hash(str(path)))}"
+    if name in sys.modules:
+        return sys.modules[name]
+    module_spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(module_spec)
+    sys.modules[name] = module
     try:
-        obj: Any = importlib.import_module(module_name)
-    except ImportError as exc:
-        raise ConfigError(f"controller {spec!r}: cannot import module {module_name!r} ({exc})") from None
+        module_spec.loader.exec_module(module)
+    except Exception as exc:
+        del sys.modules[name]
+        raise ConfigError(
+            f"controller {spec!r}: importing {str(path)!r} failed ({type(exc).__name__}: {exc})"
+        ) from None
+    return module
+
+
+def _import_reference(spec: str) -> ControllerFactory:
+    module_name, _, attr = spec.rpartition(":")
+    if not module_name or not attr:
+        raise ConfigError(f"controller {spec!r}: expected 'package.module:factory' or 'file.py:factory'")
+    if module_name.endswith(".py"):
+        obj: Any = _load_file(spec, Path(module_name))
+    else:
+        try:
+            obj = importlib.import_module(module_name)
+        except ImportError as exc:
+            raise ConfigError(f"controller {spec!r}: cannot import module {module_name!r} ({exc})") from None
     for part in attr.split("."):
         if not hasattr(obj, part):
             raise ConfigError(f"controller {spec!r}: module {module_name!r} has no attribute {attr!r}")
@@ -91,6 +119,15 @@ def resolve(spec: str | ControllerFactory) -> tuple[str, ControllerFactory]:
             raise ConfigError(f"controller {spec!r}: entry point {eps[spec].value!r} is not callable")
         return spec, factory
     raise ConfigError(f"controller {spec!r} is unknown; expected one of {available()} or 'package.module:factory'")
+
+
+def canonical(spec: str) -> str:
+    """``spec`` as another process can resolve it from any directory: a file reference with its
+    absolute path, anything else unchanged."""
+    module_name, sep, attr = spec.rpartition(":")
+    if sep and module_name.endswith(".py"):
+        return f"{Path(module_name).expanduser().resolve()}:{attr}"
+    return spec
 
 
 def make(spec: str | ControllerFactory, context: ControlContext) -> Controller:

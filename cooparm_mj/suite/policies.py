@@ -75,6 +75,7 @@ class ControllerPolicy:
             dt = self.env.control_timestep()
             context = ControlContext(task.model, self.gains, dt, np.asarray(limits, dtype=float), self.options)
             self.controller = make(self._factory, context)
+            self.name = self.controller.name
             self._model = task.model
         t = physics.time()
         meas = task.measure(physics)

@@ -7,6 +7,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from controllers.laws.registry import canonical
 from cooparm_mj.experiments.mismatch import MismatchCase
 from cooparm_mj.experiments.sweep.config import SweepConfig
 
@@ -23,6 +24,7 @@ def make_tasks(config: SweepConfig, gains: dict[str, Any]) -> list[dict[str, Any
                 {
                     "index": i,
                     "controller": ctrl,
+                    "controller_ref": canonical(ctrl),  # how a worker in any directory finds it
                     "seed": run_seed,
                     "params": dict(case.values),
                     "scenario": config.scenario,
@@ -68,7 +70,7 @@ def run_task(task: dict[str, Any]) -> dict[str, Any]:
     try:
         case = MismatchCase(f"sample{task['index']}", task["params"])
         with tempfile.TemporaryDirectory(prefix="cooparm-sweep-") as out:
-            m = run_case(_scenario(task), case, Path(out), controller=task["controller"], seed=task["seed"])
+            m = run_case(_scenario(task), case, Path(out), controller=task["controller_ref"], seed=task["seed"])
     except Exception as exc:  # the row says why; the sweep goes on
         return failed_row(task, _exc_line(exc))
     timing = {k: m.pop(k, None) for k in _TIMING}

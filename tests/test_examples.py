@@ -1,0 +1,44 @@
+"""The examples in examples/ run by their documented commands: a user's controller from its own
+file through `cooparm run`, a 4-run `cooparm sweep` on 2 workers, and a dm_control episode."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SPEC = "examples/my_controller.py:make"
+
+
+def _run(*args, cwd=ROOT):
+    return subprocess.run(args, cwd=cwd, capture_output=True, text=True, timeout=600)
+
+
+def test_user_controller_through_cooparm_run(tmp_path):
+    res = _run(sys.executable, "-m", "cooparm_mj.cli", "run", "--controller", SPEC, "--duration", "0.3",
+               "--out", str(tmp_path), "--no-log")  # fmt: skip
+    assert res.returncode in (0, 1), res.stderr  # 1: a run that did not end "ok" (still a run)
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert metrics["controller"] == "model-gravity-pd"
+    assert metrics["status"] in ("ok", "torque_saturated") and metrics["n_ticks"] == 301
+    assert metrics["rms_position_error_m"] < 0.01  # it tracks (m): PD plus the model's static load
+
+
+@pytest.mark.slow
+def test_user_controller_in_a_four_run_sweep_on_two_workers(tmp_path):
+    res = _run(sys.executable, "-m", "cooparm_mj.cli", "sweep", "--controllers", f"smc-sat,{SPEC}",
+               "--samples", "2", "--duration", "0.2", "--workers", "2", "--out", str(tmp_path), "--quiet")  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    rows = [json.loads(line) for line in (tmp_path / "runs.jsonl").read_text().splitlines()]
+    assert sorted((r["index"], r["controller"]) for r in rows) == [
+        (i, c) for i in (0, 1) for c in sorted(["smc-sat", SPEC])
+    ]
+    assert all(r["status"] != "failed" for r in rows), [r["reason"] for r in rows]
+
+
+def test_user_controller_drives_a_dm_control_episode():
+    res = _run(sys.executable, "examples/episode.py", "--time-limit", "0.05")
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.startswith("track, model-gravity-pd: return") and "mean reward" in res.stdout
