@@ -91,10 +91,6 @@ class Quintic:
         self.t0, self.duration = float(t0), float(duration)
         self._q0, self._d = self.q0.tolist(), (self.q1 - self.q0).tolist()
 
-    @property
-    def t_end(self) -> float:
-        return self.t0 + self.duration
-
     def __call__(self, t: float) -> Sample:
         T = self.duration
         s, ds, dds = _min_jerk((t - self.t0) / T)

@@ -26,7 +26,6 @@ from controllers.model.closed_chain import ClosedChainModel, ModelScaling
 from controllers.params import ConfigError
 from controllers.trajectory import beam_to_joint
 from cooparm_mj.closedloop.scenario import Scenario
-from cooparm_mj.plant.builder import build_spec
 from cooparm_mj.plant.observer import NoiseSpec, Observer
 from cooparm_mj.plant.view import Plant, rod_arc_length
 
@@ -112,17 +111,11 @@ def build_loop(scenario: Scenario, *, controller: str | None = None, seed: int =
     ``controller``: a controller spec (:mod:`controllers.laws.registry`) or factory; default the
     scenario's.
 
-    ``plant_hook`` (``cooparm_mj.experiments.mismatch.PlantHook``): plant-side effects the model does not know,
-    applied by ``edit_spec(spec, params)`` before the plant is compiled and ``on_step(plant, t)``
-    before each control tick's physics steps."""
+    ``plant_hook`` (``cooparm_mj.experiments.mismatch.PlantHook``): plant-side effects the model does
+    not know that act while it runs, ``on_step(plant, t)`` before each control tick's physics steps."""
     scenario.check_reachable()
     params = scenario.plant_params()
-    if plant_hook is not None and plant_hook.active:
-        spec = build_spec(params)
-        plant_hook.edit_spec(spec, params)
-        plant = Plant(params, model=spec.compile())
-    else:
-        plant = Plant(params)
+    plant = Plant(params)
     plant.settle(scenario.settle_time)
     try:
         scaling = ModelScaling(**scenario.model)

@@ -50,7 +50,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from controllers.model.closed_chain import ModelScaling
-from controllers.params import ConfigError, SystemParams
+from controllers.params import ConfigError
 from cooparm_mj.closedloop.scenario import Scenario, with_overrides
 
 __all__ = [
@@ -253,11 +253,10 @@ def apply(scenario: Scenario, case: MismatchCase) -> Scenario:
 
 
 class PlantHook(NamedTuple):
-    """Plant-side effects of a case. ``edit_spec(spec, params)``: call on the plant's ``MjSpec``
-    before it is compiled; ``on_step(plant, t)``: call at every control tick, before ``plant.step``.
-    ``active`` is False when both do nothing."""
+    """Plant-side effects of a case that act while it runs: ``on_step(plant, t)``, called at every
+    control tick before ``plant.step``; ``active`` is False when it does nothing. (The other
+    plant-side effects are parameters of the plant: :func:`apply`.)"""
 
-    edit_spec: Callable[[Any, SystemParams], None]
     on_step: Callable[[Any, float], None]
     active: bool
 
@@ -269,12 +268,9 @@ def plant_hook(case: MismatchCase) -> PlantHook:
     t_on, t_off = case.get("push_start"), case.get("push_start") + case.get("push_duration")
     pushes = bool(np.any(force != 0)) and t_off > t_on
 
-    def edit_spec(spec, params: SystemParams) -> None:
-        return None
-
     def on_step(plant, t: float) -> None:
         if pushes:
             on = t_on - 1e-12 <= t < t_off - 1e-12
             plant.view.push_beam_centre(force[[0, 2]] if on else np.zeros(2))
 
-    return PlantHook(edit_spec, on_step, pushes)
+    return PlantHook(on_step, pushes)

@@ -145,10 +145,6 @@ class PlantView:
         if dphi is not None:
             self.data.qvel[self.layout.dof_arm] = dphi
 
-    def joint_torques(self) -> np.ndarray:
-        """Commanded actuator torques (after MuJoCo's ctrlrange clamp), N m, shape (6,)."""
-        return self.data.actuator_force.copy()
-
     def set_torques(self, tau) -> None:
         self.data.ctrl[:] = tau
 
@@ -244,12 +240,6 @@ class PlantView:
         pose = np.array([*(0.5 * (g[0, :2] + g[1, :2])), math.atan2(d[1], d[0])])
         vel = np.array([*(0.5 * (gd[0, :2] + gd[1, :2])), (d[0] * dd[1] - d[1] * dd[0]) / (d @ d)])
         return ChordFrame(pose, vel)
-
-    def chord_length(self) -> float:
-        """Distance between the two jaw faces, m (equals the beam length l when the rod does not
-        stretch)."""
-        g = self.grasp_poses()
-        return float(np.linalg.norm(g[1, :2] - g[0, :2]))
 
     def beam_snapshot(self) -> BeamSnapshot:
         """Grasp poses and twists, chord frame, and the free vertices' deflections and their rates
