@@ -197,7 +197,7 @@ def arms_of(params: SystemParams) -> tuple[PlanarArm, PlanarArm]:
     """The two nominal arms of ``params`` (cached per parameter set)."""
     a = params.arms
     return tuple(
-        PlanarArm(a.link_lengths, a.link_masses, a.link_inertias, a.base_positions[j], gravity=params.plant.gravity)
+        PlanarArm(a.link_lengths, a.link_masses, a.link_inertias, a.base_positions[j], gravity=params.gravity)
         for j in range(2)
     )
 

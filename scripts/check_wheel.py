@@ -26,7 +26,7 @@ from quickstart import LOCK, ROOT, bin_dir, make_venv, pip_install
 REQUIRED = (
     "cooparm_mj/models/arms.xml",
     "cooparm_mj/models/cooparm_paper.xml",
-    "controllers/presets/paper.toml",
+    "cooparm_mj/plant/presets/paper.toml",
     "cooparm_mj/scenarios/paper.toml",
     "cooparm_mj/mismatch_cases.toml",
 )

@@ -13,8 +13,9 @@ import argparse
 import sys
 
 from controllers.laws import resolve
-from controllers.params import PRESETS, ConfigError
+from controllers.params import ConfigError
 from cooparm_mj import suite
+from cooparm_mj.plant.params import PRESETS
 from cooparm_mj.suite import policies
 
 

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from controllers.params import load_config, load_preset
+from cooparm_mj.plant.params import load_config, load_preset
 
 
 @pytest.fixture(scope="session")

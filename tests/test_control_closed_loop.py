@@ -21,8 +21,8 @@ from test_model_closed_chain import _solve_full_constrained
 from controllers.laws import Gains, Measurement, make_controller, sliding_condition_held
 from controllers.laws.design import design_gamma
 from controllers.model.closed_chain import ClosedChainModel, ModelScaling, grasp_jacobian, min_norm_wrench
-from controllers.params import load_preset
 from controllers.trajectory import Quintic, beam_to_joint
+from cooparm_mj.plant.params import load_preset
 
 DT, SUBSTEPS, T_END, LAM = 1e-3, 4, 1.2, 20.0
 PARAMS = load_preset("paper")

@@ -8,8 +8,8 @@ import pytest
 from controllers.laws import BUILTIN, Gains, Measurement, make_controller, sliding_condition_held
 from controllers.laws.design import ScalingBox, design_gamma
 from controllers.model.closed_chain import ClosedChainModel, ModelScaling, min_norm_wrench
-from controllers.params import load_preset
 from controllers.trajectory import JointSample, Quintic, beam_to_joint
+from cooparm_mj.plant.params import load_preset
 
 PARAMS = load_preset("paper")
 MODEL = ClosedChainModel(PARAMS, ModelScaling(n_knot_intervals=4))

@@ -10,8 +10,8 @@ from controllers.laws import BUILTIN, ControlContext, Gains, available, make, re
 from controllers.laws import registry as registry_mod
 from controllers.laws.contract import ControlOutput, as_output
 from controllers.model.closed_chain import ClosedChainModel, ModelScaling
-from controllers.params import load_preset
 from controllers.trajectory import JointSample
+from cooparm_mj.plant.params import load_preset
 
 PARAMS = load_preset("paper")
 MODEL = ClosedChainModel(PARAMS, ModelScaling(n_knot_intervals=4))

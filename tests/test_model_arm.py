@@ -9,7 +9,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from controllers.model.arm import PlanarArm, WorkspaceError
-from controllers.params import load_preset
+from cooparm_mj.plant.params import load_preset
 
 P = load_preset("paper")
 
@@ -20,7 +20,7 @@ def _arm(j: int = 0, **kw) -> PlanarArm:
     if j >= 0:  # the paper's arms
         args = dict(link_lengths=a.link_lengths, link_masses=a.link_masses, link_inertias=a.link_inertias)
     args.update(kw)
-    return PlanarArm(**args, base=a.base_positions[max(j, 0)], gravity=P.plant.gravity)
+    return PlanarArm(**args, base=a.base_positions[max(j, 0)], gravity=P.gravity)
 
 
 ARMS = [_arm(0), _arm(1), _arm(-1)]  # paper arms and an unequal-link arm (catches index mix-ups)

@@ -29,7 +29,7 @@ def test_arm_dynamics_and_jacobian_match_mujoco(paper, arms_model, rng, j):
     m = arms_model
     d = mujoco.MjData(m)
     a = paper.arms
-    arm = PlanarArm(a.link_lengths, a.link_masses, a.link_inertias, a.base_positions[j], gravity=paper.plant.gravity)
+    arm = PlanarArm(a.link_lengths, a.link_masses, a.link_inertias, a.base_positions[j], gravity=paper.gravity)
     dofs = np.array([m.joint(f"{ARMS[j]}/j{k}").dofadr[0] for k in (1, 2, 3)])
     qadr = np.array([m.joint(f"{ARMS[j]}/j{k}").qposadr[0] for k in (1, 2, 3)])
     site = m.site(f"{ARMS[j]}/grasp").id

@@ -18,7 +18,8 @@ from controllers.model.closed_chain import (
     grasp_jacobian_dot,
     grasp_pose,
 )
-from controllers.params import ConfigError, load_config, load_preset
+from controllers.params import ConfigError
+from cooparm_mj.plant.params import load_config, load_preset
 
 ROOT = Path(__file__).resolve().parents[1]
 PARAMS = {
@@ -163,7 +164,7 @@ def test_full_system_properties():
 def test_free_system_conserves_energy():
     """Ungrasped arms and beam (eq. 3 with f = 0, tau = 0), soft beam on 6 knot spans; DOP853 at
     rtol 1e-11: relative energy drift < 1e-6 over 1 s, normalised by the largest kinetic energy."""
-    params = PARAMS["soft"].replace(plant={"gravity": 9.81})  # soft preset has g = 0 in-plane
+    params = PARAMS["soft"].replace(gravity=9.81)  # soft preset has g = 0 in-plane
     model = ClosedChainModel(params, ModelScaling(n_knot_intervals=6))
     rng = np.random.default_rng(15)
     nx = 9 + model.n_flex

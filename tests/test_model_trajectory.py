@@ -9,7 +9,6 @@ import pytest
 
 from controllers.model.arm import WorkspaceError
 from controllers.model.closed_chain import grasp_pose
-from controllers.params import load_preset
 from controllers.trajectory import (
     PiecewiseTrajectory,
     Quintic,
@@ -18,6 +17,7 @@ from controllers.trajectory import (
     carry,
     check_reachable,
 )
+from cooparm_mj.plant.params import load_preset
 
 P = load_preset("paper")
 Q0 = np.asarray(P.arms.initial_beam_pose)

@@ -33,9 +33,9 @@ import numpy as np
 import pytest
 
 from controllers.model.closed_chain import ClosedChainModel
-from controllers.params import load_preset
 from controllers.trajectory import Quintic, beam_to_joint
 from cooparm_mj.plant.observer import NoiseSpec, Observer
+from cooparm_mj.plant.params import load_preset
 from cooparm_mj.plant.view import Plant, hold_torque
 
 

@@ -7,8 +7,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from controllers.params import PRESETS, load_preset
 from cooparm_mj.plant.geometry import arm_fk, closed_chain_ik, grasp_poses
+from cooparm_mj.plant.params import PRESETS, load_preset
 from cooparm_mj.plant.view import Plant, hold_torque
 
 MODELS = sorted((Path(__file__).resolve().parent.parent / "models").glob("*.xml"))
@@ -130,7 +130,7 @@ def test_wrist_wrenches_carry_the_beam_weight(paper):
     plant = Plant(paper)
     _hold_step(plant.model, plant.data, 3000)
     w = plant.view.wrist_wrenches()
-    weight = paper.beam.mass * paper.plant.gravity
+    weight = paper.beam.mass * paper.gravity
     assert abs(w[:, 1].sum() - weight) < 0.01 * weight
     assert abs(w[:, 0].sum()) < 0.01 * weight
 

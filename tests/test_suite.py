@@ -9,8 +9,8 @@ import pytest
 from absl.testing import absltest
 from dm_env import test_utils
 
-from controllers.params import PRESETS
 from cooparm_mj import suite
+from cooparm_mj.plant.params import PRESETS
 from cooparm_mj.plant.view import PlantView
 from cooparm_mj.suite import policies
 

@@ -229,7 +229,7 @@ class ClosedChainModel:
             raise ConfigError(f"scaling = {scaling!r}: expected a ModelScaling")
         self.params = params
         self.scaling = scaling
-        g = params.plant.gravity * scaling.gravity
+        g = params.gravity * scaling.gravity
         a = params.arms
         self.arms = tuple(
             PlanarArm(

@@ -18,9 +18,9 @@ import time
 import mujoco
 import numpy as np
 
-from controllers.params import load_preset
 from cooparm_mj.bench.harness import BenchRow
 from cooparm_mj.plant.builder import build_model
+from cooparm_mj.plant.params import load_preset
 from cooparm_mj.suite import load
 
 PRESETS = ("fast", "paper")

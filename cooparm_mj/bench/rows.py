@@ -7,9 +7,9 @@ import time
 
 import mujoco
 
-from controllers.params import PRESETS, load_preset
 from cooparm_mj.bench.harness import BenchRow, median_time
 from cooparm_mj.plant.builder import build_model
+from cooparm_mj.plant.params import PRESETS, load_preset
 
 
 def plant_step_cost(preset: str, *, nstep: int = 2000, repeats: int = 7) -> float:

@@ -5,10 +5,10 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from controllers.params import PRESETS, SystemParams, load_config
+from cooparm_mj.plant.params import PRESETS, PlantConfig, load_config
 
 
-def params_from_args(args: argparse.Namespace) -> SystemParams:
+def params_from_args(args: argparse.Namespace) -> PlantConfig:
     """The configuration that ``--config`` / ``--preset`` name (default: the paper preset)."""
     return load_config(args.config, preset=args.preset)
 

@@ -5,11 +5,11 @@ from __future__ import annotations
 import argparse
 import json
 
-from controllers.params import SystemParams
 from cooparm_mj.cli.common import add_config_args, params_from_args
+from cooparm_mj.plant.params import PlantConfig
 
 
-def _verification(params: SystemParams, convergence: bool) -> dict:
+def _verification(params: PlantConfig, convergence: bool) -> dict:
     from cooparm_mj.experiments import verify
 
     out = {
@@ -22,7 +22,7 @@ def _verification(params: SystemParams, convergence: bool) -> dict:
     return out
 
 
-def _print_verification(params: SystemParams, result: dict) -> None:
+def _print_verification(params: PlantConfig, result: dict) -> None:
     rows = result["rows"]
     print(
         f"Beam verification, config {params.name!r} (segments {params.plant.segments}, "

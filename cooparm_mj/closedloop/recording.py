@@ -80,7 +80,7 @@ class Recorder:
         self.path, self.params = Path(path), params
         self.decimation, self.series_decimation, self.flush_every = decimation, series_decimation, flush_every
         length = params.beam.length
-        sag = params.beam.rho_A * max(params.plant.gravity, 1.0) * length**4 / (384 * params.beam.EI)
+        sag = params.beam.rho_A * max(params.gravity, 1.0) * length**4 / (384 * params.beam.EI)
         self.magnify = magnify if magnify is not None else 0.03 / sag
         self.v_draw = np.linspace(-0.5 * length, 0.5 * length, 41)
         self._n_flex_asked = n_flex_shown

@@ -36,7 +36,8 @@ import numpy as np
 
 from controllers import trajectory as traj_mod
 from controllers.laws import resolve
-from controllers.params import ConfigError, SystemParams, load_preset
+from controllers.params import ConfigError
+from cooparm_mj.plant.params import PlantConfig, load_preset
 
 SCENARIOS = ("paper", "point-to-point", "sinusoid", "soft-carry")
 _TOP_KEYS = {
@@ -52,6 +53,7 @@ _TOP_KEYS = {
     "beam",
     "arms",
     "plant",
+    "gravity",
     "f2_source",
     "f2_blend",
     "layer",
@@ -69,7 +71,7 @@ class Scenario:
     """A resolved scenario: system parameters, reference trajectory and loop settings."""
 
     name: str
-    params: SystemParams
+    params: PlantConfig
     trajectory_spec: dict[str, Any]
     duration: float
     control_rate: float = 1000.0
@@ -143,7 +145,7 @@ class Scenario:
         """A copy with fields replaced (``duration``, ``controller``, ``gains``, ``params``, ...)."""
         return dataclasses.replace(self, **changes)
 
-    def plant_params(self) -> SystemParams:
+    def plant_params(self) -> PlantConfig:
         """System parameters with the plant's initial beam pose = reference start - initial error."""
         q0 = self.trajectory()(0.0).q - np.asarray(self.initial_error, dtype=float)
         return self.params.replace(arms={"initial_beam_pose": tuple(float(v) for v in q0)})
@@ -181,7 +183,7 @@ def scenario_from_mapping(data: dict[str, Any], *, name: str, source: str | None
     if unknown:
         raise ConfigError(f"{source}: unknown key {sorted(unknown)[0]!r}; expected one of {sorted(_TOP_KEYS)}")
     params = load_preset(data.get("preset", "paper"))
-    overrides = {k: data[k] for k in ("beam", "arms", "plant") if k in data}
+    overrides = {k: data[k] for k in ("beam", "arms", "plant", "gravity") if k in data}
     if overrides:
         params = params.replace(**overrides)
     params = dataclasses.replace(params, name=name)

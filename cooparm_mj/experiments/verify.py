@@ -25,8 +25,8 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
-from controllers.params import SystemParams
 from cooparm_mj.plant import builder as plant_mod
+from cooparm_mj.plant.params import PlantConfig
 
 # Euler–Bernoulli: beta_n l for the first three modes, and the static deflection coefficient.
 BETA_L = {
@@ -64,33 +64,33 @@ class Row(NamedTuple):
         return {**self._asdict(), "plant_err_pct": self.plant_err_pct, "model_err_pct": self.model_err_pct}
 
 
-def model_figures(params: SystemParams, n_intervals: int = MODEL_KNOT_INTERVALS) -> dict[str, float]:
+def model_figures(params: PlantConfig, n_intervals: int = MODEL_KNOT_INTERVALS) -> dict[str, float]:
     """The analytic model's clamped-clamped figures for the same beam (``controllers.model.bspline_beam``):
     static midspan sag (m, downward positive; only when gravity > 0) and f1..f3 (Hz), keyed by the
     verification row's quantity."""
     from controllers.model.bspline_beam import BSplineBeam
 
     b = params.beam
-    beam = BSplineBeam(b.length, b.EI, b.rho_A, gravity=params.plant.gravity, n_intervals=n_intervals)
+    beam = BSplineBeam(b.length, b.EI, b.rho_A, gravity=params.gravity, n_intervals=n_intervals)
     out = {f"f{n} [Hz]": float(f) for n, f in enumerate(beam.natural_frequencies(3), start=1)}
-    if params.plant.gravity > 0:
+    if params.gravity > 0:
         out["static midspan sag [m]"] = beam.static_sag()
     return out
 
 
-def exact_frequencies(params: SystemParams, case: str) -> np.ndarray:
+def exact_frequencies(params: PlantConfig, case: str) -> np.ndarray:
     """f_n = (beta_n l)^2 / (2 pi l^2) sqrt(EI / rho A), Hz, first three modes."""
     b = params.beam
     return np.array(BETA_L[case]) ** 2 / (2 * math.pi * b.length**2) * math.sqrt(b.EI / b.rho_A)
 
 
-def exact_static(params: SystemParams, case: str) -> float:
+def exact_static(params: PlantConfig, case: str) -> float:
     """Static self-weight deflection (m, downward positive): q l^4 / (384 EI) or q l^4 / (8 EI)."""
     b = params.beam
-    return STATIC_COEFF[case] * b.rho_A * params.plant.gravity * b.length**4 / b.EI
+    return STATIC_COEFF[case] * b.rho_A * params.gravity * b.length**4 / b.EI
 
 
-def _deflection_profile(data: mujoco.MjData, params: SystemParams):
+def _deflection_profile(data: mujoco.MjData, params: PlantConfig):
     """Every vertex's coordinate along the undeformed beam axis, measured from the first jaw face,
     and its deflection normal to it (paper plane), m. The fixed grippers keep that axis the chord."""
     x = data.flexvert_xpos[:, [0, 2]]
@@ -110,12 +110,12 @@ def _settle(model: mujoco.MjModel, data: mujoco.MjData, *, t_max: float, vtol: f
             break
 
 
-def _damped(params: SystemParams, omega1: float) -> SystemParams:
+def _damped(params: PlantConfig, omega1: float) -> PlantConfig:
     """Same beam with Rayleigh damping giving mode 1 a damping ratio ~0.7, to reach equilibrium."""
     return dataclasses.replace(params, plant=dataclasses.replace(params.plant, beam_damping=1.4 / omega1))
 
 
-def static_deflection(params: SystemParams, *, cantilever: bool = False) -> float:
+def static_deflection(params: PlantConfig, *, cantilever: bool = False) -> float:
     """Plant's static deflection (m, downward positive) at midspan (clamped–clamped) or the tip."""
     case = "cantilever" if cantilever else "clamped-clamped"
     omega1 = 2 * math.pi * exact_frequencies(params, case)[0]
@@ -128,7 +128,7 @@ def static_deflection(params: SystemParams, *, cantilever: bool = False) -> floa
     return -float(np.interp(target, s, w))
 
 
-def modal_analysis(params: SystemParams, *, cantilever: bool = False, nmodes: int = 3) -> list[tuple[float, float]]:
+def modal_analysis(params: PlantConfig, *, cantilever: bool = False, nmodes: int = 3) -> list[tuple[float, float]]:
     """(natural frequency Hz, damping ratio) of the first ``nmodes`` in-plane bending modes of the
     plant's beam, by central-difference linearisation of ``mj_step`` around static equilibrium."""
     case = "cantilever" if cantilever else "clamped-clamped"
@@ -179,7 +179,7 @@ def _modes_from_linearisation(model, data, state0, sig, nmodes: int, eps: float 
     return modes[:nmodes]
 
 
-def axial_stretch(params: SystemParams, force: float = PULL_FORCE) -> float:
+def axial_stretch(params: PlantConfig, force: float = PULL_FORCE) -> float:
     """Elongation (m) of the clamped rod under an axial pull ``force`` on the second gripper,
     relative to the unloaded equilibrium, gravity included in both."""
     omega1 = 2 * math.pi * exact_frequencies(params, "clamped-clamped")[0]
@@ -194,7 +194,7 @@ def axial_stretch(params: SystemParams, force: float = PULL_FORCE) -> float:
     return positions[1] - positions[0]
 
 
-def verification_rows(params: SystemParams) -> list[Row]:
+def verification_rows(params: PlantConfig) -> list[Row]:
     """The verification table for ``params``: static deflection and f1..f3 for the clamped–clamped
     and the cantilever beam, the damping ratio of each mode, and the axial stretch under 10 N. The
     clamped-clamped sag and frequency rows also carry the analytic model's value (``model``, 12 knot
@@ -204,7 +204,7 @@ def verification_rows(params: SystemParams) -> list[Row]:
     for cantilever in (False, True):
         case = "cantilever" if cantilever else "clamped-clamped"
         what = "tip" if cantilever else "midspan"
-        if params.plant.gravity > 0:
+        if params.gravity > 0:
             rows.append(
                 Row(
                     case,
@@ -224,7 +224,7 @@ def verification_rows(params: SystemParams) -> list[Row]:
     return rows
 
 
-def convergence_rows(params: SystemParams, segments=(8, 16, 32), timestep: float = 1e-5) -> list[dict]:
+def convergence_rows(params: PlantConfig, segments=(8, 16, 32), timestep: float = 1e-5) -> list[dict]:
     """Clamped–clamped static sag and f1..f3 errors (%) for several segment counts at a small time
     step, so that the spatial discretisation error shows alone."""
     out = []
@@ -251,7 +251,7 @@ METHOD = (
 )
 
 
-def _hold_and_carry(params: SystemParams, *, carry: bool, duration: float = 1.0) -> tuple[float, float, float, float]:
+def _hold_and_carry(params: PlantConfig, *, carry: bool, duration: float = 1.0) -> tuple[float, float, float, float]:
     """Drive the two-arm plant along the IK of a beam-pose path with a stiff joint PD plus MuJoCo's
     own bias forces (a privileged tracker used only for verification). Returns the largest grasp
     violation (m), clamp angle error (rad), |rod arc length - l| (m), and the largest axial force in
@@ -279,7 +279,7 @@ def _hold_and_carry(params: SystemParams, *, carry: bool, duration: float = 1.0)
     return tuple(float(w) for w in worst)
 
 
-def extra_rows(params: SystemParams, rows: list[Row]) -> list[Row]:
+def extra_rows(params: PlantConfig, rows: list[Row]) -> list[Row]:
     """``rows`` plus the two-arm plant's grasp violation and axial stretch, still and carrying."""
     out = list(rows)
     for carry in (False, True):

@@ -13,23 +13,24 @@ import numpy as np
 
 from controllers.model.arm import WorkspaceError
 from controllers.model.closed_chain import chain_inverse_kinematics, grasp_pose
-from controllers.params import ConfigError, SystemParams
+from controllers.params import ConfigError
 from controllers.trajectory import arms_of
+from cooparm_mj.plant.params import PlantConfig
 
 
-def grasp_poses(params: SystemParams, beam_pose) -> np.ndarray:
+def grasp_poses(params: PlantConfig, beam_pose) -> np.ndarray:
     """Gripper poses (x, y, psi) of both arms, shape (2, 3), for a rigid beam at
     ``beam_pose = (p_ox, p_oy, theta)`` (m, m, rad)."""
     q_r = np.asarray(beam_pose, dtype=float)
     return np.stack([grasp_pose(j, q_r, params.beam.length, params.arms.grasp_angle) for j in (1, 2)])
 
 
-def arm_fk(params: SystemParams, arm: int, phi) -> np.ndarray:
+def arm_fk(params: PlantConfig, arm: int, phi) -> np.ndarray:
     """Gripper pose (x, y, psi) of arm ``arm`` (0 or 1) at relative joint angles ``phi`` (3,)."""
     return arms_of(params)[arm].forward_kinematics(np.asarray(phi, dtype=float))
 
 
-def closed_chain_ik(params: SystemParams, beam_pose, *, what: str = "beam pose") -> np.ndarray:
+def closed_chain_ik(params: PlantConfig, beam_pose, *, what: str = "beam pose") -> np.ndarray:
     """Joint angles of both arms (rad, shape (6,)) holding a straight beam at ``beam_pose``;
     ConfigError naming ``what``, the pose and the arm when it is out of reach or closer to the
     elbow singularity than ``arms.singularity_margin`` allows."""

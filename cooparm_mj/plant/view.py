@@ -15,8 +15,8 @@ import mujoco
 import numpy as np
 
 from controllers.model.closed_chain import solve3
-from controllers.params import SystemParams
 from cooparm_mj.plant.builder import ARMS, FLEX_NAME, build_model, centre_vertices, rod_vertex_coordinates
+from cooparm_mj.plant.params import PlantConfig
 
 
 class Layout(NamedTuple):
@@ -42,7 +42,7 @@ class Layout(NamedTuple):
     vertex_rows: slice  # sens_vpos and sens_vvel together: (nfree, 6) = (x, y, z, vx, vy, vz) per vertex
 
     @classmethod
-    def of(cls, model: mujoco.MjModel, params: SystemParams) -> Layout:
+    def of(cls, model: mujoco.MjModel, params: PlantConfig) -> Layout:
         def sens(name: str) -> np.ndarray:
             s = model.sensor(name)
             return np.arange(s.adr[0], s.adr[0] + s.dim[0])
@@ -112,7 +112,7 @@ class BeamSnapshot(NamedTuple):
 class PlantView:
     """Read access to one plant's ``MjData`` through named quantities."""
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, params: SystemParams):
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, params: PlantConfig):
         self.model, self.data, self.params = model, data, params
         self.layout = Layout.of(model, params)
         self._jacp, self._jacr = np.empty((3, model.nv)), np.empty((3, model.nv))
@@ -340,7 +340,7 @@ def hold_torque(model: mujoco.MjModel, data: mujoco.MjData, phi_d, dphi_d=0.0, *
 class Plant:
     """A compiled plant with its data and accessors: ``Plant(params).view.joint_angles()``."""
 
-    def __init__(self, params: SystemParams, model: mujoco.MjModel | None = None):
+    def __init__(self, params: PlantConfig, model: mujoco.MjModel | None = None):
         self.params = params
         self.model = model if model is not None else build_model(params)
         self.data = mujoco.MjData(self.model)

@@ -23,8 +23,9 @@ from dm_control.mujoco import wrapper
 from dm_control.rl import control
 from dm_control.utils import containers
 
-from controllers.params import PRESETS, ConfigError, SystemParams, load_preset
+from controllers.params import ConfigError
 from cooparm_mj.plant.builder import build_model
+from cooparm_mj.plant.params import PRESETS, PlantConfig, load_preset
 from cooparm_mj.plant.view import BeamSnapshot, ChordFrame, PlantView
 from cooparm_mj.suite import tasks as _tasks
 
@@ -34,19 +35,19 @@ SUITE = containers.TaggedTasks()
 
 
 # ------------------------------------------------------------------------------------- model
-def get_params(preset: str) -> SystemParams:
+def get_params(preset: str) -> PlantConfig:
     """The named preset's parameters; an unknown name is a ``ValueError`` naming the known ones."""
     if not isinstance(preset, str) or preset not in PRESETS:
         raise ValueError(f"preset {preset!r} is unknown; expected one of {list(PRESETS)}")
     return load_preset(preset)
 
 
-def get_model(params: SystemParams) -> wrapper.MjModel:
+def get_model(params: PlantConfig) -> wrapper.MjModel:
     """The compiled plant for ``params`` wrapped for dm_control (``Physics.from_model``)."""
     return wrapper.MjModel(build_model(params))
 
 
-def n_sub_steps(params: SystemParams, control_timestep: float) -> int:
+def n_sub_steps(params: PlantConfig, control_timestep: float) -> int:
     """Physics steps per control step; ``ValueError`` unless ``control_timestep`` is a positive
     integer multiple of the preset's physics step (relative tolerance 1e-9)."""
     dt = params.plant.timestep
@@ -132,7 +133,7 @@ class _SnapshotView(PlantView):
     the reward). The owning :class:`Physics` bumps ``stamp`` whenever the state can have changed
     (step, forward, reset). Cached arrays are returned as they are: callers must not modify them."""
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, params: SystemParams) -> None:
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, params: PlantConfig) -> None:
         super().__init__(model, data, params)
         self.stamp = 0
         self._snap: tuple[int, BeamSnapshot] | None = None
@@ -156,10 +157,10 @@ class Physics(_MjPhysics):
     :class:`cooparm_mj.plant.view.PlantView` over ``self.model.ptr`` / ``self.data.ptr``; nothing here
     re-slices ``qpos``. Units SI, the paper's plane (see :mod:`cooparm_mj.plant.view`)."""
 
-    params: SystemParams
+    params: PlantConfig
 
     @classmethod
-    def from_params(cls, params: SystemParams) -> Physics:
+    def from_params(cls, params: PlantConfig) -> Physics:
         """A new physics of the plant built from ``params``."""
         model = get_model(params)
         physics = cls.__new__(cls)
@@ -170,7 +171,7 @@ class Physics(_MjPhysics):
 
     def _reload_from_data(self, data: wrapper.MjData) -> None:
         if not hasattr(self, "params"):
-            raise ConfigError("cooparm Physics needs its SystemParams: build it with Physics.from_params")
+            raise ConfigError("cooparm Physics needs its PlantConfig: build it with Physics.from_params")
         self._view = _SnapshotView(data.model.ptr, data.ptr, self.params)
         self._sensed_time = float(data.time)
         super()._reload_from_data(data)
@@ -183,10 +184,10 @@ class Physics(_MjPhysics):
         out._reload_from_data(self.data._make_copy(share_model=share_model))
         return out
 
-    def __getstate__(self) -> tuple[SystemParams, wrapper.MjData]:
+    def __getstate__(self) -> tuple[PlantConfig, wrapper.MjData]:
         return self.params, self.data
 
-    def __setstate__(self, state: tuple[SystemParams, wrapper.MjData]) -> None:
+    def __setstate__(self, state: tuple[PlantConfig, wrapper.MjData]) -> None:
         self.params = state[0]
         super().__setstate__(state[1])
 

@@ -1,0 +1,98 @@
+"""One loader for the project's TOML files and one set of checks for the numbers in them.
+
+Every file format (parameters, presets, scenarios, mismatch cases, sweeps) is read by
+:func:`read_toml` and checked for unknown keys by :func:`check_keys`; every number by
+:func:`check_number` or :func:`check_vector`. Each failure is a one-line
+:class:`~controllers.errors.ConfigError` naming the field, the value and what was expected.
+Booleans are not numbers here, although Python counts them as integers.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+import tomllib
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+from controllers.errors import ConfigError
+
+__all__ = ["check_integer", "check_keys", "check_number", "check_vector", "is_number", "read_toml"]
+
+
+def read_toml(path: str | Path, *, what: str = "config file") -> dict[str, Any]:
+    """The contents of the TOML file ``path``; a ConfigError when it is missing, unreadable, not a
+    regular file or not valid TOML (``what`` names the kind of file in the message)."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise ConfigError(f"{what} {str(path)!r} does not exist") from None
+    except IsADirectoryError:
+        raise ConfigError(f"{what} {str(path)!r} is a directory; expected a TOML file") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"{what} {str(path)!r} is not a text file; expected TOML") from None
+    except OSError as exc:
+        raise ConfigError(f"{what} {str(path)!r} cannot be read: {exc.strerror}") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{what} {str(path)!r} is not valid TOML: {exc}") from None
+
+
+def check_keys(table: Mapping[str, Any], allowed: Iterable[str], *, where: str, prefix: str = "") -> None:
+    """ConfigError naming the first key of ``table`` not in ``allowed`` (as ``prefix`` + key)."""
+    allowed = set(allowed)
+    unknown = sorted(set(table) - allowed)
+    if unknown:
+        raise ConfigError(f"{where}: unknown key {prefix + unknown[0]!r}; expected one of {sorted(allowed)}")
+
+
+def is_number(value: Any) -> bool:
+    """A real number (int, float or a numpy scalar), not a bool."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
+def check_number(
+    name: str,
+    value: Any,
+    unit: str,
+    *,
+    positive: bool = False,
+    nonnegative: bool = False,
+    low: float | None = None,
+    high: float | None = None,
+) -> float:
+    """``value`` as a float: finite, and ``> 0`` (``positive``), ``>= 0`` (``nonnegative``), ``>=
+    low`` or ``<= high`` where asked. ``unit`` names the expected unit in the message."""
+    if not is_number(value) or not math.isfinite(value):
+        raise ConfigError(f"{name} = {value!r}: expected a finite number in {unit}")
+    if positive and value <= 0:
+        raise ConfigError(f"{name} = {value!r}: expected a positive value in {unit}")
+    if nonnegative and value < 0:
+        raise ConfigError(f"{name} = {value!r}: expected a non-negative value in {unit}")
+    if (low is not None and value < low) or (high is not None and value > high):
+        raise ConfigError(f"{name} = {value!r}: expected a value in [{low}, {high}] {unit}")
+    return float(value)
+
+
+def check_integer(name: str, value: Any, *, minimum: int, what: str = "") -> int:
+    """``value`` as an int ``>= minimum`` (not a bool, not a float); ``what`` explains the bound."""
+    if not isinstance(value, numbers.Integral) or isinstance(value, bool) or value < minimum:
+        why = f" ({what})" if what else ""
+        raise ConfigError(f"{name} = {value!r}: expected an integer >= {minimum}{why}")
+    return int(value)
+
+
+def check_vector(name: str, value: Any, n: int, unit: str, *, positive: bool = False) -> tuple[float, ...]:
+    """``value`` as a tuple of ``n`` finite floats (each ``> 0`` when ``positive``)."""
+    if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, Iterable):
+        raise ConfigError(f"{name} = {value!r}: expected a list of {n} numbers in {unit}")
+    items = list(value)
+    if len(items) != n or not all(is_number(v) and math.isfinite(v) for v in items):
+        raise ConfigError(f"{name} = {value!r}: expected a list of {n} finite numbers in {unit}")
+    out = tuple(float(v) for v in items)
+    if positive and min(out) <= 0:
+        raise ConfigError(f"{name} = {list(out)!r}: expected {n} positive values in {unit}")
+    return out

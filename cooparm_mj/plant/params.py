@@ -1,0 +1,96 @@
+"""The plant's configuration: the physical system the model knows (``controllers.params``) plus what
+only the MuJoCo plant uses, and the presets and configuration files that set them.
+
+A configuration file (TOML) has an optional top-level ``preset = "soft"`` (its base, default
+``paper``), an optional top-level ``gravity`` (m/s^2 in the plane of motion) and the sections
+``[beam]``, ``[arms]`` (:mod:`controllers.params`) and ``[plant]`` (:class:`PlantParams`). Every key
+must be a field of its section; anything else is a one-line error naming it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from controllers.config import check_integer, check_number, check_vector, read_toml
+from controllers.errors import ConfigError
+from controllers.params import SystemParams, apply_sections
+
+__all__ = ["PRESETS", "PlantConfig", "PlantParams", "load_config", "load_preset"]
+
+PRESETS = ("paper", "soft", "fast")
+
+
+@dataclass(frozen=True)
+class PlantParams:
+    """Settings of the MuJoCo plant that the analytic model does not know: the rod's
+    discretisation and integrator, and plant-side physics a model may be wrong about."""
+
+    segments: int = 16  # rod edges; two are clamped inside the grippers
+    timestep: float = 1e-4  # s, physics step (discrete integrator; see docs/physics.md, Time integration)
+    control_timestep: float = 1e-3  # s, default control step of the dm_control environment (a multiple of timestep)
+    edge_solref: tuple[float, float] = (2e-4, 1.0)  # inextensibility: 2 x timestep (refsafe limit)
+    edge_solimp: tuple[float, float, float, float, float] = (0.9999, 0.999999, 0.001, 0.5, 2.0)
+    beam_damping: float = 0.0  # s, Rayleigh coefficient of the rod (0: only numerical damping)
+    joint_damping: float = 0.0  # N m s/rad on every arm joint (viscous friction)
+    joint_frictionloss: float = 0.0  # N m on every arm joint (Coulomb friction)
+    payload_mass: float = 0.0  # kg, a point mass at the beam centre that the model need not know
+
+    def __post_init__(self) -> None:
+        why = "two edges are clamped and at least two must bend"
+        check_integer("plant.segments", self.segments, minimum=4, what=why)
+        check_number("plant.timestep", self.timestep, "s", positive=True)
+        check_number("plant.control_timestep", self.control_timestep, "s", positive=True)
+        set_ = object.__setattr__
+        set_(self, "edge_solref", check_vector("plant.edge_solref", self.edge_solref, 2, "(s, 1)", positive=True))
+        set_(self, "edge_solimp", check_vector("plant.edge_solimp", self.edge_solimp, 5, "(1)"))
+        for name, unit in (
+            ("beam_damping", "s"),
+            ("joint_damping", "N m s/rad"),
+            ("joint_frictionloss", "N m"),
+            ("payload_mass", "kg"),
+        ):
+            check_number(f"plant.{name}", getattr(self, name), unit, nonnegative=True)
+
+
+@dataclass(frozen=True)
+class PlantConfig(SystemParams):
+    """The physical system (``beam``, ``arms``, ``gravity``: a :class:`controllers.params.SystemParams`,
+    so the analytic model takes it as it is) and the plant's own ``plant`` settings."""
+
+    plant: PlantParams = field(default_factory=PlantParams)
+
+    def system(self) -> SystemParams:
+        """The physical system alone, as the model side knows it."""
+        return SystemParams(beam=self.beam, arms=self.arms, gravity=self.gravity, name=self.name)
+
+
+def load_preset(name: str) -> PlantConfig:
+    """The named preset: ``paper`` (Table I, accurate plant), ``soft`` (a thin strip with f1 = 8.4 Hz
+    on a horizontal table) or ``fast`` (coarse plant for learning). Presets are TOML files in
+    ``cooparm_mj/plant/presets/``, in the form of a configuration file."""
+    if name not in PRESETS:
+        raise ConfigError(f"preset {name!r} is unknown; expected one of {list(PRESETS)}")
+    text = resources.files("cooparm_mj.plant.presets").joinpath(f"{name}.toml").read_text()
+    data: dict[str, Any] = tomllib.loads(text)
+    data.pop("preset", None)
+    return apply_sections(PlantConfig(name=name), data, source=f"preset {name!r}")
+
+
+def load_config(path: str | Path | None = None, *, preset: str | None = None) -> PlantConfig:
+    """Parameters from a TOML file laid over a preset (module docstring); the ``preset`` argument,
+    when given, overrides the file's own. Without a file: the preset (default ``paper``)."""
+    if path is None:
+        return load_preset(preset or "paper")
+    path = Path(path)
+    data = read_toml(path)
+    base_name = preset or data.pop("preset", "paper")
+    data.pop("preset", None)
+    if not isinstance(base_name, str):
+        raise ConfigError(f"{path}: preset = {base_name!r}: expected one of {list(PRESETS)}")
+    params = apply_sections(load_preset(base_name), data, source=str(path))
+    return dataclasses.replace(params, name=path.stem)
