@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from controllers import trajectory as traj_mod
+from controllers.config import check_keys, read_toml
 from controllers.laws import resolve
 from controllers.params import ConfigError
 from cooparm_mj.plant.params import PlantConfig, load_preset
@@ -179,9 +180,7 @@ def scenario_from_mapping(data: dict[str, Any], *, name: str, source: str | None
     """A scenario from the contents of a scenario file (module docstring), e.g. ``tomllib.load``'s
     result or a dict built in code; ``source`` names it in error messages (default ``name``)."""
     source = source or f"scenario {name!r}"
-    unknown = set(data) - _TOP_KEYS
-    if unknown:
-        raise ConfigError(f"{source}: unknown key {sorted(unknown)[0]!r}; expected one of {sorted(_TOP_KEYS)}")
+    check_keys(data, _TOP_KEYS, where=source)
     params = load_preset(data.get("preset", "paper"))
     overrides = {k: data[k] for k in ("beam", "arms", "plant", "gravity") if k in data}
     if overrides:
@@ -212,12 +211,7 @@ def load_scenario(name: str | None = None, *, path: str | Path | None = None) ->
     """A named scenario (``SCENARIOS``) or one from a TOML file."""
     if path is not None:
         path = Path(path)
-        try:
-            data = tomllib.loads(path.read_text())
-        except FileNotFoundError:
-            raise ConfigError(f"scenario file {str(path)!r} does not exist") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise ConfigError(f"scenario file {str(path)!r} is not valid TOML: {exc}") from None
+        data = read_toml(path, what="scenario file")
         return scenario_from_mapping(data, name=path.stem, source=str(path))
     name = name or "paper"
     if name not in SCENARIOS:

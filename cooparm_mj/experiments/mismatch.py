@@ -49,6 +49,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from controllers.config import read_toml
 from controllers.model.closed_chain import ModelScaling
 from controllers.params import ConfigError
 from cooparm_mj.closedloop.scenario import Scenario, with_overrides
@@ -172,13 +173,7 @@ def case_from_mapping(name: str, data: Mapping[str, Any]) -> MismatchCase:
 def _read_toml(path: str | Path | None, default: str) -> tuple[dict[str, Any], str]:
     if path is None:
         return tomllib.loads(resources.files("cooparm_mj.experiments").joinpath(default).read_text()), default
-    path = Path(path)
-    try:
-        return tomllib.loads(path.read_text()), str(path)
-    except FileNotFoundError:
-        raise ConfigError(f"mismatch file {str(path)!r} does not exist") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"mismatch file {str(path)!r} is not valid TOML: {exc}") from None
+    return read_toml(path, what="mismatch file"), str(path)
 
 
 def load_cases(path: str | Path | None = None) -> dict[str, MismatchCase]:

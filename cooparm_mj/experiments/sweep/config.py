@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from controllers.config import check_keys, read_toml
 from controllers.laws import resolve
 from controllers.params import ConfigError
 from cooparm_mj.experiments.mismatch import SweepSpace, load_sweep_space
@@ -83,19 +83,12 @@ def load_sweep_config(path: Path | None = None, **overrides: Any) -> SweepConfig
     source = "sweep defaults"
     if path is not None:
         source = str(path)
-        try:
-            data = tomllib.loads(Path(path).read_text())
-        except FileNotFoundError:
-            raise ConfigError(f"sweep file {source!r} does not exist") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise ConfigError(f"sweep file {source!r} is not valid TOML: {exc}") from None
-    unknown = set(data) - {"sweep", "base", "ranges"}
-    if unknown:
-        raise ConfigError(f"{source}: unknown key {sorted(unknown)[0]!r}; expected [sweep], [base], [ranges]")
+        data = read_toml(path, what="sweep file")
+    check_keys(data, ("sweep", "base", "ranges"), where=source)
+    if not isinstance(data.get("sweep", {}), dict):
+        raise ConfigError(f"{source}: sweep = {data['sweep']!r}: expected a table [sweep]")
     top = dict(data.get("sweep", {}))
-    bad = set(top) - _SWEEP_KEYS
-    if bad:
-        raise ConfigError(f"{source}: unknown key sweep.{sorted(bad)[0]}; expected one of {sorted(_SWEEP_KEYS)}")
+    check_keys(top, _SWEEP_KEYS, where=source, prefix="sweep.")
     top.update({k: v for k, v in overrides.items() if v is not None})
     if "controllers" in top:
         if not isinstance(top["controllers"], (list, tuple)):
