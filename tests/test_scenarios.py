@@ -76,3 +76,35 @@ def test_pure_sign_law_runs_to_the_end_and_chatters_more():
     _, sat = _run("paper", 1.0, controller="smc-sat")
     assert sign["status"] in ("ok", "torque_saturated"), sign["reason"]
     assert sign["chattering_Nm_per_s"] > 2 * sat["chattering_Nm_per_s"]
+
+
+@pytest.mark.parametrize(
+    "change, needle",
+    [
+        ({"gains": {"lamb": 80.0}}, "unknown key 'gains.lamb'"),
+        ({"gains": {"gamma": "designn"}}, "gains.gamma = 'designn': expected numbers or \"design\""),
+        ({"gains": {"lam": [1.0] * 5}}, "Gains.lam = [1.0, 1.0, 1.0, 1.0, 1.0]: expected a scalar or 6 numbers"),
+        ({"gains": {"lam": float("inf")}}, "Gains.lam = inf: expected finite numbers"),
+        ({"gains": {"layer_bandwidth": 0.0}}, "gains.layer_bandwidth = 0.0: expected a positive value"),
+        ({"observer": {"delay_ticks": -1}}, "observer.delay_ticks = -1: expected an integer >= 0"),
+        ({"observer": {"jitter": 1.0}}, "unknown key 'observer.jitter'"),
+        ({"model": {"n_knot_interval": 8}}, "unknown key 'model.n_knot_interval'"),
+        ({"layer": "bogus"}, "layer = 'bogus': expected 'joint' or 'vector'"),
+        ({"f2_blend": float("nan")}, "f2_blend = nan: expected a finite number"),
+        ({"controller": "foo"}, "controller 'foo' is unknown"),
+    ],
+)
+def test_bad_scenario_tables_are_refused_when_the_scenario_is_made(change, needle):
+    """Typed tables: each bad value is a one-line ConfigError at load time, before any plant exists."""
+    import tomllib
+    from importlib import resources
+
+    from controllers.errors import ConfigError
+    from cooparm_mj.closedloop.scenario import scenario_from_mapping
+
+    data = tomllib.loads(resources.files("cooparm_mj.closedloop.scenarios").joinpath("paper.toml").read_text())
+    for key, value in change.items():
+        data[key] = {**data.get(key, {}), **value} if isinstance(value, dict) else value
+    with pytest.raises(ConfigError) as info:
+        scenario_from_mapping(data, name="bad")
+    assert needle in str(info.value) and "\n" not in str(info.value)

@@ -13,12 +13,28 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from controllers.config import check_number
 from controllers.errors import ConfigError
 from controllers.laws.contract import ControlContext, ControlOutput
 from controllers.laws.gains import N_JOINTS, Gains, joint_vector
 from controllers.model.closed_chain import ClosedChainModel, least_squares_wrench
 
-__all__ = ["LawBase", "sliding_condition_held"]
+__all__ = ["OPTIONS", "LawBase", "check_options", "sliding_condition_held"]
+
+# the options of the built-in laws, as a scenario file gives them (top-level keys)
+OPTIONS = ("f2_source", "f2_blend", "layer")
+
+
+def check_options(options: dict[str, Any], *, where: str = "") -> None:
+    """ConfigError unless each of ``f2_source`` ('measured' or 'min-norm'), ``f2_blend`` (a fraction
+    in [0, 1]) and ``layer`` ('joint' or 'vector') present in ``options`` is valid."""
+    pre = f"{where}: " if where else ""
+    if "f2_source" in options and options["f2_source"] not in ("measured", "min-norm"):
+        raise ConfigError(f"{pre}f2_source = {options['f2_source']!r}: expected 'measured' or 'min-norm'")
+    if "f2_blend" in options:
+        check_number(f"{pre}f2_blend", options["f2_blend"], "(fraction)", low=0.0, high=1.0)
+    if "layer" in options and options["layer"] not in ("joint", "vector"):
+        raise ConfigError(f"{pre}layer = {options['layer']!r}: expected 'joint' or 'vector'")
 
 
 class LawBase:
@@ -51,14 +67,9 @@ class LawBase:
         layer: str = "joint",
     ) -> None:
         if not isinstance(gains, Gains):
-            raise ConfigError(f"gains = {gains!r}: expected a controllers.laws.smc.Gains")
-        if f2_source not in ("measured", "min-norm"):
-            raise ConfigError(f"f2_source = {f2_source!r}: expected 'measured' or 'min-norm'")
-        if not (isinstance(f2_blend, (int, float)) and 0.0 <= f2_blend <= 1.0):
-            raise ConfigError(f"f2_blend = {f2_blend!r}: expected a fraction in [0, 1]")
+            raise ConfigError(f"gains = {gains!r}: expected a controllers.laws.Gains")
+        check_options({"f2_source": f2_source, "f2_blend": f2_blend, "layer": layer})
         self.model, self.gains, self.f2_source, self.f2_blend = model, gains, f2_source, float(f2_blend)
-        if layer not in ("joint", "vector"):
-            raise ConfigError(f"layer = {layer!r}: expected 'joint' or 'vector'")
         self.layer = layer
         lim = np.tile(model.params.arms.torque_limits, 2) if torque_limits is None else torque_limits
         self.torque_limits = np.asarray(joint_vector("torque_limits", lim, strict=True, owner="controller"))

@@ -19,11 +19,10 @@ from typing import Any
 
 import numpy as np
 
-from controllers.laws import ControlContext, Gains
+from controllers.laws import ControlContext, Gains, resolve
 from controllers.laws import make as make_controller
 from controllers.laws.contract import as_output
 from controllers.model.closed_chain import ClosedChainModel, ModelScaling
-from controllers.params import ConfigError
 from controllers.trajectory import beam_to_joint
 from cooparm_mj.closedloop.scenario import Scenario
 from cooparm_mj.plant.observer import NoiseSpec, Observer
@@ -89,18 +88,14 @@ def _sliding_record(signals: dict[str, np.ndarray], phi_b: np.ndarray, dt: float
 def resolve_gains(scenario: Scenario, model: ClosedChainModel) -> Gains:
     """The scenario's gains, with ``gamma = "design"`` and ``layer_bandwidth`` resolved (see
     ``cooparm_mj.closedloop.scenario``). The design samples the trajectory every 0.25 s."""
-    cfg = dict(scenario.gains)
+    cfg = dict(scenario.gains)  # checked when the scenario was made
     bandwidth = cfg.pop("layer_bandwidth", None)
-    if isinstance(cfg.get("gamma"), str):
-        if cfg["gamma"] != "design":
-            raise ConfigError(f'gains.gamma = {cfg["gamma"]!r}: expected numbers or "design"')
+    if cfg.get("gamma") == "design":
         from controllers.laws.design import design_gamma
 
         grid = np.arange(0.0, scenario.duration, 0.25)
         cfg["gamma"] = design_gamma(model, scenario.trajectory(), grid, lam=cfg.get("lam", 20.0)).gamma
     if bandwidth is not None:
-        if not (isinstance(bandwidth, (int, float)) and bandwidth > 0):
-            raise ConfigError(f"gains.layer_bandwidth = {bandwidth!r}: expected a positive rate in 1/s")
         cfg["layer_width"] = np.broadcast_to(np.asarray(cfg.get("gamma", 10.0), dtype=float), (6,)) / bandwidth
     return Gains(**{k: (tuple(np.atleast_1d(v).tolist()) if not np.isscalar(v) else v) for k, v in cfg.items()})
 
@@ -113,28 +108,23 @@ def build_loop(scenario: Scenario, *, controller: str | None = None, seed: int =
 
     ``plant_hook`` (``cooparm_mj.experiments.mismatch.PlantHook``): plant-side effects the model does
     not know that act while it runs, ``on_step(plant, t)`` before each control tick's physics steps."""
+    # everything that can be refused is checked before the plant is built (the tables were checked
+    # when the scenario was made)
+    spec = controller if controller is not None else scenario.controller
+    resolve(spec)
     scenario.check_reachable()
     params = scenario.plant_params()
-    plant = Plant(params)
-    plant.settle(scenario.settle_time)
-    try:
-        scaling = ModelScaling(**scenario.model)
-    except TypeError as exc:
-        raise ConfigError(f"scenario [model]: {exc}") from None
-    model = ClosedChainModel(scenario.params, scaling)
-    obs_cfg = dict(scenario.observer)
-    delay = obs_cfg.pop("delay_ticks", 0)
-    try:
-        noise = NoiseSpec(**obs_cfg) if obs_cfg else None
-        observer = Observer(plant.view, model, noise=noise, delay_ticks=delay, seed=seed)
-        gains = resolve_gains(scenario, model)
-    except TypeError as exc:
-        raise ConfigError(f"scenario [observer] or [gains]: {exc}") from None
-    except ValueError as exc:
-        raise ConfigError(str(exc)) from None
+    model = ClosedChainModel(scenario.params, ModelScaling(**scenario.model))
+    gains = resolve_gains(scenario, model)
     limits = np.tile(params.arms.torque_limits, 2)
     context = ControlContext(model, gains, scenario.control_dt, limits, dict(scenario.controller_options))
-    law = make_controller(controller or scenario.controller, context)
+    law = make_controller(spec, context)
+    plant = Plant(params)
+    plant.settle(scenario.settle_time)
+    obs_cfg = dict(scenario.observer)
+    delay = obs_cfg.pop("delay_ticks", 0)
+    noise = NoiseSpec(**obs_cfg) if obs_cfg else None
+    observer = Observer(plant.view, model, noise=noise, delay_ticks=delay, seed=seed)
     return plant, observer, law, context, scenario.trajectory()
 
 

@@ -35,10 +35,13 @@ from typing import Any
 import numpy as np
 
 from controllers import trajectory as traj_mod
-from controllers.config import check_keys, read_toml
-from controllers.laws import resolve
+from controllers.config import check_integer, check_keys, check_number, read_toml
+from controllers.laws import Gains, resolve
+from controllers.laws.surface import check_options
+from controllers.model.closed_chain import ModelScaling
 from controllers.params import ConfigError
-from cooparm_mj.plant.params import PlantConfig, load_preset
+from cooparm_mj.plant.observer import NoiseSpec
+from cooparm_mj.plant.params import PlantConfig, load_preset, substeps
 
 SCENARIOS = ("paper", "point-to-point", "sinusoid", "soft-carry")
 _TOP_KEYS = {
@@ -90,12 +93,7 @@ class Scenario:
         rate = self.control_rate
         if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate > 0):
             raise ConfigError(f"scenario.control_rate = {rate!r}: expected a positive rate in Hz")
-        ratio = 1.0 / (rate * self.params.plant.timestep)
-        if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
-            raise ConfigError(
-                f"control timestep {1.0 / rate:g} s (control_rate {rate:g} Hz) is not a multiple of the "
-                f"physics timestep {self.params.plant.timestep:g} s"
-            )
+        substeps(1.0 / rate, self.params.plant.timestep, what=f"control timestep (control_rate {rate:g} Hz)")
         st = self.settle_time
         if not (isinstance(st, (int, float)) and math.isfinite(st) and st >= 0):
             raise ConfigError(f"scenario.settle_time = {st!r}: expected a non-negative time in s")
@@ -103,6 +101,7 @@ class Scenario:
             raise ConfigError(f"scenario.initial_error = {self.initial_error!r}: expected 3 numbers (m, m, rad)")
         self.trajectory()  # validates the trajectory table
         resolve(self.controller)  # a name, entry point or importable reference
+        _check_tables(self)
 
     @property
     def control_dt(self) -> float:
@@ -111,7 +110,7 @@ class Scenario:
     @property
     def substeps(self) -> int:
         """Physics steps per control tick."""
-        return int(round(1.0 / (self.control_rate * self.params.plant.timestep)))
+        return substeps(self.control_dt, self.params.plant.timestep)
 
     def trajectory(self):
         """The reference beam-pose trajectory q_r,d(t) (callable returning a ``Sample``)."""
@@ -174,6 +173,33 @@ class Scenario:
             **self.controller_options,
             "system": self.params.to_dict(),
         }
+
+
+def _check_tables(s: Scenario) -> None:
+    """The typed tables of a scenario, checked when it is made (before any plant is built):
+    ``[gains]`` as :class:`~controllers.laws.Gains` (``gamma`` may be ``"design"``, plus
+    ``layer_bandwidth``), ``[observer]`` as :class:`~cooparm_mj.plant.observer.NoiseSpec` plus
+    ``delay_ticks``, ``[model]`` as :class:`~controllers.model.closed_chain.ModelScaling`, and the
+    built-in laws' options."""
+    where = f"scenario {s.name!r}"
+    gain_keys = {f.name for f in dataclasses.fields(Gains)}
+    check_keys(s.gains, gain_keys | {"layer_bandwidth"}, where=where, prefix="gains.")
+    trial = {k: v for k, v in s.gains.items() if k != "layer_bandwidth"}
+    if isinstance(trial.get("gamma"), str):
+        if trial["gamma"] != "design":
+            raise ConfigError(f'{where}: gains.gamma = {trial["gamma"]!r}: expected numbers or "design"')
+        trial["gamma"] = 0.0  # designed when the run starts
+    Gains(**trial)
+    if "layer_bandwidth" in s.gains:
+        check_number("gains.layer_bandwidth", s.gains["layer_bandwidth"], "1/s", positive=True)
+    noise_keys = {f.name for f in dataclasses.fields(NoiseSpec)}
+    check_keys(s.observer, noise_keys | {"delay_ticks"}, where=where, prefix="observer.")
+    NoiseSpec(**{k: v for k, v in s.observer.items() if k != "delay_ticks"})
+    if "delay_ticks" in s.observer:
+        check_integer("observer.delay_ticks", s.observer["delay_ticks"], minimum=0)
+    check_keys(s.model, {f.name for f in dataclasses.fields(ModelScaling)}, where=where, prefix="model.")
+    ModelScaling(**s.model)
+    check_options(s.controller_options, where=where)
 
 
 def scenario_from_mapping(data: dict[str, Any], *, name: str, source: str | None = None) -> Scenario:

@@ -20,7 +20,7 @@ from controllers.config import check_integer, check_number, check_vector, read_t
 from controllers.errors import ConfigError
 from controllers.params import SystemParams, apply_sections
 
-__all__ = ["PRESETS", "PlantConfig", "PlantParams", "load_config", "load_preset"]
+__all__ = ["PRESETS", "PlantConfig", "PlantParams", "load_config", "load_preset", "substeps"]
 
 PRESETS = ("paper", "soft", "fast")
 
@@ -67,6 +67,17 @@ class PlantConfig(SystemParams):
     def system(self) -> SystemParams:
         """The physical system alone, as the model side knows it."""
         return SystemParams(beam=self.beam, arms=self.arms, gravity=self.gravity, name=self.name)
+
+
+def substeps(control_timestep: float, timestep: float, *, what: str = "control timestep") -> int:
+    """Physics steps per control step: ``control_timestep / timestep`` when that is a positive
+    integer (relative tolerance 1e-9), else a one-line ConfigError naming both steps."""
+    check_number(what, control_timestep, "s", positive=True)
+    ratio = control_timestep / timestep
+    n = round(ratio)
+    if n < 1 or abs(ratio - n) > 1e-9 * max(1.0, ratio):
+        raise ConfigError(f"{what} {control_timestep:g} s is not a multiple of the physics timestep {timestep:g} s")
+    return n
 
 
 def load_preset(name: str) -> PlantConfig:

@@ -13,7 +13,6 @@ only 6 significant digits (``MjSpec.to_xml``).
 from __future__ import annotations
 
 import logging
-import math
 from typing import Any
 
 import mujoco
@@ -25,7 +24,7 @@ from dm_control.utils import containers
 
 from controllers.params import ConfigError
 from cooparm_mj.plant.builder import build_model
-from cooparm_mj.plant.params import PRESETS, PlantConfig, load_preset
+from cooparm_mj.plant.params import PRESETS, PlantConfig, load_preset, substeps
 from cooparm_mj.plant.view import BeamSnapshot, ChordFrame, PlantView
 from cooparm_mj.suite import tasks as _tasks
 
@@ -50,17 +49,7 @@ def get_model(params: PlantConfig) -> wrapper.MjModel:
 def n_sub_steps(params: PlantConfig, control_timestep: float) -> int:
     """Physics steps per control step; ``ValueError`` unless ``control_timestep`` is a positive
     integer multiple of the preset's physics step (relative tolerance 1e-9)."""
-    dt = params.plant.timestep
-    if not (isinstance(control_timestep, (int, float)) and math.isfinite(control_timestep)):
-        raise ValueError(f"control timestep {control_timestep!r}: expected a finite time in s")
-    ratio = control_timestep / dt
-    n = round(ratio)
-    if n < 1 or abs(ratio - n) > 1e-9 * max(1.0, ratio):
-        raise ValueError(
-            f"control timestep {control_timestep:g} s is not a multiple of the physics timestep "
-            f"{dt:g} s (preset {params.name!r})"
-        )
-    return n
+    return substeps(control_timestep, params.plant.timestep)
 
 
 def _environment(
