@@ -43,6 +43,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from controllers.config import check_integer, check_number
 from controllers.model.arm import PlanarArm, WorkspaceError
 from controllers.model.arm import check_vector as _check
 from controllers.model.bspline_beam import BSplineBeam
@@ -158,21 +159,15 @@ class ModelScaling:
             "beam_length",
             "gravity",
         ):
-            v = getattr(self, f)
-            if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v) or v <= 0:
-                raise ConfigError(f"ModelScaling.{f} = {v!r}: expected a positive finite scale factor")
-        d = self.degree
-        if not isinstance(d, int) or isinstance(d, bool) or d < 2:
-            raise ConfigError(f"ModelScaling.degree = {d!r}: expected an integer >= 2")
+            check_number(f"ModelScaling.{f}", getattr(self, f), "(scale factor)", positive=True)
+        d = check_integer("ModelScaling.degree", self.degree, minimum=2)
         k = self.n_knot_intervals
         if not isinstance(k, int) or isinstance(k, bool) or k + d - 4 < 1:
             raise ConfigError(
                 f"ModelScaling.n_knot_intervals = {k!r}: expected an integer >= {5 - d} "
                 "(at least one flexible coordinate)"
             )
-        m = self.payload_mass
-        if not isinstance(m, (int, float)) or isinstance(m, bool) or not math.isfinite(m) or m < 0:
-            raise ConfigError(f"ModelScaling.payload_mass = {m!r}: expected a non-negative mass in kg")
+        check_number("ModelScaling.payload_mass", self.payload_mass, "kg", nonnegative=True)
 
 
 class BeamState(NamedTuple):

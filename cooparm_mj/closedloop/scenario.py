@@ -25,7 +25,6 @@ Unknown keys are errors naming the key and what was expected.
 from __future__ import annotations
 
 import dataclasses
-import math
 import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
@@ -35,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from controllers import trajectory as traj_mod
-from controllers.config import check_integer, check_keys, check_number, read_toml
+from controllers.config import check_integer, check_keys, check_number, check_vector, read_toml
 from controllers.laws import Gains, resolve
 from controllers.laws.surface import check_options
 from controllers.model.closed_chain import ModelScaling
@@ -88,17 +87,13 @@ class Scenario:
     settle_time: float = 0.3
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.duration, (int, float)) and math.isfinite(self.duration) and self.duration > 0):
-            raise ConfigError(f"scenario.duration = {self.duration!r}: expected a positive time in s")
-        rate = self.control_rate
-        if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate > 0):
-            raise ConfigError(f"scenario.control_rate = {rate!r}: expected a positive rate in Hz")
+        check_number("scenario.duration", self.duration, "s", positive=True)
+        rate = check_number("scenario.control_rate", self.control_rate, "Hz", positive=True)
         substeps(1.0 / rate, self.params.plant.timestep, what=f"control timestep (control_rate {rate:g} Hz)")
-        st = self.settle_time
-        if not (isinstance(st, (int, float)) and math.isfinite(st) and st >= 0):
-            raise ConfigError(f"scenario.settle_time = {st!r}: expected a non-negative time in s")
-        if len(self.initial_error) != 3:
-            raise ConfigError(f"scenario.initial_error = {self.initial_error!r}: expected 3 numbers (m, m, rad)")
+        check_number("scenario.settle_time", self.settle_time, "s", nonnegative=True)
+        object.__setattr__(
+            self, "initial_error", check_vector("scenario.initial_error", self.initial_error, 3, "(m, m, rad)")
+        )
         self.trajectory()  # validates the trajectory table
         resolve(self.controller)  # a name, entry point or importable reference
         _check_tables(self)

@@ -52,7 +52,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.errors import ConfigError
+from controllers.config import check_number
 from controllers.laws import Measurement
 from controllers.model.bspline_beam import BSplineBeam, DeflectionProjector
 from controllers.model.closed_chain import ClosedChainModel
@@ -87,8 +87,7 @@ class NoiseSpec:
         }
         for name, unit in units.items():
             v = getattr(self, name)
-            if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v) or v < 0:
-                raise ConfigError(f"NoiseSpec.{name} = {v!r}: expected a non-negative standard deviation in {unit}")
+            check_number(f"NoiseSpec.{name}", v, f"{unit} (a standard deviation)", nonnegative=True)
 
     @property
     def is_zero(self) -> bool:

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from controllers.config import check_keys, read_toml
+from controllers.config import check_keys, check_number, read_toml
 from controllers.laws import resolve
 from controllers.params import ConfigError
 from cooparm_mj.experiments.mismatch import SweepSpace, load_sweep_space
@@ -50,8 +49,7 @@ class SweepConfig:
             raise ConfigError(f"sweep.seed = {self.seed!r}: expected a non-negative integer")
         for name in ("duration", "timeout_s"):
             v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ConfigError(f"sweep.{name} = {v!r}: expected a positive time in s")
+            check_number(f"sweep.{name}", v, "s", positive=True)
         if not self.controllers:
             raise ConfigError("sweep.controllers = []: expected at least one controller")
         for c in self.controllers:
