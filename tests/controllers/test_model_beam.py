@@ -12,7 +12,7 @@ from scipy.integrate import solve_ivp
 from controllers.model.bspline_beam import BSplineBeam, DeflectionProjector, project_deflection
 from cooparm_mj.plant.params import load_config, load_preset
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 BETA_L = np.array([4.73004, 7.85320, 10.99561])  # clamped-clamped Euler-Bernoulli roots
 
 

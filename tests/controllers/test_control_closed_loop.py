@@ -16,7 +16,7 @@ from typing import NamedTuple
 
 import numpy as np
 import pytest
-from test_model_closed_chain import _solve_full_constrained
+from support import solve_full_constrained
 
 from controllers.laws import Gains, Measurement, make_controller, sliding_condition_held
 from controllers.laws.design import design_gamma
@@ -48,7 +48,7 @@ def _plant(truth: ClosedChainModel, y: np.ndarray, tau: np.ndarray):
     n = truth.n_flex
     q_r, q_f, dq_r, dq_f = y[:3], y[3 : 3 + n], y[3 + n : 6 + n], y[6 + n :]
     phi, dphi = truth.joint_state(q_r, dq_r)
-    phidd, f1, f2 = _solve_full_constrained(truth, q_r, dq_r, q_f, dq_f, phi, dphi, tau)
+    phidd, f1, f2 = solve_full_constrained(truth, q_r, dq_r, q_f, dq_f, phi, dphi, tau)
     x, dx, b = np.concatenate([q_r, q_f]), np.concatenate([dq_r, dq_f]), truth.beam
     Q = np.zeros(3 + n)
     Q[:3] = grasp_jacobian(1, q_r, truth.length).T @ f1 + grasp_jacobian(2, q_r, truth.length).T @ f2

@@ -11,7 +11,7 @@ from cooparm_mj.plant.geometry import arm_fk, closed_chain_ik, grasp_poses
 from cooparm_mj.plant.params import PRESETS, load_preset
 from cooparm_mj.plant.view import Plant, hold_torque
 
-MODELS = sorted((Path(__file__).resolve().parent.parent / "models").glob("*.xml"))
+MODELS = sorted((Path(__file__).resolve().parents[2] / "models").glob("*.xml"))
 
 
 def _hold_step(model: mujoco.MjModel, data: mujoco.MjData, nstep: int) -> None:
