@@ -160,6 +160,60 @@ def _derived_signals(packed, times, ref_samples, ref_joint, length) -> dict[str,
     }
 
 
+def _tick_signals(n_flex: int, view, nticks: int) -> Signals:
+    """What is written per tick (one packed row); everything else is derived after the loop."""
+    shapes = {
+        "q_r": (3,),
+        "dq_r": (3,),
+        "phi": (6,),
+        "r": (6,),
+        "tau_unsat": (6,),
+        "tau": (6,),
+        "q_f": (n_flex,),
+        "dq_f": (n_flex,),
+        "f2": (3,),
+        "w": (len(view.layout.free_vertices),),
+        "rod_vertices": (view.layout.nvert, 3),
+        "grasp_violation": (1,),
+    }
+    return Signals(shapes, nticks)
+
+
+def _reference_samples(reference, params, times: np.ndarray):
+    """The reference is known in advance (as a planner's output would be): its beam-pose samples,
+    their inverse kinematics (joint references, paper eq. 8) and the poses as lists, computed once
+    before the loop."""
+    ref_samples = [reference(t) for t in times]
+    ref_joint = [beam_to_joint(q, params, t=t) for q, t in zip(ref_samples, times, strict=True)]
+    return ref_samples, ref_joint, [sample.q.tolist() for sample in ref_samples]
+
+
+def _progress_bar(progress: bool | None, total: int, desc: str):
+    """A tqdm bar when ``progress`` (default: when stderr is a terminal), else None."""
+    if progress is None:
+        progress = sys.stderr.isatty()
+    if not progress:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, unit="tick", leave=False)
+
+
+def _divergence(plant: Plant, row: np.ndarray, viol: float, pose_err: float) -> str:
+    """Why the run has diverged at this tick, or "" when it has not. The row holds the state's images
+    (encoders, vertices, deflections) and the torque: any non-finite value in the state or the law
+    shows in its sum."""
+    if not math.isfinite(row.sum()) or not np.isfinite(plant.data.qvel).all():
+        return "non-finite state or torque"
+    if plant.has_warnings():
+        return f"MuJoCo warnings {plant.warnings()}"
+    if viol > GRASP_BOUND:
+        return f"grasp violation {viol:.3g} m > {GRASP_BOUND:g} m"
+    if pose_err > ERROR_BOUND:
+        return f"beam-pose error {pose_err:.3g} > {ERROR_BOUND:g}"
+    return ""
+
+
 def run_closed_loop(
     scenario: Scenario,
     *,
@@ -183,45 +237,15 @@ def run_closed_loop(
     nsub = scenario.substeps
     dt = scenario.control_dt
     nticks = int(math.floor(scenario.duration / dt + 1e-9)) + 1
-    n = model.n_flex
     view = plant.view
-    nvert = view.layout.nvert
-    # What is written per tick (one packed row); everything else is derived after the loop.
-    sig = Signals(
-        {
-            "q_r": (3,),
-            "dq_r": (3,),
-            "phi": (6,),
-            "r": (6,),
-            "tau_unsat": (6,),
-            "tau": (6,),
-            "q_f": (n,),
-            "dq_f": (n,),
-            "f2": (3,),
-            "w": (len(view.layout.free_vertices),),
-            "rod_vertices": (nvert, 3),
-            "grasp_violation": (1,),
-        },
-        nticks,
-    )
-    # The reference is known in advance (as a planner's output would be): its samples and their
-    # inverse kinematics are computed once, before the loop.
+    sig = _tick_signals(model.n_flex, view, nticks)
     times = np.arange(nticks) * dt
-    ref_samples = [reference(t) for t in times]
-    ref_joint = [beam_to_joint(q, scenario.params, t=t) for q, t in zip(ref_samples, times, strict=True)]
-    ref_pose = [sample.q.tolist() for sample in ref_samples]
+    ref_samples, ref_joint, ref_pose = _reference_samples(reference, scenario.params, times)
     # the law's boundary layer, if it has one: outside it the sliding condition is recorded
     phi_b = np.asarray(getattr(law, "layer_width", np.zeros(6)), dtype=float)
     lam, limits = context.gains.vector("lam"), context.torque_limits
-    if progress is None:
-        progress = sys.stderr.isatty()
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=nticks, desc=f"{scenario.name}/{law.name}", unit="tick", leave=False)
+    bar = _progress_bar(progress, nticks, f"{scenario.name}/{law.name}")
     status, reason, t_div = "ok", "", None
-    view_has_warnings = plant.has_warnings
     rod_vertices = view.rod_vertices
     t0 = time.perf_counter()
     for k in range(nticks):
@@ -255,17 +279,9 @@ def run_closed_loop(
         px, py, th = frame.pose.tolist()
         qx, qy, qth = ref_pose[k]
         pose_err = max(abs(px - qx), abs(py - qy), abs(th - qth))
-        # the row holds the state's images (encoders, vertices, deflections) and the torque: any
-        # non-finite value in the state or the law shows in its sum
-        if not math.isfinite(row.sum()) or not np.isfinite(plant.data.qvel).all():
-            status, reason, t_div = "diverged", "non-finite state or torque", t
-        elif view_has_warnings():
-            status, reason, t_div = "diverged", f"MuJoCo warnings {plant.warnings()}", t
-        elif viol > GRASP_BOUND:
-            status, reason, t_div = "diverged", f"grasp violation {viol:.3g} m > {GRASP_BOUND:g} m", t
-        elif pose_err > ERROR_BOUND:
-            status, reason, t_div = "diverged", f"beam-pose error {pose_err:.3g} > {ERROR_BOUND:g}", t
-        if status == "diverged":
+        reason = _divergence(plant, row, viol, pose_err)
+        if reason:
+            status, t_div = "diverged", t
             break
         if k < nticks - 1:
             if on_step is not None:

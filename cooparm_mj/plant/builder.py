@@ -84,6 +84,79 @@ def centre_vertices(params: PlantConfig) -> list[int]:
     return [int(i) for i in np.flatnonzero(d <= d.min() + 1e-12 * params.beam.length)]
 
 
+def _add_free_vertex(spec: mujoco.MjSpec, name: str, pos: list[float], mass: float, h: float) -> None:
+    """A free rod vertex: a world body of ``mass`` (kg) on three slide joints, with its position and
+    velocity sensors ``{name}_pos``, ``{name}_vel`` (world bodies: the fast Newton path)."""
+    body = spec.worldbody.add_body(name=name, pos=pos)
+    body.mass = mass
+    body.ipos = [0.0, 0.0, 0.0]
+    body.inertia = [mass * h * h / 6.0] * 3  # point mass; rotational inertia unused (sliders)
+    body.explicitinertial = True
+    for axis, tag in (([1, 0, 0], "x"), ([0, 1, 0], "y"), ([0, 0, 1], "z")):
+        body.add_joint(name=f"{name}_{tag}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis)
+    for suffix, kind in (("pos", mujoco.mjtSensor.mjSENS_FRAMEPOS), ("vel", mujoco.mjtSensor.mjSENS_FRAMELINVEL)):
+        spec.add_sensor(name=f"{name}_{suffix}", type=kind, objtype=mujoco.mjtObj.mjOBJ_BODY, objname=name)
+
+
+def _add_twist_joints(
+    spec: mujoco.MjSpec, params: PlantConfig, tangent: list[float], h: float, cantilever: bool
+) -> None:
+    """Twist joints of the unclamped edges (MuJoCo binds them by name; docs/physics.md, XMLreference
+    flex-elasticity), each with the polar inertia m_e (a^2 + b^2) / 3 of a box edge."""
+    beam, n = params.beam, params.plant.segments
+    polar = beam.rho_A * h * ((0.5 * beam.width) ** 2 + (0.5 * beam.thickness) ** 2) / 3.0
+    last_free = n - 1 if cantilever else n - 2
+    for e in range(1, last_free + 1):
+        jname = f"{FLEX_NAME}_twist" if (cantilever and e == n - 1) else f"{FLEX_NAME}_twist_{e}"
+        body = spec.worldbody.add_body(name=jname)
+        body.mass = 1e-9
+        body.ipos = [0.0, 0.0, 0.0]
+        body.inertia = [polar] * 3
+        body.explicitinertial = True
+        body.add_joint(name=jname, type=mujoco.mjtJoint.mjJNT_HINGE, axis=tangent)
+
+
+def _add_clamp_stub(spec: mujoco.MjSpec, params: PlantConfig, body_name: str, ipos: list[float], h: float) -> None:
+    """The clamped stub of beam between a jaw face and the first free vertex's cell (length h, mass
+    rho A h) as the gripper body's inertia. In plane (about MuJoCo y) a bar of length h and
+    thickness t; the two other axes do not move in this planar system and take the larger
+    out-of-plane value, a valid inertia."""
+    beam = params.beam
+    mass = beam.rho_A * h
+    body = spec.body(body_name)
+    body.mass = mass
+    body.ipos = ipos
+    i_plane = mass * (h * h + beam.thickness**2) / 12
+    i_other = mass * (h * h + beam.width**2) / 12
+    body.inertia = [i_other, i_plane, i_other]
+    body.explicitinertial = True
+
+
+def _add_flex(spec: mujoco.MjSpec, params: PlantConfig, vertbody: list[str], vert: list[float]) -> None:
+    """The rod itself: a 1D flex with box-section elasticity over the vertices, and the edge
+    equality that holds its length (``plant.edge_solref``/``edge_solimp``)."""
+    beam, plant, n = params.beam, params.plant, params.plant.segments
+    flex = spec.add_flex(name=FLEX_NAME)
+    flex.dim = 1
+    flex.vertbody = vertbody
+    flex.vert = vert
+    flex.elem = [k for e in range(n) for k in (e, e + 1)]
+    flex.young = beam.young
+    flex.poisson = beam.poisson
+    flex.section = mujoco.mjtFlexSection.mjFLEXSECTION_BOX
+    # (out-of-plane half-width, in-plane half-thickness): the second half-size's cube sets the
+    # stiffness of bending in the plane of motion (docs/physics.md).
+    flex.sectionsize = [0.5 * beam.width, 0.5 * beam.thickness]
+    flex.radius = 0.5 * beam.thickness
+    flex.damping = plant.beam_damping
+    flex.contype = 0
+    flex.conaffinity = 0
+    flex.rgba = [0.85, 0.55, 0.2, 1.0]
+    spec.add_equality(
+        type=mujoco.mjtEq.mjEQ_FLEX, name1=FLEX_NAME, solref=list(plant.edge_solref), solimp=list(plant.edge_solimp)
+    )
+
+
 def add_rod(
     spec: mujoco.MjSpec,
     params: PlantConfig,
@@ -105,8 +178,6 @@ def add_rod(
     h = v[1] - v[0]
     px, py, th = (float(x) for x in beam_pose)
     t_plane = np.array([math.cos(th), math.sin(th)])
-    rho_a = beam.rho_A
-    half_w, half_t = 0.5 * beam.width, 0.5 * beam.thickness
 
     def local(clamp: Clamp, vi: float) -> list[float]:
         """Vertex at beam coordinate vi in the clamp body's frame."""
@@ -120,7 +191,6 @@ def add_rod(
         pinned.update({n - 1: clamp2, n: clamp2})
     vertbody: list[str] = []
     vert: list[float] = []
-    world = spec.worldbody
     # a payload at the beam centre goes to the vertex (or the two vertices) nearest to v = 0
     centre = centre_vertices(params) if not cantilever else []
     for i, vi in enumerate(v):
@@ -128,83 +198,17 @@ def add_rod(
             vertbody.append(pinned[i].body)
             vert.extend(local(pinned[i], vi))
             continue
-        name = f"beam/v{i}"
-        mass = rho_a * h * (0.5 if (cantilever and i == n) else 1.0)
+        mass = beam.rho_A * h * (0.5 if (cantilever and i == n) else 1.0)
         if i in centre:
             mass += plant.payload_mass / len(centre)
-        body = world.add_body(name=name, pos=_plane_to_mj((px, py) + vi * t_plane))
-        body.mass = mass
-        body.ipos = [0.0, 0.0, 0.0]
-        body.inertia = [mass * h * h / 6.0] * 3  # point mass; rotational inertia unused (sliders)
-        body.explicitinertial = True
-        for axis, tag in (([1, 0, 0], "x"), ([0, 1, 0], "y"), ([0, 0, 1], "z")):
-            body.add_joint(name=f"{name}_{tag}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis)
-        vertbody.append(name)
+        _add_free_vertex(spec, f"beam/v{i}", _plane_to_mj((px, py) + vi * t_plane), mass, h)
+        vertbody.append(f"beam/v{i}")
         vert.extend([0.0, 0.0, 0.0])
-        spec.add_sensor(
-            name=f"{name}_pos",
-            type=mujoco.mjtSensor.mjSENS_FRAMEPOS,
-            objtype=mujoco.mjtObj.mjOBJ_BODY,
-            objname=name,
-        )
-        spec.add_sensor(
-            name=f"{name}_vel",
-            type=mujoco.mjtSensor.mjSENS_FRAMELINVEL,
-            objtype=mujoco.mjtObj.mjOBJ_BODY,
-            objname=name,
-        )
-
-    # Twist joints of the unclamped edges (MuJoCo binds them by name; docs/physics.md, XMLreference
-    # flex-elasticity): polar inertia m_e (a^2 + b^2) / 3 of a box edge.
-    tangent = _plane_to_mj(t_plane)
-    polar = rho_a * h * (half_w**2 + half_t**2) / 3.0
-    last_free = n - 1 if cantilever else n - 2
-    for e in range(1, last_free + 1):
-        jname = f"{FLEX_NAME}_twist" if (cantilever and e == n - 1) else f"{FLEX_NAME}_twist_{e}"
-        body = world.add_body(name=jname)
-        body.mass = 1e-9
-        body.ipos = [0.0, 0.0, 0.0]
-        body.inertia = [polar] * 3
-        body.explicitinertial = True
-        body.add_joint(name=jname, type=mujoco.mjtJoint.mjJNT_HINGE, axis=tangent)
-
-    # The clamped stubs of beam between each jaw face and the first free vertex's cell.
-    stub_mass = rho_a * h
+    _add_twist_joints(spec, params, _plane_to_mj(t_plane), h, cantilever)
     for clamp, vc in ((clamp1, -0.5 * beam.length + 0.5 * h), (clamp2, 0.5 * beam.length - 0.5 * h)):
-        if clamp is None:
-            continue
-        body = spec.body(clamp.body)
-        body.mass = stub_mass
-        body.ipos = local(clamp, vc)
-        # in-plane (about MuJoCo y): a bar of length h and thickness t; the other two axes do not
-        # move in this planar system and take the larger out-of-plane value, a valid inertia
-        i_plane = stub_mass * (h * h + 4 * half_t**2) / 12
-        i_other = stub_mass * (h * h + 4 * half_w**2) / 12
-        body.inertia = [i_other, i_plane, i_other]
-        body.explicitinertial = True
-
-    flex = spec.add_flex(name=FLEX_NAME)
-    flex.dim = 1
-    flex.vertbody = vertbody
-    flex.vert = vert
-    flex.elem = [k for e in range(n) for k in (e, e + 1)]
-    flex.young = beam.young
-    flex.poisson = beam.poisson
-    flex.section = mujoco.mjtFlexSection.mjFLEXSECTION_BOX
-    # (out-of-plane half-width, in-plane half-thickness): the second half-size's cube sets the
-    # stiffness of bending in the plane of motion (docs/physics.md).
-    flex.sectionsize = [half_w, half_t]
-    flex.radius = half_t
-    flex.damping = plant.beam_damping
-    flex.contype = 0
-    flex.conaffinity = 0
-    flex.rgba = [0.85, 0.55, 0.2, 1.0]
-    spec.add_equality(
-        type=mujoco.mjtEq.mjEQ_FLEX,
-        name1=FLEX_NAME,
-        solref=list(plant.edge_solref),
-        solimp=list(plant.edge_solimp),
-    )
+        if clamp is not None:
+            _add_clamp_stub(spec, params, clamp.body, local(clamp, vc), h)
+    _add_flex(spec, params, vertbody, vert)
 
 
 def _configure_arms(spec: mujoco.MjSpec, params: PlantConfig, phi0: np.ndarray) -> None:

@@ -101,6 +101,7 @@ def mismatch_runs(gains):
     return {name: simulate(name, gains, truth, f2_source="min-norm") for name in ("smc-sat", "ct")}
 
 
+@pytest.mark.slow
 def test_nominal_reaching_then_sliding(gains):
     """(a) nominal model, initial error 2 mm, 2 mm, 5 mrad of the beam pose: r_i rd_i < 0 at every tick
     for every joint outside its boundary layer; the layer, once reached, is never left; (b) then
@@ -118,6 +119,7 @@ def test_nominal_reaching_then_sliding(gains):
     assert not log.saturated.any()
 
 
+@pytest.mark.slow
 def test_mismatch_smc_within_designed_bound_and_better_than_ct(gains, mismatch_runs):
     """(c) true model inside the design box, started on the surface: smc-sat keeps |r_i| <= Phi_i,
     so |e_i| <= Phi_i / Lambda_i throughout, and tracks better than computed torque with the same

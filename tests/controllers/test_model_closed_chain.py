@@ -128,6 +128,7 @@ def test_full_system_properties():
         assert np.max(np.abs(S + S.T)) < tol and abs(dx @ S @ dx) < tol * (dx @ dx)
 
 
+@pytest.mark.slow
 def test_free_system_conserves_energy():
     """Ungrasped arms and beam (eq. 3 with f = 0, tau = 0), soft beam on 6 knot spans; DOP853 at
     rtol 1e-11: relative energy drift < 1e-6 over 1 s, normalised by the largest kinetic energy."""

@@ -40,6 +40,7 @@ def test_a_sweep_writes_one_row_per_run_and_a_summary(uninterrupted):
     assert all(r["status"] in ("ok", "torque_saturated") for r in rows)
 
 
+@pytest.mark.slow
 def test_resume_after_interruption_gives_the_same_table(uninterrupted, tmp_path):
     """Interrupted after two rows and in the middle of writing the third (torn line), then resumed."""
     cfg = load_sweep_config(**TINY)
@@ -258,6 +259,7 @@ def test_joining_a_running_cluster(uninterrupted, tmp_path):
         cluster.stdout.close()
 
 
+@pytest.mark.slow
 def test_killing_the_sweep_and_resuming_gives_the_same_table(uninterrupted, tmp_path):
     """A real interruption: the `cooparm sweep` process group is killed (SIGKILL) once some rows are
     on disk, then `--resume` finishes it; the table equals the uninterrupted one."""

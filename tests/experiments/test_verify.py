@@ -24,6 +24,7 @@ def steel_rows(steel):
     return _rows(steel)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("which", ["paper_rows", "steel_rows"])
 def test_clamped_clamped_beam_matches_euler_bernoulli(which, request):
     rows = request.getfixturevalue(which)

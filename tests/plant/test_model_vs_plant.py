@@ -144,6 +144,7 @@ def _integrate_flexible(model: ClosedChainModel, h: float, qr, dqr, q0):
     return out
 
 
+@pytest.mark.slow
 def test_model_and_plant_beams_agree_in_motion():
     params = load_preset("soft").replace(plant={"timestep": 1e-4, "edge_solref": [2e-4, 1.0]})
     model, h, qr, dqr, qf_plant = _carry(params)

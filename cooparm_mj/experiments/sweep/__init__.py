@@ -35,6 +35,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from controllers.config import check_integer
 from controllers.params import ConfigError
 from cooparm_mj.experiments.sweep import table as sweep_table
 from cooparm_mj.experiments.sweep.config import DEFAULT_RANGES, SweepConfig, load_sweep_config
@@ -55,6 +56,64 @@ __all__ = [
 ]
 
 
+def _check_backend(backend: str, workers: int, address: str | None) -> None:
+    """ConfigError for a backend, worker count or Ray address that cannot work (before any run)."""
+    if backend not in ("local", "ray"):
+        raise ConfigError(f"--backend {backend!r}: expected 'local' or 'ray'")
+    check_integer("--workers", workers, minimum=1)
+    if address is not None and backend != "ray":
+        raise ConfigError(f"--address {address!r}: only with --backend ray")
+    if backend == "ray":
+        try:
+            import ray  # noqa: F401
+        except ImportError:
+            raise ConfigError(
+                "--backend ray: the package 'ray' is not installed (pip install 'cooparm[ray]')"
+            ) from None
+        if address:
+            check_ray_address(address)
+
+
+def _open_table(config: SweepConfig, out_dir: Path, *, resume: bool) -> list[dict[str, Any]]:
+    """Make ``out_dir``, check that a table already there is this sweep's and that ``resume`` was
+    asked for, record the sweep's identity in ``sweep.json``; returns the rows already done."""
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"--out {str(out_dir)!r} cannot be written: {exc.strerror}") from None
+    table, meta = out_dir / sweep_table.TABLE, out_dir / "sweep.json"
+    done_rows = sweep_table.read_rows(table)
+    if done_rows and not resume:
+        raise ConfigError(f"--out {str(out_dir)!r} already holds a sweep table: expected --resume or a new folder")
+    if resume and meta.exists() and json.loads(meta.read_text()) != config.identity():
+        raise ConfigError(f"--resume: {str(meta)!r} describes another sweep; expected the same configuration")
+    meta.write_text(json.dumps(config.identity(), indent=1))
+    return done_rows
+
+
+def _sweep_gains(config: SweepConfig) -> dict[str, Any] | None:
+    """The gains every task runs with: designed once on the nominal model (``gains = "designed"``),
+    or None to let each run use its scenario's own."""
+    if config.gains != "designed":
+        return None
+    from cooparm_mj.experiments.judge import designed_gains
+
+    nominal = {"scenario": config.scenario, "scenario_file": config.scenario_file, "duration": config.duration}
+    return designed_gains(_scenario({**nominal, "gains": None}))
+
+
+def _progress_printer(total: int) -> Callable[[dict[str, Any]], None]:
+    count = [0]
+
+    def show(row: dict[str, Any]) -> None:
+        count[0] += 1
+        failed = f" ({row['reason']})" if row["status"] == "failed" else ""
+        print(f"[{count[0]}/{total}] sample {row['index']} {row['controller']}: {row['status']}{failed}",
+              file=sys.stderr, flush=True)  # fmt: skip
+
+    return show
+
+
 def run_sweep(
     config: SweepConfig,
     out_dir: Path,
@@ -69,64 +128,18 @@ def run_sweep(
 ) -> dict[str, Any]:
     """Run (or resume) the sweep into ``out_dir``; returns the summary. Bad input raises ConfigError
     before any run starts."""
-    if backend not in ("local", "ray"):
-        raise ConfigError(f"--backend {backend!r}: expected 'local' or 'ray'")
-    if not (isinstance(workers, int) and workers >= 1):
-        raise ConfigError(f"--workers {workers!r}: expected an integer >= 1")
-    if address is not None and backend != "ray":
-        raise ConfigError(f"--address {address!r}: only with --backend ray")
-    if backend == "ray":
-        try:
-            import ray  # noqa: F401
-        except ImportError:
-            raise ConfigError(
-                "--backend ray: the package 'ray' is not installed (pip install 'cooparm[ray]')"
-            ) from None
-        if address:
-            check_ray_address(address)
+    _check_backend(backend, workers, address)
     out_dir = Path(out_dir)
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ConfigError(f"--out {str(out_dir)!r} cannot be written: {exc.strerror}") from None
-    table, meta = out_dir / sweep_table.TABLE, out_dir / "sweep.json"
-    done_rows = sweep_table.read_rows(table)
-    if done_rows and not resume:
-        raise ConfigError(f"--out {str(out_dir)!r} already holds a sweep table: expected --resume or a new folder")
-    if resume and meta.exists():
-        before = json.loads(meta.read_text())
-        if before != config.identity():
-            raise ConfigError(f"--resume: {str(meta)!r} describes another sweep; expected the same configuration")
-    meta.write_text(json.dumps(config.identity(), indent=1))
-    gains = None
-    if config.gains == "designed":
-        from cooparm_mj.experiments.judge import designed_gains
-
-        gains = designed_gains(
-            _scenario(
-                {
-                    "scenario": config.scenario,
-                    "scenario_file": config.scenario_file,
-                    "duration": config.duration,
-                    "gains": None,
-                }
-            )
-        )
+    done_rows = _open_table(config, out_dir, resume=resume)
     have = {sweep_table.key(r) for r in done_rows}
-    tasks = [t for t in make_tasks(config, gains) if sweep_table.key(t) not in have]
-    writer = sweep_table.TableWriter(table)
-    count = [0]
+    tasks = [t for t in make_tasks(config, _sweep_gains(config)) if sweep_table.key(t) not in have]
+    writer = sweep_table.TableWriter(out_dir / sweep_table.TABLE)
+    show = _progress_printer(len(tasks)) if progress else None
 
     def emit(row: dict[str, Any]) -> None:
         writer.write(row)
-        count[0] += 1
-        if progress:
-            print(
-                f"[{count[0]}/{len(tasks)}] sample {row['index']} {row['controller']}: {row['status']}"
-                + (f" ({row['reason']})" if row["status"] == "failed" else ""),
-                file=sys.stderr,
-                flush=True,
-            )
+        if show is not None:
+            show(row)
 
     try:
         if backend == "local":
@@ -135,10 +148,15 @@ def run_sweep(
             run_ray(tasks, workers=workers, timeout=config.timeout_s, emit=emit, task_fn=task_fn, address=address)
     finally:
         writer.close()
-    rows = sorted(sweep_table.read_rows(table), key=sweep_table.key)
-    summary = sweep_table.summarise(rows, ranges=dict(config.space.ranges))
+    return _summarise(config, out_dir, backend=backend, plots=plots)
+
+
+def _summarise(config: SweepConfig, out_dir: Path, *, backend: str, plots: bool) -> dict[str, Any]:
+    """``summary.json`` (with the provenance) and the error figures, from the whole table."""
     from cooparm_mj.provenance import provenance
 
+    rows = sorted(sweep_table.read_rows(out_dir / sweep_table.TABLE), key=sweep_table.key)
+    summary = sweep_table.summarise(rows, ranges=dict(config.space.ranges))
     record = {"provenance": provenance(extra=("ray",)), "backend": backend, "controllers": summary}
     (out_dir / "summary.json").write_text(json.dumps(record, indent=1))
     if plots:
