@@ -23,6 +23,8 @@ from cooparm_mj.plant.builder import build_model
 from cooparm_mj.plant.params import load_preset
 from cooparm_mj.suite import load
 
+__all__ = ["env_rows", "env_step_costs", "PRESETS"]
+
 PRESETS = ("fast", "paper")
 
 

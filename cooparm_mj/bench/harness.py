@@ -12,6 +12,8 @@ import time
 from collections.abc import Callable
 from typing import NamedTuple
 
+__all__ = ["BenchRow", "median_time"]
+
 
 class BenchRow(NamedTuple):
     name: str

@@ -11,6 +11,8 @@ from cooparm_mj.bench.harness import BenchRow, median_time
 from cooparm_mj.plant.builder import build_model
 from cooparm_mj.plant.params import PRESETS, load_preset
 
+__all__ = ["loop_rows", "model_rows", "plant_rows", "plant_step_cost"]
+
 
 def plant_step_cost(preset: str, *, nstep: int = 2000, repeats: int = 7) -> float:
     """Median seconds per ``mj_step`` of the bare two-arm plant (zero torque, from qpos0)."""

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import json
 
+__all__ = ["add_parser", "cmd_bench"]
+
 
 def cmd_bench(args: argparse.Namespace) -> int:
     from cooparm_mj import bench

@@ -7,6 +7,8 @@ from pathlib import Path
 
 from cooparm_mj.plant.params import PRESETS, PlantConfig, load_config
 
+__all__ = ["add_config_args", "params_from_args"]
+
 
 def params_from_args(args: argparse.Namespace) -> PlantConfig:
     """The configuration that ``--config`` / ``--preset`` name (default: the paper preset)."""

@@ -7,6 +7,8 @@ from pathlib import Path
 
 from cooparm_mj.cli.common import add_config_args, params_from_args
 
+__all__ = ["add_parser", "cmd_export"]
+
 
 def cmd_export(args: argparse.Namespace) -> int:
     from cooparm_mj.plant.builder import export_mjcf

@@ -11,6 +11,8 @@ from controllers.params import ConfigError
 from cooparm_mj.closedloop.run import run_scenario
 from cooparm_mj.closedloop.scenario import SCENARIOS, Scenario, load_scenario
 
+__all__ = ["add_parser", "cmd_run", "scenario_from_args"]
+
 
 def scenario_from_args(args: argparse.Namespace) -> Scenario:
     if args.scenario and args.config:

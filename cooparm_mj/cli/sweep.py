@@ -8,6 +8,8 @@ from pathlib import Path
 from cooparm_mj.experiments.sweep import load_sweep_config, run_sweep
 from cooparm_mj.experiments.sweep import table as sweep_table
 
+__all__ = ["add_parser", "cmd_sweep"]
+
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     config = load_sweep_config(

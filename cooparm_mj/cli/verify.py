@@ -8,6 +8,8 @@ import json
 from cooparm_mj.cli.common import add_config_args, params_from_args
 from cooparm_mj.plant.params import PlantConfig
 
+__all__ = ["add_parser", "cmd_verify"]
+
 
 def _verification(params: PlantConfig, convergence: bool) -> dict:
     from cooparm_mj.experiments import verify

@@ -28,6 +28,8 @@ from cooparm_mj.closedloop.scenario import Scenario
 from cooparm_mj.plant.observer import NoiseSpec, Observer
 from cooparm_mj.plant.view import Plant, rod_arc_length
 
+__all__ = ["build_loop", "ERROR_BOUND", "GRASP_BOUND", "resolve_gains", "run_closed_loop", "RunResult", "Signals"]
+
 GRASP_BOUND = 1e-4  # m: a clamp this far off is no longer a rigid grasp
 ERROR_BOUND = 0.5  # m or rad: a beam this far from its reference has been lost
 

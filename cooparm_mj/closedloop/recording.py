@@ -26,6 +26,8 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+__all__ = ["blueprint", "POSE_NAMES", "Recorder"]
+
 POSE_NAMES = ("p_ox", "p_oy", "theta")
 
 

@@ -26,6 +26,8 @@ import numpy as np
 
 from cooparm_mj.closedloop.loop import RunResult
 
+__all__ = ["compute_metrics", "make_figures", "save_timeseries", "write_metrics"]
+
 
 def _finite(x: float) -> float | None:
     return None if x is None or not math.isfinite(x) else float(x)

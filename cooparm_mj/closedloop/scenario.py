@@ -42,6 +42,8 @@ from controllers.params import ConfigError
 from cooparm_mj.plant.observer import NoiseSpec
 from cooparm_mj.plant.params import PlantConfig, load_preset, substeps
 
+__all__ = ["load_scenario", "Scenario", "scenario_from_mapping", "SCENARIOS", "with_overrides"]
+
 SCENARIOS = ("paper", "point-to-point", "sinusoid", "soft-carry")
 _TOP_KEYS = {
     "preset",

@@ -28,6 +28,24 @@ import numpy as np
 from cooparm_mj.plant import builder as plant_mod
 from cooparm_mj.plant.params import PlantConfig
 
+__all__ = [
+    "axial_stretch",
+    "BETA_L",
+    "convergence_rows",
+    "exact_frequencies",
+    "exact_static",
+    "extra_rows",
+    "METHOD",
+    "modal_analysis",
+    "model_figures",
+    "MODEL_KNOT_INTERVALS",
+    "PULL_FORCE",
+    "Row",
+    "STATIC_COEFF",
+    "static_deflection",
+    "verification_rows",
+]
+
 # Euler–Bernoulli: beta_n l for the first three modes, and the static deflection coefficient.
 BETA_L = {
     "clamped-clamped": (4.73004074, 7.85320462, 10.99560784),

@@ -31,6 +31,21 @@ import numpy as np
 from cooparm_mj.plant.geometry import closed_chain_ik, grasp_poses
 from cooparm_mj.plant.params import PlantConfig
 
+__all__ = [
+    "add_rod",
+    "ARMS",
+    "arms_spec",
+    "build_model",
+    "build_spec",
+    "centre_vertices",
+    "Clamp",
+    "export_mjcf",
+    "fixed_beam_spec",
+    "FLEX_NAME",
+    "MODELS",
+    "rod_vertex_coordinates",
+]
+
 
 def _models_dir():
     """The MJCF sources: the package ``cooparm_mj.models`` of an installed wheel (or of an editable

@@ -17,6 +17,8 @@ from controllers.params import ConfigError
 from controllers.trajectory import arms_of
 from cooparm_mj.plant.params import PlantConfig
 
+__all__ = ["arm_fk", "closed_chain_ik", "grasp_poses"]
+
 
 def grasp_poses(params: PlantConfig, beam_pose) -> np.ndarray:
     """Gripper poses (x, y, psi) of both arms, shape (2, 3), for a rigid beam at

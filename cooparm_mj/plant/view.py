@@ -18,6 +18,8 @@ from controllers.model.closed_chain import solve3
 from cooparm_mj.plant.builder import ARMS, FLEX_NAME, build_model, centre_vertices, rod_vertex_coordinates
 from cooparm_mj.plant.params import PlantConfig
 
+__all__ = ["BeamSnapshot", "ChordFrame", "hold_torque", "Layout", "Plant", "PlantView", "rod_arc_length"]
+
 
 class Layout(NamedTuple):
     """Addresses into the compiled model, found once by name."""

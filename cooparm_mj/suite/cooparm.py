@@ -28,6 +28,8 @@ from cooparm_mj.plant.params import PRESETS, PlantConfig, load_preset, substeps
 from cooparm_mj.plant.view import BeamSnapshot, ChordFrame, PlantView
 from cooparm_mj.suite import tasks as _tasks
 
+__all__ = ["DEFAULT_TIME_LIMIT", "get_model", "get_params", "n_sub_steps", "Physics", "SUITE"]
+
 DEFAULT_TIME_LIMIT = {"track": 2.0, "carry": 2.0, "hold": 2.0}  # s of simulated time per episode
 
 SUITE = containers.TaggedTasks()

@@ -31,6 +31,19 @@ from controllers.laws import ControlContext, Gains, make, resolve
 from controllers.laws.contract import as_output
 from controllers.trajectory import beam_to_joint
 
+__all__ = [
+    "BASELINE_POLICIES",
+    "ControllerPolicy",
+    "EpisodeStats",
+    "evaluate",
+    "Evaluation",
+    "make_policy",
+    "run_episode",
+    "scenario_gains",
+    "SCENARIO_OPTIONS",
+    "zero_policy",
+]
+
 BASELINE_POLICIES = ("zero", "smc-sat", "ct", "pd")  # what scripts/evaluate_policies.py scores
 
 Policy = Callable[[dm_env.TimeStep], np.ndarray]

@@ -40,6 +40,23 @@ from controllers.model.closed_chain import ClosedChainModel, ModelScaling
 from controllers.trajectory import Quintic, Sample, Sinusoid, carry, check_reachable
 from cooparm_mj.plant.observer import Measurement, NoiseSpec, Observer
 
+__all__ = [
+    "BOX",
+    "Carry",
+    "CARRY_ERROR",
+    "CoopArmTask",
+    "default_model_scaling",
+    "end_speed",
+    "Hold",
+    "HOLD_ERROR",
+    "jaw_error",
+    "Push",
+    "REST_SPEED",
+    "Track",
+    "TRACK_ERROR",
+    "VIBRATION",
+]
+
 # Reward shapes: (bound, margin) of the tolerance; inside the bound the term is 1.
 TRACK_ERROR = (0.005, 0.05)  # m jaw-face error; gaussian, 0.1 at 5 cm beyond the bound
 CARRY_ERROR = (0.005, 0.1)  # m to the goal; long tail, 0.1 at 10 cm beyond the bound

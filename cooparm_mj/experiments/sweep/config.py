@@ -11,6 +11,8 @@ from controllers.laws import resolve
 from controllers.params import ConfigError
 from cooparm_mj.experiments.mismatch import SweepSpace, load_sweep_space
 
+__all__ = ["DEFAULT_RANGES", "load_sweep_config", "SweepConfig"]
+
 _SWEEP_KEYS = {
     "scenario",
     "scenario_file",

@@ -11,6 +11,8 @@ from typing import Any
 
 from cooparm_mj.experiments.sweep.tasks import _exc_line, failed_row, run_task
 
+__all__ = ["run_local"]
+
 Emit = Callable[[dict[str, Any]], None]
 
 

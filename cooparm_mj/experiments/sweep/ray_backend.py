@@ -11,6 +11,8 @@ from controllers.params import ConfigError
 from cooparm_mj.experiments.sweep.local import Emit
 from cooparm_mj.experiments.sweep.tasks import _exc_line, failed_row, run_task
 
+__all__ = ["check_ray_address", "run_ray"]
+
 
 def check_ray_address(address: str) -> None:
     """ConfigError unless something listens at ``address`` (``host:port`` or ``ray://host:port``)."""

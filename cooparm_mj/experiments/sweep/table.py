@@ -23,6 +23,18 @@ from typing import Any
 
 import numpy as np
 
+__all__ = [
+    "ERRORS",
+    "format_summary",
+    "key",
+    "plot_errors",
+    "QUANTILES",
+    "read_rows",
+    "summarise",
+    "TABLE",
+    "TableWriter",
+]
+
 TABLE = "runs.jsonl"
 QUANTILES = (0.5, 0.9, 0.95, 1.0)
 ERRORS = ("rms_position_error_m", "rms_theta_error_rad")

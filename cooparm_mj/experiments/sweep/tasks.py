@@ -11,6 +11,8 @@ from controllers.laws.registry import canonical
 from cooparm_mj.experiments.mismatch import MismatchCase
 from cooparm_mj.experiments.sweep.config import SweepConfig
 
+__all__ = ["failed_row", "make_tasks", "run_task"]
+
 _TIMING = ("wall_time_s", "real_time_factor")
 
 
