@@ -18,7 +18,7 @@ Without a file the space is the sliding-mode design box (link mass, EI, rho A +-
 Every (sample, controller) is one task that re-imports the project and builds its own plant in a
 worker: a spawn-context process pool (``--backend local``) or Ray tasks (``--backend ray``, joining
 ``--address`` or starting a local cluster); same seeds give the same rows on either. Rows go to
-``DIR/runs.jsonl`` as they finish (:mod:`cooparm_mj.experiments.sweep_table`); ``--resume`` skips the keys already
+``DIR/runs.jsonl`` as they finish (:mod:`cooparm_mj.experiments.sweep.table`); ``--resume`` skips the keys already
 there. A task that raises, whose worker dies, or that runs past ``timeout_s`` costs one row with
 ``status = "failed"`` and the reason; the sweep goes on (a dead worker breaks a process pool: the pool
 is rebuilt, and the tasks that were in flight with it are re-run one at a time to find the culprit).

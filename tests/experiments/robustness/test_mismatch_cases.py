@@ -2,7 +2,7 @@
 ``cooparm_mj/mismatch_cases.toml`` x controller, on 1 s of the point-to-point scenario (the move's
 fastest part) in the MuJoCo plant, logging off.
 
-What theory promises (``cooparm_mj/mismatch_run.py``): with Gamma designed for the uncertainty box
+What theory promises (``cooparm_mj/experiments/judge.py``): with Gamma designed for the uncertainty box
 (``controllers.laws.design.design_gamma`` over ``ScalingBox()``), the boundary-layer law reaches its layer
 and stays, so after reaching ``|e_i| <= Phi_i / Lambda_i`` in every joint, and the beam pose stays
 within the bounds that implies through arm 1's grasp map. Cases outside the box but with bounded
