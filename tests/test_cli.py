@@ -60,3 +60,32 @@ def test_bench_json_rows():
     names = {r["name"] for r in rows}
     assert {"plant/paper/step", "plant/fast/real_time_factor"} <= names
     assert all(r["value"] > 0 and r["unit"] for r in rows)
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["bench", "--only", "bogus"], "--only 'bogus': unknown group 'bogus'"),
+        (["run", "--seed", "-1", "--no-log"], "--seed = -1: expected an integer >= 0"),
+        (["run", "--log-decimation", "0"], "--log-decimation = 0: expected an integer >= 1"),
+        (["sweep", "--controllers", ""], "controller '': expected a name"),
+    ],
+)
+def test_bad_flags_are_one_line_and_status_2_before_any_work(args, needle, tmp_path):
+    res = cooparm(*args, *(["--out", str(tmp_path / "o")] if args[0] in ("run", "sweep") else []))
+    assert res.returncode == 2, res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], lines
+    assert not (tmp_path / "o").exists() or not any((tmp_path / "o").iterdir())  # nothing written
+
+
+def test_metrics_are_strict_json_even_when_a_run_diverges(tmp_path):
+    """A non-finite number (e.g. a diverged run's torque) is written as null: strict parsers read it."""
+    from cooparm_mj.closedloop.report import write_metrics
+
+    write_metrics(
+        {"status": "diverged", "max_abs_torque_Nm": float("nan"), "x": [1.0, float("inf")]}, tmp_path / "m.json"
+    )
+    text = (tmp_path / "m.json").read_text()
+    data = json.loads(text, parse_constant=lambda c: pytest.fail(f"non-strict JSON constant {c}"))
+    assert data["max_abs_torque_Nm"] is None and data["x"] == [1.0, None]

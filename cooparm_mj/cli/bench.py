@@ -5,13 +5,23 @@ from __future__ import annotations
 import argparse
 import json
 
+from controllers.errors import ConfigError
+
 __all__ = ["add_parser", "cmd_bench"]
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
     from cooparm_mj import bench
 
-    rows = bench.run_benchmarks(args.only.split(",") if args.only else None, quick=args.quick)
+    only = None
+    if args.only is not None:
+        only = args.only.split(",")
+        unknown = [g for g in only if g not in bench.BENCHMARKS]
+        if unknown:
+            raise ConfigError(
+                f"--only {args.only!r}: unknown group {unknown[0]!r}; expected one of {list(bench.BENCHMARKS)}"
+            )
+    rows = bench.run_benchmarks(only, quick=args.quick)
     if args.json:
         from cooparm_mj.provenance import provenance
 

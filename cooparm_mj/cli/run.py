@@ -6,6 +6,7 @@ import argparse
 import dataclasses
 from pathlib import Path
 
+from controllers.config import check_integer
 from controllers.laws import resolve
 from controllers.params import ConfigError
 from cooparm_mj.closedloop.run import run_scenario
@@ -26,8 +27,11 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    # before any work: a name, entry point or importable reference; a seed numpy accepts; a decimation
     if args.controller is not None:
-        resolve(args.controller)  # before any work: a name, entry point or importable reference
+        resolve(args.controller)
+    check_integer("--seed", args.seed, minimum=0)
+    check_integer("--log-decimation", args.log_decimation, minimum=1)
     scenario = scenario_from_args(args)
     m = run_scenario(
         scenario,

@@ -26,6 +26,8 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from controllers.config import check_integer
+
 __all__ = ["blueprint", "POSE_NAMES", "Recorder"]
 
 POSE_NAMES = ("p_ox", "p_oy", "theta")
@@ -77,8 +79,7 @@ class Recorder:
         n_flex_shown: int = 3,
     ) -> None:
         for name, value in (("decimation", decimation), ("series_decimation", series_decimation)):
-            if not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name} = {value!r}: expected an integer >= 1")
+            check_integer(f"recording {name}", value, minimum=1)
         self.path, self.params = Path(path), params
         self.decimation, self.series_decimation, self.flush_every = decimation, series_decimation, flush_every
         length = params.beam.length

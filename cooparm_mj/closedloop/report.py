@@ -138,8 +138,24 @@ def make_figures(result: RunResult, out_dir: Path, *, title: str) -> list[Path]:
     return paths
 
 
+def _strict(x: Any) -> Any:
+    """``x`` with every non-finite float (NaN, inf: e.g. the torque of a diverged run) as None and
+    numpy scalars as Python numbers, so that the file is strict JSON."""
+    if isinstance(x, dict):
+        return {k: _strict(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_strict(v) for v in x]
+    if isinstance(x, np.generic):
+        x = x.item()
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
 def write_metrics(metrics: dict[str, Any], path: Path) -> None:
-    """``metrics`` as JSON at ``path``, with the run's :func:`~cooparm_mj.provenance.provenance`."""
+    """``metrics`` as strict JSON at ``path`` (non-finite numbers become null), with the run's
+    :func:`~cooparm_mj.provenance.provenance`."""
     from cooparm_mj.provenance import provenance
 
-    path.write_text(json.dumps({**metrics, "provenance": provenance()}, indent=1, default=float))
+    record = _strict({**metrics, "provenance": provenance()})
+    path.write_text(json.dumps(record, indent=1, allow_nan=False))
