@@ -27,8 +27,8 @@ REQUIRED = (
     "cooparm_mj/models/arms.xml",
     "cooparm_mj/models/cooparm_paper.xml",
     "cooparm_mj/plant/presets/paper.toml",
-    "cooparm_mj/scenarios/paper.toml",
-    "cooparm_mj/mismatch_cases.toml",
+    "cooparm_mj/closedloop/scenarios/paper.toml",
+    "cooparm_mj/experiments/mismatch_cases.toml",
 )
 ARTEFACTS = ("run.rrd", "metrics.json", "timeseries.npz", "config.toml", "tracking.png", "flex_rates.png")
 
