@@ -22,7 +22,6 @@ from __future__ import annotations
 import importlib
 import importlib.util
 import sys
-from collections.abc import Callable
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -152,7 +151,7 @@ def make_controller(
     *,
     gains: Gains,
     control_dt: float = 1e-3,
-    torque_limits: Callable[[], Any] | Any | None = None,
+    torque_limits: Any | None = None,
     **options: Any,
 ) -> Controller:
     """Shorthand for :func:`make` with a context built from its parts: ``torque_limits`` default to
