@@ -50,7 +50,9 @@ def test_verify_json_has_rows():
     res = cooparm("verify", "--preset", "soft", "--json")
     assert res.returncode == 0, res.stderr
     out = json.loads(res.stdout)
-    assert out["rows"] and {"case", "quantity", "exact", "plant", "plant_err_pct"} <= set(out["rows"][0])
+    assert out["rows"] and {"case", "quantity", "linear", "reference", "plant", "plant_err_pct", "verdict"} <= set(
+        out["rows"][0]
+    )
 
 
 def test_bench_json_rows():

@@ -5,17 +5,28 @@ lengths, masses, inertias, base positions, torque limits, initial pose, time ste
 adds the beam with ``add_rod``. ``add_rod`` is also what the beam-theory verification uses, with the
 grippers fixed in place, so that the verified beam is the plant's beam.
 
-The beam is a raw 1D ``<flex>`` with ``elasticity section="box"`` (a discrete elastic rod). The
+The beam is a raw 1D ``<flex>`` with elasticity (a discrete elastic rod, MuJoCo's ``Rods``). The
 clamps follow docs/physics.md (Clamp geometry): the rod has ``N = plant.segments`` edges and
 ``N + 1`` vertices with spacing ``h = l / (N - 1)``; the first edge (vertices 0, 1) and the last
 (N - 1, N) belong to the two gripper bodies, with the jaw face at the middle of each, so the free
 span between the jaw faces is exactly ``l``. A flex whose first and last edge lie in bodies clamps
 position and material frame there: the grasp is rigid by construction (violation 0), which a
-``weld`` to a vertex body would not give. Free vertices are world bodies with three slide joints
-(the fast Newton path); each carries ``rho A h``; the beam between a jaw face and the first free
-vertex's Voronoi cell (length h, mass ``rho A h``) is a rigid stub on the gripper. The rod does not
-model stretching, so edge equality constraints keep it inextensible, at the stiff
-``solref``/``solimp`` of ``plant.edge_solref``/``edge_solimp``.
+``weld`` to a vertex body would not give. Free vertices are world bodies on slide joints (the fast
+Newton path); each carries ``rho A h``; the beam between a jaw face and the first free vertex's
+Voronoi cell (length h, mass ``rho A h``) is a rigid stub on the gripper.
+
+Planar plant (``plant.planar``, the default): the motion is in the paper's plane, so only degrees of
+freedom that can move are built. Each free vertex slides in x and z (not y), and the rod has a round
+section whose second moment equals the box's in-plane one, ``I = w t^3 / 12``, and no twist joints:
+in a planar rod neither the out-of-plane bending stiffness nor torsion has a degree of freedom to
+act on, and MuJoCo's box section requires per-edge twist joints. ``planar = false`` builds the 3D
+rod of release 0.1.0 (box section, twist joints, three slides per vertex).
+
+Axial stiffness (``plant.axial``): MuJoCo's rod has no stretching term, so one edge equality row per
+edge holds its length. ``"physical"`` (the default) gives those rows the stiffness of the beam's own
+E A in MuJoCo's direct ``solref`` format (:func:`edge_constraint`; docs/physics.md, Axial
+stiffness): a pull F stretches the free span by F l / (E A). ``"rigid"`` is release 0.1.0's setting,
+which holds the edges nearly inextensible and so stiffens a sagging beam by membrane tension.
 """
 
 from __future__ import annotations
@@ -28,6 +39,7 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
+from controllers.errors import ConfigError
 from cooparm_mj.plant.geometry import closed_chain_ik, grasp_poses
 from cooparm_mj.plant.params import PlantConfig
 
@@ -37,8 +49,10 @@ __all__ = [
     "arms_spec",
     "build_model",
     "build_spec",
+    "AxialRows",
     "centre_vertices",
     "Clamp",
+    "edge_constraint",
     "export_mjcf",
     "fixed_beam_spec",
     "FLEX_NAME",
@@ -60,6 +74,13 @@ def _models_dir():
 MODELS = _models_dir()
 FLEX_NAME = "beam"  # MuJoCo binds the rod's twist joints by this name: beam_twist_1, ...
 ARMS = ("arm1", "arm2")
+# impedance d of the physical edge rows: any d in 0.1..0.9 gives the same statics and bending modes
+# (measured, docs/notes/axial-stiffness.md); a smaller d is closer to the bar's own axial dynamics,
+# a larger one lowers the largest step that keeps E A (AxialRows.max_timestep)
+AXIAL_IMPEDANCE = 0.5
+# MuJoCo caps a constraint row's impedance after the discrete integrator folds in its stiffness and
+# damping at 1 - 1e-4 (mjMAXIMP); a row softer than that cap keeps its solref stiffness exactly
+_MAX_IMPEDANCE = 0.9999
 
 
 def _quat_about_minus_y(angle: float) -> list[float]:
@@ -99,15 +120,18 @@ def centre_vertices(params: PlantConfig) -> list[int]:
     return [int(i) for i in np.flatnonzero(d <= d.min() + 1e-12 * params.beam.length)]
 
 
-def _add_free_vertex(spec: mujoco.MjSpec, name: str, pos: list[float], mass: float, h: float) -> None:
-    """A free rod vertex: a world body of ``mass`` (kg) on three slide joints, with its position and
-    velocity sensors ``{name}_pos``, ``{name}_vel`` (world bodies: the fast Newton path)."""
+def _add_free_vertex(spec: mujoco.MjSpec, name: str, pos: list[float], mass: float, h: float, planar: bool) -> None:
+    """A free rod vertex: a world body of ``mass`` (kg) on slide joints along x and z (and y unless
+    ``planar``), with its position and velocity sensors ``{name}_pos``, ``{name}_vel`` (world
+    bodies: the fast Newton path)."""
     body = spec.worldbody.add_body(name=name, pos=pos)
     body.mass = mass
     body.ipos = [0.0, 0.0, 0.0]
     body.inertia = [mass * h * h / 6.0] * 3  # point mass; rotational inertia unused (sliders)
     body.explicitinertial = True
     for axis, tag in (([1, 0, 0], "x"), ([0, 1, 0], "y"), ([0, 0, 1], "z")):
+        if planar and tag == "y":
+            continue
         body.add_joint(name=f"{name}_{tag}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis)
     for suffix, kind in (("pos", mujoco.mjtSensor.mjSENS_FRAMEPOS), ("vel", mujoco.mjtSensor.mjSENS_FRAMELINVEL)):
         spec.add_sensor(name=f"{name}_{suffix}", type=kind, objtype=mujoco.mjtObj.mjOBJ_BODY, objname=name)
@@ -147,9 +171,49 @@ def _add_clamp_stub(spec: mujoco.MjSpec, params: PlantConfig, body_name: str, ip
     body.explicitinertial = True
 
 
-def _add_flex(spec: mujoco.MjSpec, params: PlantConfig, vertbody: list[str], vert: list[float]) -> None:
-    """The rod itself: a 1D flex with box-section elasticity over the vertices, and the edge
-    equality that holds its length (``plant.edge_solref``/``edge_solimp``)."""
+class AxialRows(NamedTuple):
+    """The rod's edge equality rows for ``plant.axial`` (:func:`edge_constraint`)."""
+
+    solref: list[float]
+    solimp: list[float]
+    stiffness: float | None  # N/m per free edge, n_free E A / l ("physical"), None ("rigid")
+    max_timestep: float | None  # s, the largest step at which the rows keep that stiffness
+
+
+def edge_constraint(params: PlantConfig, *, cantilever: bool = False) -> AxialRows:
+    """``solref``/``solimp`` of the rod's edge equality (docs/physics.md, Axial stiffness).
+
+    ``"physical"``: of the rod's N edges, the clamped ones (two, or one for a cantilever) are rigid in
+    their grippers, so the ``n_free`` others carry the whole free span l and each needs the stiffness
+    ``K = n_free E A / l``. A free edge's row has MuJoCo's diagonal ``A = 1 / (rho A h)`` (its
+    ``flexedge_invweight0``), and in the direct format ``solref = (-S, -2 sqrt(S))``,
+    ``solimp = (d, d, ...)`` a row at rest is the spring ``K = S / ((1 - d) A)``: so
+    ``S = (1 - d) A K``, critically damped. The row keeps that stiffness while the discrete
+    integrator's folded impedance, ``1 - (1 - d) / (1 + sqrt(S) dt)^2`` (measured), stays below
+    MuJoCo's cap 1 - 1e-4, i.e. for ``dt <= (100 - 1/sqrt(1 - d)) / sqrt(A K)``, about
+    ``100 h / sqrt(E / rho)``; above it the rows soften (the builder refuses such a step).
+    ``"rigid"``: release 0.1.0's rows, ``solref = (2 dt, 1)`` and ``solimp = (0.9999, 0.999999, ...)``.
+    """
+    plant, beam, n = params.plant, params.beam, params.plant.segments
+    if plant.axial == "rigid":
+        return AxialRows([2.0 * plant.timestep, 1.0], [0.9999, 0.999999, 0.001, 0.5, 2.0], None, None)
+    d = AXIAL_IMPEDANCE
+    h = float(np.diff(rod_vertex_coordinates(params, cantilever=cantilever))[0])
+    n_free = n - (1 if cantilever else 2)
+    k_row = n_free * beam.young * beam.area / beam.length
+    a_row = 1.0 / (beam.rho_A * h)
+    S = (1.0 - d) * a_row * k_row
+    # the folded row 1 - d_eff = (1 - d) / (1 + sqrt(S) dt)^2 stays above the cap's 1 - 0.9999
+    dt_max = (1.0 / math.sqrt(1.0 - _MAX_IMPEDANCE) - 1.0 / math.sqrt(1.0 - d)) / math.sqrt(a_row * k_row)
+    return AxialRows([-S, -2.0 * math.sqrt(S)], [d, d, 0.001, 0.5, 2.0], k_row, dt_max)
+
+
+def _add_flex(
+    spec: mujoco.MjSpec, params: PlantConfig, vertbody: list[str], vert: list[float], cantilever: bool
+) -> None:
+    """The rod itself: a 1D flex with the beam's elasticity over the vertices (a box section, or in
+    the planar plant a round one of the same in-plane ``I``), and the edge equality that sets its
+    axial stiffness (:func:`edge_constraint`)."""
     beam, plant, n = params.beam, params.plant, params.plant.segments
     flex = spec.add_flex(name=FLEX_NAME)
     flex.dim = 1
@@ -158,18 +222,28 @@ def _add_flex(spec: mujoco.MjSpec, params: PlantConfig, vertbody: list[str], ver
     flex.elem = [k for e in range(n) for k in (e, e + 1)]
     flex.young = beam.young
     flex.poisson = beam.poisson
-    flex.section = mujoco.mjtFlexSection.mjFLEXSECTION_BOX
-    # (out-of-plane half-width, in-plane half-thickness): the second half-size's cube sets the
-    # stiffness of bending in the plane of motion (docs/physics.md).
-    flex.sectionsize = [0.5 * beam.width, 0.5 * beam.thickness]
-    flex.radius = 0.5 * beam.thickness
+    if plant.planar:
+        # pi r^4 / 4 = w t^3 / 12: the in-plane bending stiffness E I is the box's
+        flex.section = mujoco.mjtFlexSection.mjFLEXSECTION_CIRCLE
+        flex.radius = (beam.width * beam.thickness**3 / (3.0 * math.pi)) ** 0.25
+    else:
+        flex.section = mujoco.mjtFlexSection.mjFLEXSECTION_BOX
+        # (out-of-plane half-width, in-plane half-thickness): the second half-size's cube sets the
+        # stiffness of bending in the plane of motion (docs/physics.md).
+        flex.sectionsize = [0.5 * beam.width, 0.5 * beam.thickness]
+        flex.radius = 0.5 * beam.thickness
     flex.damping = plant.beam_damping
     flex.contype = 0
     flex.conaffinity = 0
     flex.rgba = [0.85, 0.55, 0.2, 1.0]
-    spec.add_equality(
-        type=mujoco.mjtEq.mjEQ_FLEX, name1=FLEX_NAME, solref=list(plant.edge_solref), solimp=list(plant.edge_solimp)
-    )
+    rows = edge_constraint(params, cantilever=cantilever)
+    if rows.max_timestep is not None and plant.timestep > rows.max_timestep:
+        raise ConfigError(
+            f"plant.timestep = {plant.timestep:g} s: expected at most {rows.max_timestep:.3g} s, the largest step at "
+            f"which the rod's edge rows keep its E*A with {n} segments (about 100 h / sqrt(E/rho)); use a smaller "
+            'timestep, fewer segments, or plant.axial = "rigid"'
+        )
+    spec.add_equality(type=mujoco.mjtEq.mjEQ_FLEX, name1=FLEX_NAME, solref=rows.solref, solimp=rows.solimp)
 
 
 def add_rod(
@@ -216,14 +290,15 @@ def add_rod(
         mass = beam.rho_A * h * (0.5 if (cantilever and i == n) else 1.0)
         if i in centre:
             mass += plant.payload_mass / len(centre)
-        _add_free_vertex(spec, f"beam/v{i}", _plane_to_mj((px, py) + vi * t_plane), mass, h)
+        _add_free_vertex(spec, f"beam/v{i}", _plane_to_mj((px, py) + vi * t_plane), mass, h, plant.planar)
         vertbody.append(f"beam/v{i}")
         vert.extend([0.0, 0.0, 0.0])
-    _add_twist_joints(spec, params, _plane_to_mj(t_plane), h, cantilever)
+    if not plant.planar:
+        _add_twist_joints(spec, params, _plane_to_mj(t_plane), h, cantilever)
     for clamp, vc in ((clamp1, -0.5 * beam.length + 0.5 * h), (clamp2, 0.5 * beam.length - 0.5 * h)):
         if clamp is not None:
             _add_clamp_stub(spec, params, clamp.body, local(clamp, vc), h)
-    _add_flex(spec, params, vertbody, vert)
+    _add_flex(spec, params, vertbody, vert, cantilever)
 
 
 def _configure_arms(spec: mujoco.MjSpec, params: PlantConfig, phi0: np.ndarray) -> None:
@@ -325,7 +400,8 @@ def export_mjcf(params: PlantConfig, path) -> None:
         f"<!-- cooparm plant, preset/config {params.name!r}: generated by `cooparm export-mjcf` from "
         "models/arms.xml (arms; every number's source is commented there) and cooparm_mj.plant.builder.add_rod "
         "(beam: vertex spacing l/(N-1), vertex mass rho*A*h, stub mass rho*A*h on each gripper, "
-        "section half-sizes (w/2, t/2), E and poisson from cooparm_mj/plant/presets/*.toml: Table I with the "
+        "planar: x/z slides and a round section of the box's in-plane I, or the box section w/2, t/2 in 3D; "
+        "edge equality at the beam's E*A; E and poisson from cooparm_mj/plant/presets/*.toml: Table I with the "
         "density corrected, docs/physics.md). Do not edit by hand: regenerate. -->\n"
     )
     Path(path).write_text(header + spec.to_xml())

@@ -16,13 +16,14 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from controllers.config import check_integer, check_number, check_vector, read_toml
+from controllers.config import check_integer, check_number, read_toml
 from controllers.errors import ConfigError
 from controllers.params import SystemParams, apply_sections
 
-__all__ = ["PRESETS", "PlantConfig", "PlantParams", "load_config", "load_preset", "substeps"]
+__all__ = ["AXIAL", "PRESETS", "PlantConfig", "PlantParams", "load_config", "load_preset", "substeps"]
 
 PRESETS = ("paper", "soft", "fast")
+AXIAL = ("physical", "rigid")
 
 
 @dataclass(frozen=True)
@@ -33,8 +34,13 @@ class PlantParams:
     segments: int = 16  # rod edges; two are clamped inside the grippers
     timestep: float = 1e-4  # s, physics step (discrete integrator; see docs/physics.md, Time integration)
     control_timestep: float = 1e-3  # s, default control step of the dm_control environment (a multiple of timestep)
-    edge_solref: tuple[float, float] = (2e-4, 1.0)  # inextensibility: 2 x timestep (refsafe limit)
-    edge_solimp: tuple[float, float, float, float, float] = (0.9999, 0.999999, 0.001, 0.5, 2.0)
+    # "physical": the rod stretches at its E*A; "rigid": the 0.1.0 plant's stiff, inextensible edges
+    # (docs/physics.md, Axial stiffness)
+    axial: str = "physical"
+    # True: the plant moves in its plane only (free vertices slide in x and z, no twist joints, a
+    # round section of the box's in-plane second moment); False: the 0.1.0 plant's 3D rod
+    # (docs/physics.md, Planar plant)
+    planar: bool = True
     beam_damping: float = 0.0  # s, Rayleigh coefficient of the rod (0: only numerical damping)
     joint_damping: float = 0.0  # N m s/rad on every arm joint (viscous friction)
     joint_frictionloss: float = 0.0  # N m on every arm joint (Coulomb friction)
@@ -45,9 +51,10 @@ class PlantParams:
         check_integer("plant.segments", self.segments, minimum=4, what=why)
         check_number("plant.timestep", self.timestep, "s", positive=True)
         check_number("plant.control_timestep", self.control_timestep, "s", positive=True)
-        set_ = object.__setattr__
-        set_(self, "edge_solref", check_vector("plant.edge_solref", self.edge_solref, 2, "(s, 1)", positive=True))
-        set_(self, "edge_solimp", check_vector("plant.edge_solimp", self.edge_solimp, 5, "(1)"))
+        if self.axial not in AXIAL:
+            raise ConfigError(f"plant.axial = {self.axial!r}: expected one of {list(AXIAL)}")
+        if not isinstance(self.planar, bool):
+            raise ConfigError(f"plant.planar = {self.planar!r}: expected true or false")
         for name, unit in (
             ("beam_damping", "s"),
             ("joint_damping", "N m s/rad"),
