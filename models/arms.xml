@@ -17,8 +17,10 @@
        2.6x faster than CG here (measured). timestep 1e-4 s: the paper preset's plant step (choice,
        PHYSICS: numerical damping zeta ~ omega h / 2). gravity -z = the paper's -y (paper, G_j). -->
   <option timestep="1e-4" integrator="discrete" solver="Newton" gravity="0 0 -9.81">
-    <!-- planar arms overlap in projection: no contacts in this testbed (choice) -->
-    <flag contact="disable"/>
+    <!-- planar arms overlap in projection: no contacts in this testbed (choice). The two arms and
+         the beam are one constraint island, so island discovery only costs time: off, 22 % less
+         per step at the paper preset, same results (measured, scripts/bench_plant_levers.py) -->
+    <flag contact="disable" island="disable"/>
   </option>
 
   <default>

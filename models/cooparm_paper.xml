@@ -3,7 +3,7 @@
   <compiler angle="radian"/>
 
   <option timestep="0.0001" integrator="discrete">
-    <flag contact="disable"/>
+    <flag contact="disable" island="disable"/>
   </option>
 
   <default>

@@ -11,28 +11,54 @@ from cooparm_mj.bench.harness import BenchRow, median_time
 from cooparm_mj.plant.builder import build_model
 from cooparm_mj.plant.params import PRESETS, load_preset
 
-__all__ = ["loop_rows", "model_rows", "plant_rows", "plant_step_cost"]
+__all__ = ["loop_rows", "model_rows", "plant_rows", "plant_step_costs", "LEGACY_PLANT", "legacy_model"]
 
 
-def plant_step_cost(preset: str, *, nstep: int = 2000, repeats: int = 7) -> float:
-    """Median seconds per ``mj_step`` of the bare two-arm plant (zero torque, from qpos0)."""
-    model = build_model(load_preset(preset))
-    data = mujoco.MjData(model)
+# release 0.1.0's plant: the 3D rod (box section, twist joints, three slides per vertex) with
+# axially rigid edges and island discovery on, built by today's builder for the side-by-side rows
+LEGACY_PLANT = {"axial": "rigid", "planar": False}
 
-    def run() -> None:
-        mujoco.mj_resetData(model, data)
-        mujoco.mj_step(model, data, nstep)
 
-    return median_time(run, repeats=repeats) / nstep
+def legacy_model(params) -> mujoco.MjModel:
+    """Release 0.1.0's plant for ``params`` (``LEGACY_PLANT``, constraint island discovery on)."""
+    model = build_model(params.replace(plant=LEGACY_PLANT))
+    model.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_ISLAND)
+    return model
+
+
+def plant_step_costs(preset: str, *, nstep: int, repeats: int) -> dict[bool, float]:
+    """{legacy: median s/step} of today's plant and the 0.1.0 plant, timed interleaved (a slow spell
+    of the machine hits both alike)."""
+    params = load_preset(preset)
+    runs = {}
+    for legacy in (False, True):
+        model = legacy_model(params) if legacy else build_model(params)
+        data = mujoco.MjData(model)
+
+        def run(model=model, data=data) -> None:
+            mujoco.mj_resetData(model, data)
+            mujoco.mj_step(model, data, nstep)
+
+        run()  # warm-up
+        runs[legacy] = run
+    walls: dict[bool, list[float]] = {False: [], True: []}
+    for _ in range(repeats):
+        for legacy, run in runs.items():
+            walls[legacy].append(median_time(run, repeats=1, warmup=0))
+    return {legacy: statistics.median(w) / nstep for legacy, w in walls.items()}
 
 
 def plant_rows(quick: bool = False) -> list[BenchRow]:
+    """Per preset: today's plant and release 0.1.0's (``LEGACY_PLANT``) in the same run, and the ratio."""
     rows = []
     for preset in PRESETS:
         dt = load_preset(preset).plant.timestep
-        cost = plant_step_cost(preset, nstep=500 if quick else 2000, repeats=3 if quick else 7)
-        rows.append(BenchRow(f"plant/{preset}/step", cost * 1e6, "us"))
-        rows.append(BenchRow(f"plant/{preset}/real_time_factor", dt / cost, "x"))
+        cost = plant_step_costs(preset, nstep=500 if quick else 2000, repeats=3 if quick else 7)
+        rows.append(BenchRow(f"plant/{preset}/step", cost[False] * 1e6, "us"))
+        rows.append(BenchRow(f"plant/{preset}/real_time_factor", dt / cost[False], "x"))
+        rows.append(BenchRow(f"plant/{preset}/step_0.1.0", cost[True] * 1e6, "us"))
+        rows.append(BenchRow(f"plant/{preset}/real_time_factor_0.1.0", dt / cost[True], "x"))
+        rows.append(BenchRow(f"plant/{preset}/speedup_over_0.1.0", cost[True] / cost[False], "x"))
     return rows
 
 
