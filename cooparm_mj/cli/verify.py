@@ -31,7 +31,10 @@ _COLUMNS = (
 
 def _verification(params: PlantConfig, convergence: bool) -> dict:
     from cooparm_mj.experiments import verify
+    from cooparm_mj.plant.geometry import closed_chain_ik
 
+    # the two-arm rows need the initial pose reachable: refuse before any work if it is not
+    closed_chain_ik(params, params.arms.initial_beam_pose, what="arms.initial_beam_pose")
     rows = verify.extra_rows(params, verify.verification_rows(params))
     reg = verify.regime(params)
     out = {

@@ -460,18 +460,12 @@ def _hold_and_carry(params: PlantConfig, *, carry: bool, duration: float = 1.0) 
 
 def extra_rows(params: PlantConfig, rows: list[Row]) -> list[Row]:
     """``rows`` plus the two-arm plant's grasp violation (judged: exact to ``GRASP_TOLERANCE``), rod
-    stretch and axial force (reported), still and carrying. A beam the arms cannot hold at the
-    initial pose gets one row saying so instead."""
-    from controllers.errors import ConfigError
-
+    stretch and axial force (reported), still and carrying. Raises ``ConfigError`` when the arms
+    cannot hold the beam at the initial pose."""
     out = list(rows)
     for carry in (False, True):
         case = "two-arm carry" if carry else "two-arm hold"
-        try:
-            dist, ang, stretch, axial = _hold_and_carry(params, carry=carry)
-        except ConfigError as exc:
-            out.append(Row("two-arm", "not built", None, None, None, verdict="not judged", note=str(exc)))
-            return out
+        dist, ang, stretch, axial = _hold_and_carry(params, carry=carry)
         out.append(_judge(Row(case, "grasp violation [m]", None, 0.0, dist), GRASP_TOLERANCE))
         out.append(_judge(Row(case, "grasp angle error [rad]", None, 0.0, ang), GRASP_TOLERANCE))
         out.append(Row(case, "rod stretch |s - l| [m]", None, None, stretch))
