@@ -25,6 +25,9 @@ BAD_CONFIGS = {
     "unreachable": ("[arms]\ninitial_beam_pose = [0.0, 5.0, 0.0]\n", "arms.initial_beam_pose"),
     "unknown key": ("[beam]\nlenght = 0.5\n", "beam.lenght"),
     "unknown section": ("[bean]\nlength = 0.5\n", "bean"),
+    "axial": ('[plant]\naxial = "soft"\n', "plant.axial"),
+    "planar": ("[plant]\nplanar = 1\n", "plant.planar"),
+    "timestep above the axial limit": ("[plant]\ntimestep = 1e-3\ncontrol_timestep = 1e-3\n", "plant.timestep"),
 }
 
 
@@ -53,6 +56,27 @@ def test_verify_json_has_rows():
     assert out["rows"] and {"case", "quantity", "linear", "reference", "plant", "plant_err_pct", "verdict"} <= set(
         out["rows"][0]
     )
+
+
+def test_verify_exits_1_when_a_judged_row_fails(tmp_path):
+    """Release 0.1.0's axially rigid rod stretches 5x too little: the verdict fails, status 1."""
+    path = tmp_path / "rigid.toml"
+    path.write_text('[plant]\naxial = "rigid"\n')
+    res = cooparm("verify", "--config", str(path))
+    assert res.returncode == 1, res.stderr
+    last = res.stdout.strip().splitlines()[-1]
+    assert last.startswith("verdict: FAIL") and "axial stretch" in last
+
+
+def test_verify_family_prints_one_row_per_beam():
+    res = cooparm("verify", "--family", "2", "--seed", "5", "--json")
+    assert res.returncode == 0, res.stderr
+    out = json.loads(res.stdout)
+    assert [b["name"].rsplit("-", 1)[0].split("-")[:3] for b in out["beams"]] == [
+        ["family", "5", "0"],
+        ["family", "5", "1"],
+    ]
+    assert out["passed"] and all(b["passed"] for b in out["beams"]) and out["provenance"]["cooparm"]
 
 
 def test_bench_json_rows():

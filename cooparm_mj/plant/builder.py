@@ -41,7 +41,7 @@ import numpy as np
 
 from controllers.errors import ConfigError
 from cooparm_mj.plant.geometry import closed_chain_ik, grasp_poses
-from cooparm_mj.plant.params import PlantConfig
+from cooparm_mj.plant.params import AxialRows, PlantConfig, edge_constraint
 
 __all__ = [
     "add_rod",
@@ -74,13 +74,6 @@ def _models_dir():
 MODELS = _models_dir()
 FLEX_NAME = "beam"  # MuJoCo binds the rod's twist joints by this name: beam_twist_1, ...
 ARMS = ("arm1", "arm2")
-# impedance d of the physical edge rows: any d in 0.1..0.9 gives the same statics and bending modes
-# (measured, docs/notes/axial-stiffness.md); a smaller d is closer to the bar's own axial dynamics,
-# a larger one lowers the largest step that keeps E A (AxialRows.max_timestep)
-AXIAL_IMPEDANCE = 0.5
-# MuJoCo caps a constraint row's impedance after the discrete integrator folds in its stiffness and
-# damping at 1 - 1e-4 (mjMAXIMP); a row softer than that cap keeps its solref stiffness exactly
-_MAX_IMPEDANCE = 0.9999
 
 
 def _quat_about_minus_y(angle: float) -> list[float]:
@@ -169,43 +162,6 @@ def _add_clamp_stub(spec: mujoco.MjSpec, params: PlantConfig, body_name: str, ip
     i_other = mass * (h * h + beam.width**2) / 12
     body.inertia = [i_other, i_plane, i_other]
     body.explicitinertial = True
-
-
-class AxialRows(NamedTuple):
-    """The rod's edge equality rows for ``plant.axial`` (:func:`edge_constraint`)."""
-
-    solref: list[float]
-    solimp: list[float]
-    stiffness: float | None  # N/m per free edge, n_free E A / l ("physical"), None ("rigid")
-    max_timestep: float | None  # s, the largest step at which the rows keep that stiffness
-
-
-def edge_constraint(params: PlantConfig, *, cantilever: bool = False) -> AxialRows:
-    """``solref``/``solimp`` of the rod's edge equality (docs/physics.md, Axial stiffness).
-
-    ``"physical"``: of the rod's N edges, the clamped ones (two, or one for a cantilever) are rigid in
-    their grippers, so the ``n_free`` others carry the whole free span l and each needs the stiffness
-    ``K = n_free E A / l``. A free edge's row has MuJoCo's diagonal ``A = 1 / (rho A h)`` (its
-    ``flexedge_invweight0``), and in the direct format ``solref = (-S, -2 sqrt(S))``,
-    ``solimp = (d, d, ...)`` a row at rest is the spring ``K = S / ((1 - d) A)``: so
-    ``S = (1 - d) A K``, critically damped. The row keeps that stiffness while the discrete
-    integrator's folded impedance, ``1 - (1 - d) / (1 + sqrt(S) dt)^2`` (measured), stays below
-    MuJoCo's cap 1 - 1e-4, i.e. for ``dt <= (100 - 1/sqrt(1 - d)) / sqrt(A K)``, about
-    ``100 h / sqrt(E / rho)``; above it the rows soften (the builder refuses such a step).
-    ``"rigid"``: release 0.1.0's rows, ``solref = (2 dt, 1)`` and ``solimp = (0.9999, 0.999999, ...)``.
-    """
-    plant, beam, n = params.plant, params.beam, params.plant.segments
-    if plant.axial == "rigid":
-        return AxialRows([2.0 * plant.timestep, 1.0], [0.9999, 0.999999, 0.001, 0.5, 2.0], None, None)
-    d = AXIAL_IMPEDANCE
-    h = float(np.diff(rod_vertex_coordinates(params, cantilever=cantilever))[0])
-    n_free = n - (1 if cantilever else 2)
-    k_row = n_free * beam.young * beam.area / beam.length
-    a_row = 1.0 / (beam.rho_A * h)
-    S = (1.0 - d) * a_row * k_row
-    # the folded row 1 - d_eff = (1 - d) / (1 + sqrt(S) dt)^2 stays above the cap's 1 - 0.9999
-    dt_max = (1.0 / math.sqrt(1.0 - _MAX_IMPEDANCE) - 1.0 / math.sqrt(1.0 - d)) / math.sqrt(a_row * k_row)
-    return AxialRows([-S, -2.0 * math.sqrt(S)], [d, d, 0.001, 0.5, 2.0], k_row, dt_max)
 
 
 def _add_flex(
