@@ -389,7 +389,14 @@ def verification_rows(params: PlantConfig) -> list[Row]:
             )
             rows.append(_judge(row, TOLERANCE_PCT[f"f{n}"], why_not=f_why))
             rows.append(
-                Row(case, f"zeta{n} [-]", None, None, zeta, note="numerical damping of the discrete integrator")
+                Row(
+                    case,
+                    f"zeta{n} [-]",
+                    None,
+                    None,
+                    zeta,
+                    note="numerical damping of the discrete integrator (plus plant.beam_damping)",
+                )
             )
     b = params.beam
     stretch = PULL_FORCE * b.length / (b.young * b.area)

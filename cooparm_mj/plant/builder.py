@@ -39,9 +39,8 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
-from controllers.errors import ConfigError
 from cooparm_mj.plant.geometry import closed_chain_ik, grasp_poses
-from cooparm_mj.plant.params import AxialRows, PlantConfig, edge_constraint
+from cooparm_mj.plant.params import AxialRows, PlantConfig, check_axial_timestep, edge_constraint
 
 __all__ = [
     "add_rod",
@@ -192,13 +191,8 @@ def _add_flex(
     flex.contype = 0
     flex.conaffinity = 0
     flex.rgba = [0.85, 0.55, 0.2, 1.0]
+    check_axial_timestep(params, cantilever=cantilever)
     rows = edge_constraint(params, cantilever=cantilever)
-    if rows.max_timestep is not None and plant.timestep > rows.max_timestep:
-        raise ConfigError(
-            f"plant.timestep = {plant.timestep:g} s: expected at most {rows.max_timestep:.3g} s, the largest step at "
-            f"which the rod's edge rows keep its E*A with {n} segments (about 100 h / sqrt(E/rho)); use a smaller "
-            'timestep, fewer segments, or plant.axial = "rigid"'
-        )
     spec.add_equality(type=mujoco.mjtEq.mjEQ_FLEX, name1=FLEX_NAME, solref=rows.solref, solimp=rows.solimp)
 
 

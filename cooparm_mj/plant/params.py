@@ -24,6 +24,7 @@ from controllers.params import SystemParams, apply_sections
 __all__ = [
     "AXIAL",
     "AxialRows",
+    "check_axial_timestep",
     "edge_constraint",
     "PRESETS",
     "PlantConfig",
@@ -84,14 +85,7 @@ class PlantConfig(SystemParams):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        rows = edge_constraint(self)
-        if rows.max_timestep is not None and self.plant.timestep > rows.max_timestep:
-            raise ConfigError(
-                f"plant.timestep = {self.plant.timestep:g} s: expected at most {rows.max_timestep:.3g} s, the largest "
-                f"step at which the rod's edge rows keep its E*A with {self.plant.segments} segments (about "
-                "100 h / sqrt(E/rho), docs/physics.md); use a smaller timestep, fewer segments, or "
-                'plant.axial = "rigid"'
-            )
+        check_axial_timestep(self)
 
     def system(self) -> SystemParams:
         """The physical system alone, as the model side knows it."""
@@ -142,6 +136,19 @@ def edge_constraint(params: PlantConfig, *, cantilever: bool = False) -> AxialRo
     # the folded row 1 - d_eff = (1 - d) / (1 + sqrt(S) dt)^2 stays above the cap's 1 - 0.9999
     dt_max = (1.0 / math.sqrt(1.0 - _MAX_IMPEDANCE) - 1.0 / math.sqrt(1.0 - d)) / math.sqrt(a_row * k_row)
     return AxialRows([-S, -2.0 * math.sqrt(S)], [d, d, 0.001, 0.5, 2.0], k_row, dt_max)
+
+
+def check_axial_timestep(params: PlantConfig, *, cantilever: bool = False) -> None:
+    """A one-line ConfigError when ``plant.timestep`` exceeds the step at which the rod's edge rows
+    keep its E*A (:func:`edge_constraint`)."""
+    rows = edge_constraint(params, cantilever=cantilever)
+    if rows.max_timestep is not None and params.plant.timestep > rows.max_timestep:
+        raise ConfigError(
+            f"plant.timestep = {params.plant.timestep:g} s: expected at most {rows.max_timestep:.3g} s, the largest "
+            f"step at which the rod's edge rows keep its E*A with {params.plant.segments} segments (about "
+            "100 h / sqrt(E/rho), docs/physics.md); use a smaller timestep, fewer segments, or "
+            'plant.axial = "rigid"'
+        )
 
 
 def substeps(control_timestep: float, timestep: float, *, what: str = "control timestep") -> int:
