@@ -6,7 +6,7 @@ Each message is one line that names the field, the value and what was expected.
 
 from __future__ import annotations
 
-__all__ = ["ConfigError", "CooparmError", "WorkspaceError"]
+__all__ = ["ConfigError", "CooparmError", "DesignError", "WorkspaceError"]
 
 
 class CooparmError(Exception):
@@ -15,6 +15,11 @@ class CooparmError(Exception):
 
 class ConfigError(CooparmError, ValueError):
     """A parameter, option or configuration file is invalid (caught before any work starts)."""
+
+
+class DesignError(ConfigError):
+    """No controller gain satisfies the design's condition at some pose (the message names the pose,
+    the quantity and what to change)."""
 
 
 class WorkspaceError(CooparmError, ValueError):

@@ -31,9 +31,11 @@ __all__ = [
     "Reachability",
     "Sample",
     "Sinusoid",
+    "TaskTransform",
     "beam_to_joint",
     "carry",
     "check_reachable",
+    "resample_waypoints",
 ]
 
 
@@ -190,6 +192,56 @@ def carry(
         starts.append(t)
         t += T + dwell
     return PiecewiseTrajectory(pieces, starts)
+
+
+def resample_waypoints(
+    waypoints: Sequence[Sequence[float]], durations: Sequence[float], n: int
+) -> tuple[list[list[float]], list[float]]:
+    """The tour ``waypoints`` (legs of ``durations`` s) as ``n >= 2`` waypoints with the same total time:
+    the poses the piecewise-linear tour passes at times ``k T / (n - 1)``, legs of ``T / (n - 1)``
+    each. The carry through them stops at each (rest to rest), so more waypoints on the same path and
+    time mean more starts and stops; fewer cut the tour's corners."""
+    if not (isinstance(n, int) and not isinstance(n, bool) and n >= 2):
+        raise ValueError(f"waypoints = {n!r}: expected an integer >= 2")
+    pts = np.asarray(waypoints, dtype=float)
+    knots = np.concatenate([[0.0], np.cumsum(np.asarray(durations, dtype=float))])
+    T = float(knots[-1])
+    times = np.linspace(0.0, T, n)
+    out = [[float(np.interp(t, knots, pts[:, i])) for i in range(3)] for t in times]
+    return out, [T / (n - 1)] * (n - 1)
+
+
+class TaskTransform:
+    """A task made from a trajectory ``base``: its excursion about its start pose ``q0 = base(0).q``
+    scaled by ``amplitude``, played ``speed`` times faster, from the start pose ``q0 + start_offset``::
+
+        q(t) = q0 + start_offset + amplitude S (base(speed t).q - q0)
+
+    with ``S = diag(sign)`` (:attr:`sign`): on each axis the start is offset on, the excursion is
+    mirrored (``sign_k = -1``) when its mean over the base's first 60 s points the same way as the
+    offset, so that a task started near a corner of the workspace box moves into the box rather than
+    out of it. ``qd``, ``qdd`` follow (``speed``, ``speed^2``); C^2 when ``base`` is."""
+
+    def __init__(self, base: Trajectory, *, amplitude: float = 1.0, speed: float = 1.0, start_offset=(0, 0, 0)) -> None:
+        for name, v in (("amplitude", amplitude), ("speed", speed)):
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f"task.{name} = {v!r}: expected a positive factor")
+        self.base, self.amplitude, self.speed = base, float(amplitude), float(speed)
+        self.offset = _vec3("task.start_offset", start_offset)
+        self.q0 = np.asarray(base(0.0).q, dtype=float)
+        # the excursion's mean direction over the tour (sampled), mirrored where it points outward
+        probe = np.array([base(float(t)).q for t in np.linspace(0.0, 60.0, 601)]) - self.q0
+        mean = probe.mean(axis=0)
+        self.sign = np.ones(3)
+        for k in range(3):
+            if self.offset[k] != 0.0 and mean[k] != 0.0 and np.sign(mean[k]) == np.sign(self.offset[k]):
+                self.sign[k] = -1.0
+        self._gain = self.amplitude * self.sign
+
+    def __call__(self, t: float) -> Sample:
+        s = self.base(self.speed * t)
+        g, v = self._gain, self.speed
+        return Sample(self.q0 + self.offset + g * (s.q - self.q0), g * v * s.dq, g * v * v * s.ddq)
 
 
 @lru_cache(maxsize=16)

@@ -7,6 +7,8 @@ built-in laws register below through the same path a user's would:
 
 * ``smc``, ``smc-sat``: the paper's sliding-mode law, pure switching and with a boundary layer
   (:mod:`controllers.laws.smc`), on the shared surface of :mod:`controllers.laws.surface`;
+* ``smc-torque``: the torque-space sliding-mode law (Slotine & Sastry / Slotine & Li), whose
+  switching gain exists for any bounded uncertainty (:mod:`controllers.laws.smc_torque`);
 * ``ct``: computed torque on the same model (:mod:`controllers.laws.computed_torque`);
 * ``pd``: PD with gravity compensation, no beam model (:mod:`controllers.laws.pd`).
 
@@ -17,11 +19,12 @@ from controllers.laws.computed_torque import ComputedTorque
 from controllers.laws.contract import ControlContext, Controller, ControllerFactory, ControlOutput, Measurement
 from controllers.laws.gains import Gains
 from controllers.laws.pd import PDGravity
-from controllers.laws.registry import available, make, make_controller, register, resolve
+from controllers.laws.registry import available, gain_design_of, make, make_controller, register, resolve
 from controllers.laws.smc import SlidingMode, SlidingModeSat
+from controllers.laws.smc_torque import SlidingModeTorque
 from controllers.laws.surface import LawBase, sliding_condition_held
 
-BUILTIN = (SlidingMode, SlidingModeSat, ComputedTorque, PDGravity)
+BUILTIN = (SlidingMode, SlidingModeSat, SlidingModeTorque, ComputedTorque, PDGravity)
 for _law in BUILTIN:
     register(_law.name, _law.from_context)
 
@@ -38,7 +41,9 @@ __all__ = [
     "PDGravity",
     "SlidingMode",
     "SlidingModeSat",
+    "SlidingModeTorque",
     "available",
+    "gain_design_of",
     "make",
     "make_controller",
     "register",

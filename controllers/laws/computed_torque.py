@@ -16,6 +16,7 @@ class ComputedTorque(LawBase):
     """``tau = B_hat^-1 (phidd_d + K_d ed + K_p e - A_hat)`` on the same model, no switching."""
 
     name = "ct"
+    gain_design = None
 
     def torque(self, meas, ref, e, de, r):
         g = self.gains

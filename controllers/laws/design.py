@@ -48,12 +48,26 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
+import scipy.linalg
 
+from controllers.errors import ConfigError, DesignError
+from controllers.laws.gains import Gains
 from controllers.model.closed_chain import ClosedChainModel, ModelScaling, min_norm_wrench
-from controllers.params import ConfigError
 from controllers.trajectory import Sample, beam_to_joint
 
-__all__ = ["GainDesign", "ScalingBox", "design_gamma", "sample_scalings", "sliding_terms"]
+__all__ = [
+    "DesignState",
+    "DesignedGains",
+    "GainDesign",
+    "ScalingBox",
+    "TorqueDesign",
+    "design_gamma",
+    "design_states",
+    "design_torque_gain",
+    "designed_gains",
+    "sample_scalings",
+    "sliding_terms",
+]
 
 _FACTORS = ("link_mass", "link_inertia", "beam_EI", "beam_rhoA", "gravity")
 
@@ -121,14 +135,85 @@ def sliding_terms(
     return SlidingTerms(C, (np.eye(6) - C) @ tau_eq - (A - A_hat))
 
 
+class DesignState(NamedTuple):
+    """One sampled state of a design: time ``t`` (s) on the reference, beam pose ``q`` (3,), the
+    true model ``truth`` (its :class:`ModelScaling` ``scaling``), joint reference ``js``, the
+    flexible state ``q_f``, ``dq_f`` and the true least-norm wrench ``f2``."""
+
+    t: float
+    q: np.ndarray
+    scaling: ModelScaling
+    truth: ClosedChainModel
+    js: object
+    q_f: np.ndarray
+    dq_f: np.ndarray
+    f2: np.ndarray
+
+
+def _check_margin(margin: float) -> None:
+    if not (isinstance(margin, (int, float)) and math.isfinite(margin) and margin >= 1.0):
+        raise ConfigError(f"margin = {margin!r}: expected a finite factor >= 1")
+
+
+def design_states(
+    nominal: ClosedChainModel,
+    traj: Callable[[float], Sample],
+    t_grid: Sequence[float],
+    *,
+    box: ScalingBox | None = None,
+    n_models: int = 16,
+    flex_variation: float = 0.5,
+    seed: int = 0,
+):
+    """The states both designs sample (module docstring, "Sampling"), models outer, times inner.
+    Same ``seed``, same states."""
+    box = ScalingBox() if box is None else box
+    rng = np.random.default_rng(seed)
+    params = nominal.params
+    scalings = sample_scalings(box, nominal.scaling, n_models, rng)
+    refs = [(float(t), traj(float(t))) for t in t_grid]
+    joint_refs = [beam_to_joint(s, params, t=t) for t, s in refs]
+    for sc in scalings:
+        truth = ClosedChainModel(params, sc)
+        w1 = 2.0 * math.pi * float(truth.beam.natural_frequencies(1)[0])
+        for (t, s), js in zip(refs, joint_refs, strict=True):
+            sag = truth.beam.static_deflection(float(s.q[2]))
+            u = rng.uniform(-1.0, 1.0, truth.n_flex)
+            q_f = sag * (1.0 + flex_variation * u)
+            dq_f = w1 * np.max(np.abs(sag)) * flex_variation * rng.uniform(-1.0, 1.0, truth.n_flex)
+            f2 = min_norm_wrench(truth, js.phi, js.dphi, q_f, dq_f, js.ddphi)
+            yield DesignState(t, np.asarray(s.q, dtype=float), sc, truth, js, q_f, dq_f, f2)
+
+
+def _where(st: DesignState) -> str:
+    """A design state as a pose a reader can find: time, beam pose and the model factors."""
+    q = st.q
+    sc = st.scaling
+    return (
+        f"t = {st.t:.3g} s, beam pose (x, y, theta) = ({q[0]:.3f} m, {q[1]:.3f} m, {q[2]:.3f} rad), "
+        f"true model link_mass x{sc.link_mass:.2f}, link_inertia x{sc.link_inertia:.2f}, "
+        f"EI x{sc.beam_EI:.2f}, rhoA x{sc.beam_rhoA:.2f}, payload {sc.payload_mass:.2f} kg"
+    )
+
+
+_REMEDY = (
+    "narrow the uncertainty box (ScalingBox) or the model error, keep the trajectory nearer the "
+    "paper's pose (0, 2 m, 0), or use the torque-space law 'smc-torque', whose gain exists for any "
+    "bounded uncertainty"
+)
+
+
 class GainDesign(NamedTuple):
     """Result of :func:`design_gamma`.
 
-    ``gamma`` (6,) per-joint switching gain (rad/s^2) satisfying the per-component condition with
-    ``margin``; ``E_plus`` = max |d| (rad/s^2) and ``C_minus`` = min lambda_min(sym C) over the
-    samples (the paper's numbers); ``margin``; ``n_samples`` (states x models); ``gamma_vector``
-    = margin E+/C- (sufficient for the unit-vector law); ``d_plus`` (6,) = max |d_i|;
-    ``C_tilde`` (6, 6) the comparison matrix of the per-component condition."""
+    ``gamma`` (6,) switching gain (rad/s^2) for ``layer``: ``"joint"`` the per-component condition
+    with ``margin`` (``margin C~^-1 d+``), ``"vector"`` the paper's scalar condition (``margin E+ /
+    C-`` on every joint); ``E_plus`` = max |d| (rad/s^2) and ``C_minus`` = min lambda_min(sym C)
+    over the samples (the paper's numbers); ``margin``; ``n_samples`` (states x models);
+    ``gamma_vector`` = margin E+/C- (inf when C- <= 0); ``d_plus`` (6,) = max |d_i|; ``C_tilde``
+    (6, 6) the comparison matrix of the per-component condition; ``rho`` its spectral radius
+    (below 1 for the joint design to exist); ``layer``; ``worst`` the sampled state with the least
+    ``lambda_min(sym C)`` (:func:`_where` form)."""
 
     gamma: np.ndarray
     E_plus: float
@@ -138,6 +223,16 @@ class GainDesign(NamedTuple):
     gamma_vector: float
     d_plus: np.ndarray
     C_tilde: np.ndarray
+    rho: float = math.nan
+    layer: str = "joint"
+    worst: str = ""
+
+
+def _coupling_radius(diag: np.ndarray, off: np.ndarray) -> float:
+    """Spectral radius of ``diag^-1 |off|`` (inf unless every diagonal entry is positive)."""
+    if not np.all(diag > 0):
+        return math.inf
+    return float(np.max(np.abs(np.linalg.eigvals(off / diag[:, None]))))
 
 
 def design_gamma(
@@ -151,48 +246,264 @@ def design_gamma(
     n_models: int = 16,
     flex_variation: float = 0.5,
     seed: int = 0,
+    layer: str = "joint",
 ) -> GainDesign:
     """Bound ``E+``, ``C-`` over ``traj`` sampled at ``t_grid`` and the model family in ``box``
-    (module docstring) and return per-joint ``Gamma = margin C~^-1 d+``. ``lam`` is only used to
-    size ``tau_eq`` (``ed = 0`` on the trajectory, so it does not enter). Same ``seed``, same result."""
-    if not (isinstance(margin, (int, float)) and math.isfinite(margin) and margin >= 1.0):
-        raise ConfigError(f"margin = {margin!r}: expected a finite factor >= 1")
-    box = ScalingBox() if box is None else box
-    rng = np.random.default_rng(seed)
-    params = nominal.params
+    (module docstring) and return the switching gain the law with ``layer`` needs: ``"joint"``
+    (elementwise ``sign`` / ``sat``) the per-component ``Gamma = margin C~^-1 d+``, ``"vector"``
+    (the unit-vector law and the vector boundary layer) the paper's ``gamma = margin E+ / C-`` on
+    every joint. ``lam`` is only used to size ``tau_eq`` (``ed = 0`` on the trajectory, so it does
+    not enter). Same ``seed``, same result.
+
+    When the condition of ``layer`` cannot be met, a one-line ``ConfigError`` names the quantity
+    (``C-`` <= 0 for ``"vector"``; the spectral radius >= 1 for ``"joint"``), the sampled pose
+    where it is worst (time, beam pose, true model) and what to change."""
+    _check_margin(margin)
+    if layer not in ("joint", "vector"):
+        raise ConfigError(f"layer = {layer!r}: expected 'joint' or 'vector'")
     lam_v = np.broadcast_to(np.asarray(lam, dtype=float), (6,))
-    scalings = sample_scalings(box, nominal.scaling, n_models, rng)
     C_diag_min = np.full(6, np.inf)
     C_off_max = np.zeros((6, 6))
     d_plus = np.zeros(6)
     E_plus, C_minus, count = 0.0, np.inf, 0
-    refs = [(float(t), traj(float(t))) for t in t_grid]
-    joint_refs = [beam_to_joint(s, params, t=t) for t, s in refs]
-    for sc in scalings:
-        truth = ClosedChainModel(params, sc)
-        w1 = 2.0 * math.pi * float(truth.beam.natural_frequencies(1)[0])
-        for (_, s), js in zip(refs, joint_refs, strict=True):
-            sag = truth.beam.static_deflection(float(s.q[2]))
-            u = rng.uniform(-1.0, 1.0, truth.n_flex)
-            q_f = sag * (1.0 + flex_variation * u)
-            dq_f = w1 * np.max(np.abs(sag)) * flex_variation * rng.uniform(-1.0, 1.0, truth.n_flex)
-            f2 = min_norm_wrench(truth, js.phi, js.dphi, q_f, dq_f, js.ddphi)
-            C, d = sliding_terms(truth, nominal, js.phi, js.dphi, q_f, dq_f, f2, js.ddphi + lam_v * 0.0)
-            E_plus = max(E_plus, float(np.linalg.norm(d)))
-            C_minus = min(C_minus, float(np.linalg.eigvalsh(0.5 * (C + C.T))[0]))
-            C_diag_min = np.minimum(C_diag_min, np.diag(C))
-            C_off_max = np.maximum(C_off_max, np.abs(C - np.diag(np.diag(C))))
-            d_plus = np.maximum(d_plus, np.abs(d))
-            count += 1
+    worst_c, worst_rho, rho_max = None, None, -1.0
+    for st in design_states(
+        nominal, traj, t_grid, box=box, n_models=n_models, flex_variation=flex_variation, seed=seed
+    ):
+        js = st.js
+        C, d = sliding_terms(st.truth, nominal, js.phi, js.dphi, st.q_f, st.dq_f, st.f2, js.ddphi + lam_v * 0.0)
+        E_plus = max(E_plus, float(np.linalg.norm(d)))
+        c_min = float(np.linalg.eigvalsh(0.5 * (C + C.T))[0])
+        if c_min < C_minus:
+            C_minus, worst_c = c_min, st
+        off = np.abs(C - np.diag(np.diag(C)))
+        rho_here = _coupling_radius(np.diag(C), off)
+        if rho_here > rho_max:
+            rho_max, worst_rho = rho_here, st
+        C_diag_min = np.minimum(C_diag_min, np.diag(C))
+        C_off_max = np.maximum(C_off_max, off)
+        d_plus = np.maximum(d_plus, np.abs(d))
+        count += 1
     C_tilde = np.diag(C_diag_min) - C_off_max
-    rho = (
-        float(np.max(np.abs(np.linalg.eigvals(C_off_max / C_diag_min[:, None])))) if np.all(C_diag_min > 0) else np.inf
-    )
-    if rho >= 1.0:
-        raise ValueError(
-            f"uncertainty box too wide for elementwise switching: spectral radius {rho:.3g} of the "
-            "normalised off-diagonal coupling of C = B B_hat^-1, expected < 1"
-        )
-    gamma = margin * np.linalg.solve(C_tilde, d_plus)
+    rho = _coupling_radius(C_diag_min, C_off_max)
     gamma_vector = margin * E_plus / C_minus if C_minus > 0 else math.inf
-    return GainDesign(gamma, E_plus, float(C_minus), float(margin), count, gamma_vector, d_plus, C_tilde)
+    where = _where(worst_c) if worst_c is not None else ""
+    if layer == "vector":
+        if not C_minus > 0:
+            raise DesignError(
+                f"no switching gain for layer 'vector': C- = {C_minus:.3g} (least eigenvalue of the symmetric "
+                f"part of C = B B_hat^-1, expected > 0; E+ = {E_plus:.3g} rad/s^2) at {where}; {_REMEDY}"
+            )
+        gamma = np.full(6, gamma_vector)
+    else:
+        if rho >= 1.0:
+            rho_where = f"worst single pose {_where(worst_rho)} (radius {rho_max:.3g} there)"
+            if rho_max < 1.0:
+                rho_where += "; every pose alone is below 1, the bounds of different poses together are not"
+            hint = " or layer = 'vector' (C- > 0 here)" if C_minus > 0 else ""
+            raise DesignError(
+                f"no switching gain for layer 'joint': spectral radius {rho:.3g} of the normalised off-diagonal "
+                f"coupling of C = B B_hat^-1 (expected < 1; C- = {C_minus:.3g}), {rho_where}; {_REMEDY}{hint}"
+            )
+        gamma = margin * np.linalg.solve(C_tilde, d_plus)
+    return GainDesign(
+        gamma, E_plus, float(C_minus), float(margin), count, gamma_vector, d_plus, C_tilde, rho, layer, where
+    )
+
+
+# ---------------------------------------------------------------------- torque-space law
+class TorqueBound(NamedTuple):
+    """The guaranteed bound of the torque-space law (``docs/model_derivation.md`` section 9):
+    ``beta`` (1/s) the decay rate in ``dV/dt <= c - beta V``, ``c`` (W) its constant,
+    ``V_star = c / beta`` (J) the level of ``V = 1/2 r^T M r`` that ``V`` ends below (exponentially,
+    at the rate ``beta``); ``r_bar`` (6,) rad/s, ``|r_i|`` on that level; ``joint`` (6,) rad,
+    ``r_bar / Lambda``: the bound on ``|e_i|`` once ``V <= V_star``."""
+
+    beta: float
+    c: float
+    V_star: float
+    r_bar: np.ndarray
+    joint: np.ndarray
+
+
+class TorqueDesign(NamedTuple):
+    """Result of :func:`design_torque_gain`.
+
+    ``gamma`` (6,) N m: the switching gain ``K = margin delta_plus`` of the torque-space law;
+    ``delta_plus`` (6,) N m = max |Delta_i|, the elementwise bound of the torque-space model error;
+    ``mdot_max`` (kg m^2/s) = max ||dM/dt||_2; ``margin``; ``n_samples``; ``Minv_diag_max`` (6,)
+    max (M^-1)_ii (1/(kg m^2)); ``M_eig_min`` min lambda_min(M) (kg m^2); ``ratio_min`` the least
+    generalised eigenvalue of ``(M_hat, M)`` (``r^T M_hat r >= ratio_min r^T M r``), all over the
+    true models; ``inertia_scale`` (6,) kg m^2, max of the nominal ``1 / (M_hat^-1)_ii`` (the
+    inertia joint i meets with the others free; it turns a layer bandwidth into a layer width,
+    :meth:`layer_width`)."""
+
+    gamma: np.ndarray
+    delta_plus: np.ndarray
+    mdot_max: float
+    margin: float
+    n_samples: int
+    Minv_diag_max: np.ndarray
+    M_eig_min: float
+    ratio_min: float
+    inertia_scale: np.ndarray
+
+    def layer_width(self, bandwidth: float) -> np.ndarray:
+        """``Phi_i = K_i / (bandwidth m_i)`` (rad/s), ``m_i`` = ``inertia_scale``: inside the layer the
+        feedback ``K_i r_i / Phi_i`` is ``bandwidth m_i r_i``, whose own acceleration on joint i
+        (``(M^-1)_ii bandwidth m_i``) is about ``bandwidth`` (1/s)."""
+        return self.gamma / (float(bandwidth) * self.inertia_scale)
+
+    def bound(self, layer_width, lam, kd) -> TorqueBound:
+        """The guaranteed bound for the boundary layer ``layer_width`` (6,) rad/s, ``lam`` (6,) 1/s and
+        the damping ``kd`` (1/s; ``K_D = kd M_hat``), from ``dV/dt <= sum_i c_i - beta V`` with
+        ``c_i = Phi_i delta_i^2 / (4 K_i)`` and ``beta = 2 min(kd) ratio_min - mdot_max / M_eig_min``.
+        ``DesignError`` when some ``K_i <= delta_i`` or ``beta <= 0``."""
+        phi = np.broadcast_to(np.asarray(layer_width, dtype=float), (6,))
+        lam = np.broadcast_to(np.asarray(lam, dtype=float), (6,))
+        kd = float(np.min(np.broadcast_to(np.asarray(kd, dtype=float), (6,))))
+        K, D = self.gamma, self.delta_plus
+        short = np.flatnonzero(~(K > D))
+        if len(short):
+            i = int(short[0])
+            raise DesignError(
+                f"torque-space gain too small: gamma[{i}] = K = {K[i]:.3g} N m <= delta+ = {D[i]:.3g} N m, the bound "
+                f"of the model error on joint {i + 1}; let gamma be designed or raise it above delta+"
+            )
+        beta = 2.0 * kd * self.ratio_min - self.mdot_max / self.M_eig_min
+        if not beta > 0:
+            raise DesignError(
+                f"torque-space law without a bound: decay rate beta = 2 kd ratio_min - max|Mdot| / lambda_min(M) = "
+                f"{beta:.3g} 1/s (kd {kd:.3g} 1/s, ratio_min {self.ratio_min:.3g}, max|Mdot| {self.mdot_max:.3g} "
+                f"kg m^2/s, lambda_min(M) {self.M_eig_min:.3g} kg m^2), expected > 0; raise gains.kd"
+            )
+        c = float(np.sum(phi * D**2 / (4.0 * K)))
+        V_star = c / beta
+        r_bar = np.sqrt(2.0 * V_star * self.Minv_diag_max)
+        return TorqueBound(float(beta), c, float(V_star), r_bar, r_bar / lam)
+
+
+def design_torque_gain(
+    nominal: ClosedChainModel,
+    traj: Callable[[float], Sample],
+    t_grid: Sequence[float],
+    *,
+    box: ScalingBox | None = None,
+    lam: float | Sequence[float] = 20.0,
+    margin: float = 1.5,
+    n_models: int = 16,
+    flex_variation: float = 0.5,
+    seed: int = 0,
+) -> TorqueDesign:
+    """The switching gain of the torque-space law (:mod:`controllers.laws.smc_torque`) over the same
+    states and model family as :func:`design_gamma` (same ``seed``, same states).
+
+    At each state (true model ``M, N, R^T``, the controller's ``M_hat, N_hat, R_hat^T``, reference
+    acceleration ``a = phidd_d``; ``ed = 0`` on the trajectory) the torque-space model error is
+    ``Delta = (M - M_hat) a + (N - N_hat) - (R^T - R_hat^T) f_2``; ``delta_plus_i = max |Delta_i|``
+    and ``K = margin delta_plus``: it exists for any bounded uncertainty. ``dM/dt`` is the central
+    difference of the true ``M`` along ``(phid_d, qd_f)``; with ``M``'s extreme eigenvalues and the
+    least generalised eigenvalue of ``(M_hat, M)`` it enters the bound (:meth:`TorqueDesign.bound`)."""
+    _check_margin(margin)
+    lam_v = np.broadcast_to(np.asarray(lam, dtype=float), (6,))
+    delta_plus = np.zeros(6)
+    Minv_diag = np.zeros(6)
+    eig_min, ratio_min, mdot, count = math.inf, math.inf, 0.0, 0
+    scale = np.zeros(6)
+    h = 1e-4  # s: central difference of M(phi(t), q_f(t)) along the motion
+    for st in design_states(
+        nominal, traj, t_grid, box=box, n_models=n_models, flex_variation=flex_variation, seed=seed
+    ):
+        js = st.js
+        a = js.ddphi + lam_v * 0.0
+        true = st.truth.inverse_dynamics(js.phi, js.dphi, st.q_f, st.dq_f)
+        est = nominal.inverse_dynamics(js.phi, js.dphi, st.q_f, st.dq_f)
+        delta = (true.M_hat - est.M_hat) @ a + (true.N_hat - est.N_hat) - (true.R_hat_T - est.R_hat_T) @ st.f2
+        delta_plus = np.maximum(delta_plus, np.abs(delta))
+        M = true.M_hat
+        Minv_diag = np.maximum(Minv_diag, np.diag(np.linalg.inv(M)))
+        eig_min = min(eig_min, float(np.linalg.eigvalsh(M)[0]))
+        ratio_min = min(ratio_min, float(scipy.linalg.eigh(est.M_hat, M, eigvals_only=True)[0]))
+        scale = np.maximum(scale, 1.0 / np.diag(np.linalg.inv(est.M_hat)))
+        plus = st.truth.inverse_dynamics(js.phi + h * js.dphi, js.dphi, st.q_f + h * st.dq_f, st.dq_f).M_hat
+        minus = st.truth.inverse_dynamics(js.phi - h * js.dphi, js.dphi, st.q_f - h * st.dq_f, st.dq_f).M_hat
+        mdot = max(mdot, float(np.linalg.norm((plus - minus) / (2.0 * h), 2)))
+        count += 1
+    return TorqueDesign(
+        margin * delta_plus, delta_plus, mdot, float(margin), count, Minv_diag, eig_min, ratio_min, scale
+    )
+
+
+# ---------------------------------------------------------------------- a law's gains, designed
+class DesignedGains(NamedTuple):
+    """What :func:`designed_gains` returns: the resolved :class:`~controllers.laws.gains.Gains`,
+    the guaranteed joint-error bound ``joint_bound`` (6,) rad of the law with those gains, and
+    ``info``: the design's numbers (JSON-ready) for the run's record."""
+
+    gains: Gains
+    joint_bound: np.ndarray
+    info: dict
+
+
+def designed_gains(
+    kind: str | None,
+    model: ClosedChainModel,
+    traj: Callable[[float], Sample],
+    t_grid: Sequence[float],
+    cfg: dict,
+    *,
+    layer: str = "joint",
+    box: ScalingBox | None = None,
+    with_bound: bool = True,
+) -> DesignedGains:
+    """Resolve a scenario's ``[gains]`` table ``cfg`` for a law whose switching gain is designed as
+    ``kind``: ``"paper"`` (:func:`design_gamma` for ``layer``; bound ``Phi / Lambda``), ``"torque"``
+    (:func:`design_torque_gain`; bound :meth:`TorqueDesign.bound`) or ``None`` (no switching gain:
+    ``gamma = "design"`` leaves the default). ``cfg`` may hold ``gamma = "design"`` and
+    ``layer_bandwidth`` (1/s): ``Phi = Gamma / bandwidth`` for the paper's law, ``Phi_i = K_i /
+    (bandwidth m_i)`` for the torque-space law (:meth:`TorqueDesign.layer_width`). Without
+    ``with_bound`` the torque-space law's bound is not computed (``joint_bound`` NaN) and nothing is
+    designed that the gains do not need (the loop, which runs with gains designed elsewhere)."""
+    cfg = dict(cfg)
+    bandwidth = cfg.pop("layer_bandwidth", None)
+    lam = cfg.get("lam", 20.0)
+    info: dict = {"kind": kind}
+    if kind == "torque" and not with_bound and cfg.get("gamma") != "design" and bandwidth is None:
+        joint = np.full(6, math.nan)
+    elif kind == "torque":
+        td = design_torque_gain(model, traj, t_grid, box=box, lam=lam)
+        if cfg.get("gamma", 10.0) != "design":
+            td = td._replace(gamma=np.broadcast_to(np.asarray(cfg.get("gamma", 10.0), dtype=float), (6,)).copy())
+        cfg["gamma"] = td.gamma
+        if bandwidth is not None:
+            cfg["layer_width"] = td.layer_width(bandwidth)
+        phi = np.broadcast_to(np.asarray(cfg.get("layer_width", 0.1), dtype=float), (6,))
+        info.update(delta_plus_Nm=td.delta_plus.tolist(), mdot_max=td.mdot_max, n_samples=td.n_samples)
+    if kind == "torque" and with_bound:
+        b = td.bound(phi, lam, cfg.get("kd", 40.0))
+        info.update(
+            ratio_min=td.ratio_min,
+            M_eig_min=td.M_eig_min,
+            beta=b.beta,
+            V_star=b.V_star,
+            r_bar=b.r_bar.tolist(),
+        )
+        joint = b.joint
+    elif kind == "torque" and not with_bound:
+        joint = np.full(6, math.nan)
+    else:
+        if cfg.get("gamma") == "design":
+            if kind is None:
+                cfg.pop("gamma")
+            else:
+                d = design_gamma(model, traj, t_grid, box=box, lam=lam, layer=layer)
+                cfg["gamma"] = d.gamma
+                info.update(E_plus=d.E_plus, C_minus=d.C_minus, rho=d.rho, layer=layer, n_samples=d.n_samples)
+        if bandwidth is not None:
+            cfg["layer_width"] = np.broadcast_to(np.asarray(cfg.get("gamma", 10.0), dtype=float), (6,)) / bandwidth
+        joint = None
+    gains = Gains(**{k: (tuple(np.atleast_1d(v).tolist()) if not np.isscalar(v) else v) for k, v in cfg.items()})
+    if joint is None:
+        joint = gains.error_bound()
+    info["gamma"] = list(gains.gamma)
+    return DesignedGains(gains, np.asarray(joint, dtype=float), info)

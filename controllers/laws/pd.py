@@ -24,6 +24,7 @@ class PDGravity(LawBase):
     """``tau = K_p e + K_d ed + G_arm(phi) + J^T (0, m_beam g / 2, 0)`` per arm (module docstring)."""
 
     name = "pd"
+    gain_design = None
 
     def __init__(self, model: ClosedChainModel, *, gains: Gains, beam_share: bool = True, **kw: Any) -> None:
         super().__init__(model, gains=gains, **kw)

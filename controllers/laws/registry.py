@@ -3,7 +3,8 @@
 
 A *spec* names a controller factory (see :mod:`controllers.laws.contract`):
 
-* a registered name (``"smc"``, ``"smc-sat"``, ``"ct"``, ``"pd"``, or one added with :func:`register`);
+* a registered name (``"smc"``, ``"smc-sat"``, ``"smc-torque"``, ``"ct"``, ``"pd"``, or one added
+  with :func:`register`);
 * ``"package.module:attribute"``: the attribute of an importable module, imported on demand, or
   ``"path/to/file.py:attribute"``: the attribute of a Python file (relative paths from the current
   directory). These are the forms to use for a controller of your own in ``cooparm run
@@ -33,7 +34,16 @@ from controllers.laws.contract import ControlContext, Controller, ControllerFact
 from controllers.laws.gains import Gains, joint_vector
 from controllers.model.closed_chain import ClosedChainModel
 
-__all__ = ["ENTRY_POINT_GROUP", "available", "canonical", "make", "make_controller", "register", "resolve"]
+__all__ = [
+    "ENTRY_POINT_GROUP",
+    "available",
+    "canonical",
+    "gain_design_of",
+    "make",
+    "make_controller",
+    "register",
+    "resolve",
+]
 
 ENTRY_POINT_GROUP = "cooparm.controllers"
 _REGISTRY: dict[str, ControllerFactory] = {}
@@ -118,6 +128,18 @@ def resolve(spec: str | ControllerFactory) -> tuple[str, ControllerFactory]:
             raise ConfigError(f"controller {spec!r}: entry point {eps[spec].value!r} is not callable")
         return spec, factory
     raise ConfigError(f"controller {spec!r} is unknown; expected one of {available()} or 'package.module:factory'")
+
+
+def gain_design_of(spec: str | ControllerFactory) -> str | None:
+    """How ``gamma = "design"`` is resolved for the controller ``spec`` names: its factory's (or the
+    factory's class's) ``gain_design`` attribute, ``"paper"`` (the paper's acceleration-space design,
+    the default for a user's controller), ``"torque"`` or ``None`` (no switching gain to design)."""
+    _, factory = resolve(spec)
+    owner = getattr(factory, "__self__", factory)  # a classmethod factory: its class
+    kind = getattr(owner, "gain_design", "paper")
+    if kind not in ("paper", "torque", None):
+        raise ConfigError(f"controller {spec!r}: gain_design = {kind!r}: expected 'paper', 'torque' or None")
+    return kind
 
 
 def canonical(spec: str) -> str:

@@ -54,6 +54,9 @@ class LawBase:
     """
 
     name: ClassVar[str] = "base"
+    # how ``gamma = "design"`` is resolved for this law (controllers.laws.design.designed_gains):
+    # "paper" (acceleration-space switching), "torque" (torque-space switching), None (no switching gain)
+    gain_design: ClassVar[str | None] = "paper"
     layer_width: np.ndarray = np.zeros(N_JOINTS)  # no boundary layer: the sliding record checks every r
 
     def __init__(

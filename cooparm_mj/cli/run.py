@@ -70,7 +70,7 @@ def add_parser(sub) -> None:
     p.add_argument("--config", type=Path, help="scenario TOML file")
     p.add_argument(
         "--controller",
-        help="a registered name (smc, smc-sat, ct, pd) or package.module:factory (default: the scenario's)",
+        help="a registered name (smc, smc-sat, smc-torque, ct, pd) or package.module:factory (default: the scenario's)",
     )
     p.add_argument("--duration", type=float, help="simulated time, s (default: the scenario's)")
     p.add_argument("--seed", type=int, default=0)

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from controllers.laws import ControlContext, Gains, resolve
+from controllers.laws import ControlContext, Gains, gain_design_of, resolve
 from controllers.laws import make as make_controller
 from controllers.laws.contract import as_output
 from controllers.model.closed_chain import ClosedChainModel, ModelScaling
@@ -28,7 +28,16 @@ from cooparm_mj.closedloop.scenario import Scenario
 from cooparm_mj.plant.observer import NoiseSpec, Observer
 from cooparm_mj.plant.view import Plant, rod_arc_length
 
-__all__ = ["build_loop", "ERROR_BOUND", "GRASP_BOUND", "resolve_gains", "run_closed_loop", "RunResult", "Signals"]
+__all__ = [
+    "build_loop",
+    "design_gains",
+    "ERROR_BOUND",
+    "GRASP_BOUND",
+    "resolve_gains",
+    "run_closed_loop",
+    "RunResult",
+    "Signals",
+]
 
 GRASP_BOUND = 1e-4  # m: a clamp this far off is no longer a rigid grasp
 ERROR_BOUND = 0.5  # m or rad: a beam this far from its reference has been lost
@@ -87,19 +96,26 @@ def _sliding_record(signals: dict[str, np.ndarray], phi_b: np.ndarray, dt: float
     signals["sliding_ok"][:] = ok
 
 
-def resolve_gains(scenario: Scenario, model: ClosedChainModel) -> Gains:
-    """The scenario's gains, with ``gamma = "design"`` and ``layer_bandwidth`` resolved (see
-    ``cooparm_mj.closedloop.scenario``). The design samples the trajectory every 0.25 s."""
-    cfg = dict(scenario.gains)  # checked when the scenario was made
-    bandwidth = cfg.pop("layer_bandwidth", None)
-    if cfg.get("gamma") == "design":
-        from controllers.laws.design import design_gamma
+def design_gains(scenario: Scenario, model: ClosedChainModel, controller: str | None = None, *, with_bound=True):
+    """The scenario's gains for ``controller`` (default the scenario's), with ``gamma = "design"``
+    and ``layer_bandwidth`` resolved (see ``cooparm_mj.closedloop.scenario``) by the law's own
+    design (:func:`controllers.laws.design.designed_gains`: the paper's for ``layer``, the
+    torque-space law's, or none), and the law's guaranteed joint bound. The design samples the
+    trajectory every 0.25 s."""
+    from controllers.laws.design import designed_gains
 
-        grid = np.arange(0.0, scenario.duration, 0.25)
-        cfg["gamma"] = design_gamma(model, scenario.trajectory(), grid, lam=cfg.get("lam", 20.0)).gamma
-    if bandwidth is not None:
-        cfg["layer_width"] = np.broadcast_to(np.asarray(cfg.get("gamma", 10.0), dtype=float), (6,)) / bandwidth
-    return Gains(**{k: (tuple(np.atleast_1d(v).tolist()) if not np.isscalar(v) else v) for k, v in cfg.items()})
+    spec = controller if controller is not None else scenario.controller
+    grid = np.arange(0.0, scenario.duration, 0.25)
+    layer = scenario.controller_options.get("layer", "joint")
+    kind = gain_design_of(spec)
+    return designed_gains(
+        kind, model, scenario.trajectory(), grid, dict(scenario.gains), layer=layer, with_bound=with_bound
+    )
+
+
+def resolve_gains(scenario: Scenario, model: ClosedChainModel, controller: str | None = None) -> Gains:
+    """The gains of :func:`design_gains` (``controller`` default the scenario's)."""
+    return design_gains(scenario, model, controller, with_bound=False).gains
 
 
 def build_loop(scenario: Scenario, *, controller: str | None = None, seed: int = 0, plant_hook=None):
@@ -117,7 +133,7 @@ def build_loop(scenario: Scenario, *, controller: str | None = None, seed: int =
     scenario.check_reachable()
     params = scenario.plant_params()
     model = ClosedChainModel(scenario.params, ModelScaling(**scenario.model))
-    gains = resolve_gains(scenario, model)
+    gains = resolve_gains(scenario, model, spec)
     limits = np.tile(params.arms.torque_limits, 2)
     context = ControlContext(model, gains, scenario.control_dt, limits, dict(scenario.controller_options))
     law = make_controller(spec, context)

@@ -15,6 +15,12 @@ static sag, default 0.3), and tables:
   and a payload up to 0.5 kg), and ``layer_bandwidth`` (1/s) sets ``phi = gamma / layer_bandwidth``;
 * ``f2_source``, ``f2_blend``: how the controller uses the wrist wrench, ``layer``: ``"joint"`` or
   ``"vector"`` boundary layer (``controllers.laws.smc.Controller``);
+* ``[task]``: the task made from the trajectory (:class:`controllers.trajectory.TaskTransform`):
+  ``amplitude`` (factor on the excursion about the start pose), ``speed`` (factor on the speed),
+  ``start_offset`` (m, m, rad: the start pose moved within the workspace box, the excursion
+  mirrored toward the box centre), ``waypoints`` (an integer >= 2: the carry's, or the quintic
+  move's, path resampled at that many rest-to-rest waypoints in the same time,
+  :func:`controllers.trajectory.resample_waypoints`);
 * ``[observer]``: ``delay_ticks`` and per-channel noise standard deviations;
 * ``[model]``: ``ModelScaling`` factors, to make the controller's model wrong on purpose;
 * ``[beam]``, ``[arms]``, ``[plant]``: overrides of the preset's system parameters.
@@ -63,7 +69,9 @@ _TOP_KEYS = {
     "f2_blend",
     "layer",
     "settle_time",
+    "task",
 }
+_TASK_KEYS = {"amplitude", "speed", "start_offset", "waypoints"}
 _TRAJ_KEYS = {
     "carry": {"kind", "waypoints", "durations", "dwell"},
     "quintic": {"kind", "start", "goal", "duration", "t0"},
@@ -87,6 +95,7 @@ class Scenario:
     model: dict[str, Any] = field(default_factory=dict)
     controller_options: dict[str, Any] = field(default_factory=dict)
     settle_time: float = 0.3
+    task: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         check_number("scenario.duration", self.duration, "s", positive=True)
@@ -96,9 +105,9 @@ class Scenario:
         object.__setattr__(
             self, "initial_error", check_vector("scenario.initial_error", self.initial_error, 3, "(m, m, rad)")
         )
+        _check_tables(self)
         self.trajectory()  # validates the trajectory table
         resolve(self.controller)  # a name, entry point or importable reference
-        _check_tables(self)
 
     @property
     def control_dt(self) -> float:
@@ -122,10 +131,32 @@ class Scenario:
             )
         spec.pop("kind")
         try:
-            if kind == "carry":
-                return traj_mod.carry(spec["waypoints"], spec["durations"], dwell=spec.get("dwell", 0.0))
-            if kind == "quintic":
-                return traj_mod.Quintic(spec["start"], spec["goal"], spec["duration"], t0=spec.get("t0", 0.0))
+            base = self._base_trajectory(kind, spec)
+        except KeyError as exc:
+            raise ConfigError(f"trajectory ({kind}) is missing the key {exc.args[0]!r}") from None
+        except (ValueError, TypeError) as exc:
+            raise ConfigError(f"trajectory ({kind}): {exc}") from None
+        task = self.task
+        if not any(k in task for k in ("amplitude", "speed", "start_offset")):
+            return base
+        try:
+            return traj_mod.TaskTransform(
+                base,
+                amplitude=task.get("amplitude", 1.0),
+                speed=task.get("speed", 1.0),
+                start_offset=task.get("start_offset", (0.0, 0.0, 0.0)),
+            )
+        except (ValueError, TypeError) as exc:
+            raise ConfigError(f"scenario {self.name!r}: {exc}") from None
+
+    def _base_trajectory(self, kind: str, spec: dict[str, Any]):
+        """The trajectory table's own trajectory, with ``task.waypoints`` applied."""
+        n = self.task.get("waypoints")
+        if kind == "sinusoid":
+            if n is not None:
+                raise ConfigError(
+                    f"task.waypoints = {n!r}: applies to 'carry' and 'quintic' trajectories, not 'sinusoid'"
+                )
             return traj_mod.Sinusoid(
                 spec["centre"],
                 spec["amplitude"],
@@ -133,10 +164,15 @@ class Scenario:
                 phase=spec.get("phase", 0.0),
                 ramp=spec.get("ramp", 0.0),
             )
-        except KeyError as exc:
-            raise ConfigError(f"trajectory ({kind}) is missing the key {exc.args[0]!r}") from None
-        except (ValueError, TypeError) as exc:
-            raise ConfigError(f"trajectory ({kind}): {exc}") from None
+        if kind == "quintic":
+            if n is None:
+                return traj_mod.Quintic(spec["start"], spec["goal"], spec["duration"], t0=spec.get("t0", 0.0))
+            pts, durs = traj_mod.resample_waypoints([spec["start"], spec["goal"]], [spec["duration"]], n)
+            return traj_mod.carry(pts, durs, t0=spec.get("t0", 0.0))
+        pts, durs = spec["waypoints"], spec["durations"]
+        if n is not None:
+            pts, durs = traj_mod.resample_waypoints(pts, durs, n)
+        return traj_mod.carry(pts, durs, dwell=spec.get("dwell", 0.0))
 
     def replace(self, **changes: Any) -> Scenario:
         """A copy with fields replaced (``duration``, ``controller``, ``gains``, ``params``, ...)."""
@@ -167,6 +203,7 @@ class Scenario:
             "gains": self.gains,
             "observer": self.observer,
             "model": self.model,
+            "task": self.task,
             **self.controller_options,
             "system": self.params.to_dict(),
         }
@@ -194,6 +231,14 @@ def _check_tables(s: Scenario) -> None:
     NoiseSpec(**{k: v for k, v in s.observer.items() if k != "delay_ticks"})
     if "delay_ticks" in s.observer:
         check_integer("observer.delay_ticks", s.observer["delay_ticks"], minimum=0)
+    check_keys(s.task, _TASK_KEYS, where=where, prefix="task.")
+    for key in ("amplitude", "speed"):
+        if key in s.task:
+            check_number(f"task.{key}", s.task[key], "(factor)", positive=True)
+    if "start_offset" in s.task:
+        check_vector("task.start_offset", s.task["start_offset"], 3, "(m, m, rad)")
+    if "waypoints" in s.task:
+        check_integer("task.waypoints", s.task["waypoints"], minimum=2)
     check_keys(s.model, {f.name for f in dataclasses.fields(ModelScaling)}, where=where, prefix="model.")
     ModelScaling(**s.model)
     check_options(s.controller_options, where=where)
@@ -211,7 +256,7 @@ def scenario_from_mapping(data: dict[str, Any], *, name: str, source: str | None
     params = dataclasses.replace(params, name=name)
     if "trajectory" not in data:
         raise ConfigError(f"{source}: missing table [trajectory]")
-    for key in ("gains", "observer", "model", "trajectory"):
+    for key in ("gains", "observer", "model", "trajectory", "task"):
         if key in data and not isinstance(data[key], dict):
             raise ConfigError(f"{source}: {key} = {data[key]!r}: expected a table")
     return Scenario(
@@ -227,6 +272,7 @@ def scenario_from_mapping(data: dict[str, Any], *, name: str, source: str | None
         model=dict(data.get("model", {})),
         controller_options={k: data[k] for k in ("f2_source", "f2_blend", "layer") if k in data},
         settle_time=data.get("settle_time", 0.3),
+        task=dict(data.get("task", {})),
     )
 
 

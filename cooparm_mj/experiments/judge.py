@@ -27,15 +27,17 @@ from typing import Any
 
 import numpy as np
 
-from controllers.laws import Gains
+from controllers.errors import CooparmError, DesignError
+from controllers.laws import Gains, gain_design_of
 from controllers.laws.design import ScalingBox
 from controllers.model.closed_chain import ClosedChainModel, grasp_jacobian
 from controllers.trajectory import beam_to_joint
-from cooparm_mj.closedloop.loop import resolve_gains
+from cooparm_mj.closedloop.loop import design_gains
 from cooparm_mj.closedloop.scenario import Scenario, with_overrides
-from cooparm_mj.experiments.mismatch import MismatchCase, apply, plant_hook
+from cooparm_mj.experiments.mismatch import MismatchCase, apply, apply_task, plant_hook
 
 __all__ = [
+    "design_case",
     "designed_gains",
     "inside_box",
     "judge",
@@ -44,18 +46,35 @@ __all__ = [
 ]
 
 
-def designed_gains(scenario: Scenario) -> dict:
-    """The scenario's ``[gains]`` with the switching gain designed once on the nominal model
-    (``gamma = "design"``, ``layer_bandwidth``: see ``cooparm_mj.closedloop.scenario``), as plain numbers, so
-    that every mismatch case runs the same controller."""
-    gains = resolve_gains(scenario, ClosedChainModel(scenario.params))
-    return {k: [float(x) for x in v] for k, v in dataclasses.asdict(gains).items()}
+def designed_gains(scenario: Scenario, controller: str | None = None) -> dict:
+    """The scenario's ``[gains]`` with the switching gain designed once on the nominal model for
+    ``controller`` (default the scenario's; ``gamma = "design"``, ``layer_bandwidth``: see
+    ``cooparm_mj.closedloop.scenario``), as plain numbers, so that every mismatch case runs the same
+    controller."""
+    return design_case(scenario, controller)["gains"]
 
 
-def tracking_bounds(scenario: Scenario) -> dict[str, Any]:
-    """Joint bound ``Phi / Lambda`` (6,) rad and the beam-pose bounds it implies (module docstring)."""
-    gains = Gains(**scenario.gains)
-    e_bound = gains.error_bound()
+def design_case(scenario: Scenario, controller: str | None = None) -> dict[str, Any]:
+    """The law's design on the nominal model (:func:`cooparm_mj.closedloop.loop.design_gains`) as plain
+    numbers: ``gains`` (a ``[gains]`` table), ``bound_joint_rad`` (6,) the law's guaranteed joint
+    bound, ``design`` the design's numbers. Raises ``ConfigError`` when no gain exists."""
+    d = design_gains(scenario, ClosedChainModel(scenario.params), controller)
+    gains = {k: [float(x) for x in v] for k, v in dataclasses.asdict(d.gains).items()}
+    beta = d.info.get("beta")
+    return {
+        "gains": gains,
+        "bound_joint_rad": [float(x) for x in d.joint_bound],
+        "bound_transient_s": 5.0 / beta if beta else 0.0,
+        "design": d.info,
+    }
+
+
+def tracking_bounds(scenario: Scenario, joint_bound: Any | None = None, transient_s: float = 0.0) -> dict[str, Any]:
+    """Joint bound (6,) rad, ``Phi / Lambda`` of the scenario's gains unless ``joint_bound`` gives the
+    law's own (the torque-space law's), and the beam-pose bounds it implies (module docstring);
+    ``transient_s``: how long after reaching the joint check waits (the torque-space law's level set
+    is approached exponentially at its rate beta: five time constants, ``5 / beta``)."""
+    e_bound = Gains(**scenario.gains).error_bound() if joint_bound is None else np.asarray(joint_bound, dtype=float)
     arm1 = ClosedChainModel(scenario.params).arms[0]
     reference = scenario.trajectory()
     length = scenario.params.beam.length
@@ -69,6 +88,7 @@ def tracking_bounds(scenario: Scenario) -> dict[str, Any]:
         "bound_joint_rad": [float(x) for x in e_bound],
         "bound_position_m": float(np.hypot(worst[0], worst[1])),
         "bound_theta_rad": float(worst[2]),
+        "bound_transient_s": float(transient_s),
     }
 
 
@@ -90,7 +110,7 @@ def judge(metrics: dict[str, Any], bounds: dict[str, Any], *, timeseries: Path |
     out["bound_reason"] = "; ".join(why)
     if timeseries is not None and Path(timeseries).exists() and metrics.get("reached"):
         ts = np.load(timeseries)
-        k0 = int(np.searchsorted(ts["t"], metrics["reaching_time_s"] - 1e-9))
+        k0 = int(np.searchsorted(ts["t"], metrics["reaching_time_s"] + bounds.get("bound_transient_s", 0.0) - 1e-9))
         e_max = np.max(np.abs(ts["e"][k0:]), axis=0)
         out["max_joint_error_after_reaching_rad"] = [float(x) for x in e_max]
         out["joint_bound_held"] = bool(np.all(e_max <= np.asarray(bounds["bound_joint_rad"]) * (1 + 1e-9)))
@@ -107,13 +127,40 @@ def run_case(
     controller: str,
     seed: int = 0,
     duration: float | None = None,
+    design: bool = False,
 ) -> dict[str, Any]:
     """Run ``scenario`` under ``case`` (logging and figures off) and judge it: the metrics of
-    :func:`cooparm_mj.closedloop.run.run_scenario` plus the case's name, ``expect`` and the verdict of :func:`judge`."""
+    :func:`cooparm_mj.closedloop.run.run_scenario` plus the case's name, ``expect`` and the verdict of :func:`judge`.
+
+    ``design``: design the law's gains for this case's task (:func:`apply_task`) on the nominal model
+    first (:func:`design_case`). Where no gain exists the run is not made: the result has ``status =
+    "no_gain"``, ``meets_bound`` False and the design's one-line reason."""
     from cooparm_mj.closedloop.run import run_scenario
 
     if duration is not None:
         scenario = with_overrides(scenario, duration=duration)
+    joint_bound, transient = None, 0.0
+    if design:
+        task = apply_task(scenario, case)
+        try:
+            task.check_reachable()
+            designed = design_case(task, controller)
+        except CooparmError as exc:  # no gain (DesignError), or the task is out of reach
+            return {
+                "status": "no_gain" if isinstance(exc, DesignError) else "unreachable",
+                "reason": str(exc),
+                "meets_bound": False,
+                "bound_reason": str(exc),
+                "joint_bound_held": False,
+                "controller": controller,
+                "case": case.name,
+                "expect": case.expect,
+            }
+        scenario = with_overrides(scenario, gains=designed["gains"])
+        joint_bound, transient = designed["bound_joint_rad"], designed["bound_transient_s"]
+    elif gain_design_of(controller) == "torque":
+        designed = design_case(apply_task(scenario, case), controller)
+        joint_bound, transient = designed["bound_joint_rad"], designed["bound_transient_s"]
     mismatched = apply(scenario, case)
     hook = plant_hook(case)
     metrics = run_scenario(
@@ -126,7 +173,11 @@ def run_case(
         figures=False,
         progress=False,
     )
-    out = judge(metrics, tracking_bounds(scenario), timeseries=Path(out_dir) / "timeseries.npz")
+    out = judge(
+        metrics,
+        tracking_bounds(apply_task(scenario, case), joint_bound, transient),
+        timeseries=Path(out_dir) / "timeseries.npz",
+    )
     out.update(case=case.name, expect=case.expect)
     return out
 

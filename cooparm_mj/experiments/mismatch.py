@@ -18,6 +18,13 @@ A *case* is a point in a flat space of scalar parameters (``PARAMETERS``, SI uni
   (s) for ``push_duration`` (s) as ``xfrc_applied`` on the same centre vertex body(ies), and
   ``torque_limit_scale`` (factor on ``arms.torque_limits``; both the actuators' ``ctrlrange`` and
   the controller's own clamp follow, as a weaker motor would).
+* task (what the closed loop is asked to do, :class:`controllers.trajectory.TaskTransform`):
+  ``task_amplitude`` (factor on the scenario trajectory's excursion about its start pose),
+  ``task_speed`` (factor on its speed), ``task_start_x``, ``task_start_y`` (m), ``task_start_theta``
+  (rad): the start pose moved within the workspace box (the excursion mirrored toward the box
+  centre), and ``task_waypoints`` (the carry's or quintic move's path resampled at that many
+  rest-to-rest waypoints in the same time). The controller's gains are designed for the task
+  (``run_case(design=True)``, sweeps with ``gains = "designed"``).
 * sensors: ``noise_<channel>`` (the :class:`cooparm_mj.plant.observer.NoiseSpec` channels, standard
   deviations in their units) and ``delay_ticks`` (control ticks).
 
@@ -59,7 +66,9 @@ __all__ = [
     "MismatchCase",
     "PlantHook",
     "SweepSpace",
+    "TASK",
     "apply",
+    "apply_task",
     "load_cases",
     "load_sweep_space",
     "plant_hook",
@@ -82,11 +91,18 @@ PARAMETERS: dict[str, str] = {
     "push_duration": "non-negative duration of the push, s",
     "torque_limit_scale": "positive factor on arms.torque_limits",
     "delay_ticks": "non-negative integer sensor delay, control ticks",
+    "task_amplitude": "positive factor on the trajectory's excursion about its start pose",
+    "task_speed": "positive factor on the trajectory's speed",
+    "task_start_x": "offset of the task's start pose along x, m",
+    "task_start_y": "offset of the task's start pose along y, m",
+    "task_start_theta": "offset of the task's start angle, rad",
+    "task_waypoints": "integer number of waypoints (>= 2) the trajectory's path is resampled at",
     **{f"noise_{c}": f"non-negative standard deviation of the {c} sensor noise" for c in _NOISE},
 }
-_INTEGER = {"n_knot_intervals", "degree", "delay_ticks"}
-_POSITIVE = {*_SCALE, "torque_limit_scale"}
-_SIGNED = {"push_force_x", "push_force_y"}
+_INTEGER = {"n_knot_intervals", "degree", "delay_ticks", "task_waypoints"}
+_POSITIVE = {*_SCALE, "torque_limit_scale", "task_amplitude", "task_speed", "task_waypoints"}
+_SIGNED = {"push_force_x", "push_force_y", "task_start_x", "task_start_y", "task_start_theta"}
+TASK = ("task_amplitude", "task_speed", "task_start_x", "task_start_y", "task_start_theta", "task_waypoints")
 _MODEL = {f.name for f in dataclasses.fields(ModelScaling)}
 _DEFAULTS = {
     **{f.name: f.default for f in dataclasses.fields(ModelScaling)},
@@ -100,6 +116,12 @@ _DEFAULTS = {
     "torque_limit_scale": 1.0,
     "delay_ticks": 0,
     **{f"noise_{c}": 0.0 for c in _NOISE},
+    "task_amplitude": 1.0,
+    "task_speed": 1.0,
+    "task_start_x": 0.0,
+    "task_start_y": 0.0,
+    "task_start_theta": 0.0,
+    "task_waypoints": 0,
 }
 _CASE_META = {"expect", "description"}
 _EXPECT = ("meet", "exceed")
@@ -157,6 +179,20 @@ class MismatchCase:
         }
         if "delay_ticks" in self.values:
             out["delay_ticks"] = self.values["delay_ticks"]
+        return out
+
+    def task(self) -> dict[str, Any]:
+        """The scenario's ``[task]`` table of this case (only the task parameters it sets)."""
+        v = self.values
+        out: dict[str, Any] = {}
+        if "task_amplitude" in v:
+            out["amplitude"] = v["task_amplitude"]
+        if "task_speed" in v:
+            out["speed"] = v["task_speed"]
+        if any(k in v for k in ("task_start_x", "task_start_y", "task_start_theta")):
+            out["start_offset"] = [self.get("task_start_x"), self.get("task_start_y"), self.get("task_start_theta")]
+        if "task_waypoints" in v:
+            out["waypoints"] = v["task_waypoints"]
         return out
 
     def with_values(self, name: str, **values: float | int) -> MismatchCase:
@@ -225,10 +261,20 @@ def load_sweep_space(data: Mapping[str, Any], *, source: str = "sweep") -> Sweep
 
 
 # ------------------------------------------------------------------ applying a case
+def apply_task(scenario: Scenario, case: MismatchCase) -> Scenario:
+    """``scenario`` with the task parameters of ``case`` (its ``[task]`` table; nothing else)."""
+    task = case.task()
+    if not task:
+        return scenario
+    return with_overrides(scenario, task={**scenario.task, **task})
+
+
 def apply(scenario: Scenario, case: MismatchCase) -> Scenario:
-    """``scenario`` with the model-side and sensor parts of ``case`` (``[model]``, ``[observer]``),
-    and the plant-side parameters the model does not know: joint viscous and Coulomb friction, the
-    payload at the beam centre, the torque limits. The push comes from :func:`plant_hook`."""
+    """``scenario`` with the task of ``case`` (:func:`apply_task`), its model-side and sensor parts
+    (``[model]``, ``[observer]``), and the plant-side parameters the model does not know: joint
+    viscous and Coulomb friction, the payload at the beam centre, the torque limits. The push comes
+    from :func:`plant_hook`."""
+    scenario = apply_task(scenario, case)
     params = scenario.params
     scale = case.get("torque_limit_scale")
     params = params.replace(

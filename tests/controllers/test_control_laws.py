@@ -32,7 +32,7 @@ def _meas(rng, *, offset=0.01):
 
 def test_unknown_name_lists_known_names():
     with pytest.raises(
-        ValueError, match=r"controller 'lqr' is unknown; expected one of \['ct', 'pd', 'smc', 'smc-sat'\]"
+        ValueError, match=r"controller 'lqr' is unknown; expected one of \['ct', 'pd', 'smc', 'smc-sat', 'smc-torque'\]"
     ):
         make_controller("lqr", MODEL, gains=Gains())
 

@@ -1,0 +1,120 @@
+"""The gain designs per layer (controllers.laws.design) and the torque-space law smc-torque
+(controllers.laws.smc_torque): where the paper's condition has no gain, the error names the pose,
+the quantity and the remedy; the torque-space design exists there, and the law's error dynamics are
+the ones its bound is derived from (docs/model_derivation.md, section 9)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from controllers.errors import DesignError
+from controllers.laws import Gains, Measurement, make_controller
+from controllers.laws.design import ScalingBox, design_gamma, design_torque_gain, designed_gains
+from controllers.model.closed_chain import ClosedChainModel, ModelScaling
+from controllers.trajectory import Quintic, TaskTransform, beam_to_joint
+from cooparm_mj.plant.params import load_preset
+
+PARAMS = load_preset("paper")
+MODEL = ClosedChainModel(PARAMS, ModelScaling(n_knot_intervals=4))
+CENTRE = Quintic((0.0, 2.0, 0.0), (0.15, 2.1, 0.2), 1.0)
+# a corner of the workspace box (x, y -0.3 m, theta -30 deg) where C = B B_hat^-1 is indefinite
+CORNER = TaskTransform(CENTRE, start_offset=(-0.3, -0.3, -math.radians(30)))
+GRID = np.linspace(0.0, 1.0, 3)
+KW = dict(n_models=2, seed=3, lam=80.0)
+
+
+def test_vector_layer_uses_the_papers_scalar_condition():
+    """layer 'vector': Gamma = margin E+/C- on every joint (the paper's condition), not the per-joint one."""
+    d = design_gamma(MODEL, CENTRE, GRID, layer="vector", **KW)
+    j = design_gamma(MODEL, CENTRE, GRID, layer="joint", **KW)
+    assert d.layer == "vector" and d.C_minus > 0
+    assert np.allclose(d.gamma, 1.5 * d.E_plus / d.C_minus)
+    assert np.array_equal(d.d_plus, j.d_plus) and d.C_minus == j.C_minus  # same samples, same numbers
+
+
+def test_no_paper_gain_names_the_pose_the_quantity_and_the_remedy():
+    with pytest.raises(DesignError) as exc:
+        design_gamma(MODEL, CORNER, GRID, layer="vector", **KW)
+    msg = str(exc.value)
+    assert "\n" not in msg
+    c_minus = float(msg.split("C- = ")[1].split(" ")[0])
+    assert c_minus <= 0
+    for part in ("t = ", "beam pose (x, y, theta) = (-0.300 m, 1.700 m, -0.524 rad)", "link_mass x", "smc-torque"):
+        assert part in msg
+    with pytest.raises(DesignError, match=r"layer 'joint': spectral radius \S+ .*expected < 1.*t = .*smc-torque"):
+        design_gamma(MODEL, CORNER, GRID, layer="joint", **KW)
+
+
+def test_torque_space_gain_exists_where_the_papers_does_not():
+    td = design_torque_gain(MODEL, CORNER, GRID, **KW)
+    assert np.all(td.delta_plus > 0) and np.allclose(td.gamma, 1.5 * td.delta_plus)
+    assert 0 < td.ratio_min <= 1.0 / 0.7 and td.M_eig_min > 0 and td.mdot_max > 0
+    b = td.bound(td.layer_width(300.0), 80.0, 160.0)
+    assert b.beta > 0 and np.all(np.isfinite(b.joint)) and np.all(b.joint > 0)
+    # the bound is monotone in what it is made of: a wider layer, a weaker damping -> a wider bound
+    assert np.all(td.bound(2 * td.layer_width(300.0), 80.0, 160.0).joint > b.joint)
+    assert np.all(td.bound(td.layer_width(300.0), 80.0, 100.0).joint > b.joint)
+    with pytest.raises(DesignError, match=r"decay rate beta = .* expected > 0; raise gains.kd"):
+        td.bound(td.layer_width(300.0), 80.0, 1e-3)
+    with pytest.raises(DesignError, match=r"gamma\[0\] = K = .* <= delta\+"):
+        td._replace(gamma=0.5 * td.delta_plus).bound(td.layer_width(300.0), 80.0, 160.0)
+    # the same narrower box gives a smaller gain
+    narrow = ScalingBox((0.9, 1.1), (0.9, 1.1), (0.9, 1.1), (0.9, 1.1), payload_mass=(0.0, 0.1))
+    assert np.all(design_torque_gain(MODEL, CORNER, GRID, box=narrow, **KW).gamma < td.gamma)
+
+
+def test_dissipation_lemma_of_the_bound():
+    """Per joint, |r| delta - K |r| min(1, |r| / Phi) <= Phi delta^2 / (4 K) for K > delta (the c_i of
+    TorqueDesign.bound), over a dense grid of |r| (equality at |r| = Phi delta / (2 K))."""
+    delta, K, phi = 3.0, 4.5, 0.02
+    x = np.linspace(0.0, 10 * phi, 200001)
+    g = x * delta - K * x * np.minimum(1.0, x / phi)
+    assert g.max() <= phi * delta**2 / (4 * K) * (1 + 1e-12)
+    assert g.max() == pytest.approx(phi * delta**2 / (4 * K), rel=1e-6)
+
+
+def test_designed_gains_for_each_kind():
+    cfg = {"lam": 80.0, "gamma": "design", "layer_bandwidth": 300.0, "kd": 160.0}
+    t = designed_gains("torque", MODEL, CORNER, GRID, cfg)
+    assert t.info["kind"] == "torque" and t.info["beta"] > 0 and np.all(t.joint_bound > 0)
+    assert np.all(np.array(t.gains.gamma) > np.array(t.info["delta_plus_Nm"]))
+    with pytest.raises(DesignError):
+        designed_gains("paper", MODEL, CORNER, GRID, cfg, layer="vector")
+    none = designed_gains(None, MODEL, CORNER, GRID, cfg)  # ct, pd: nothing to design
+    assert none.gains.gamma == Gains().gamma
+    p = designed_gains("paper", MODEL, CENTRE, GRID, cfg, layer="vector")
+    assert np.allclose(p.joint_bound, np.array(p.gains.layer_width) / 80.0)
+
+
+def test_torque_law_error_dynamics():
+    """With a true model as the plant and the wrench f_2 exogenous (as in the design), the law gives
+    M rdot = Delta - k_d M_hat r - K sat(r / Phi) exactly, Delta = (M - M_hat) a + (N - N_hat) -
+    (R^T - R_hat^T) f_2 with a = phidd_d + Lambda ed: the identity the bound is derived from."""
+    truth = ClosedChainModel(PARAMS, ModelScaling(n_knot_intervals=4, link_mass=1.2, payload_mass=0.3))
+    rng = np.random.default_rng(5)
+    ref = beam_to_joint(CENTRE(0.4), PARAMS)
+    sag = MODEL.beam.static_deflection()
+    meas = Measurement(
+        0.4,
+        ref.phi + 1e-3 * rng.standard_normal(6),
+        ref.dphi + 1e-2 * rng.standard_normal(6),
+        sag,
+        0 * sag,
+        rng.standard_normal(3),
+    )
+    gains = Gains(lam=80.0, gamma=(40.0, 30.0, 10.0, 20.0, 15.0, 5.0), layer_width=0.05, kd=160.0)
+    law = make_controller("smc-torque", MODEL, gains=gains, torque_limits=1e9)
+    out = law.compute(0.4, meas, ref)
+    T = truth.inverse_dynamics(meas.phi, meas.dphi, meas.q_f, meas.dq_f)
+    E = MODEL.inverse_dynamics(meas.phi, meas.dphi, meas.q_f, meas.dq_f)
+    phidd = np.linalg.solve(T.M_hat, out.tau + T.R_hat_T @ meas.f2 - T.N_hat)
+    lam = gains.vector("lam")
+    rdot = lam * out.de + ref.ddphi - phidd
+    a = ref.ddphi + lam * out.de
+    delta = (T.M_hat - E.M_hat) @ a + (T.N_hat - E.N_hat) - (T.R_hat_T - E.R_hat_T) @ meas.f2
+    s = np.clip(out.r / gains.vector("layer_width"), -1, 1)
+    rhs = delta - 160.0 * E.M_hat @ out.r - gains.vector("gamma") * s
+    assert np.allclose(T.M_hat @ rdot, rhs, rtol=1e-9, atol=1e-9 * np.abs(rhs).max())
