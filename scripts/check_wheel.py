@@ -29,6 +29,7 @@ REQUIRED = (
     "cooparm_mj/plant/presets/paper.toml",
     "cooparm_mj/closedloop/scenarios/paper.toml",
     "cooparm_mj/experiments/mismatch_cases.toml",
+    "cooparm_mj/experiments/benchmark_v1.toml",
 )
 ARTEFACTS = ("run.rrd", "metrics.json", "timeseries.npz", "config.toml", "tracking.png", "flex_rates.png")
 

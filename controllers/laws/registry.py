@@ -132,11 +132,14 @@ def resolve(spec: str | ControllerFactory) -> tuple[str, ControllerFactory]:
 
 def gain_design_of(spec: str | ControllerFactory) -> str | None:
     """How ``gamma = "design"`` is resolved for the controller ``spec`` names: its factory's (or the
-    factory's class's) ``gain_design`` attribute, ``"paper"`` (the paper's acceleration-space design,
-    the default for a user's controller), ``"torque"`` or ``None`` (no switching gain to design)."""
+    factory's class's) ``gain_design`` attribute, ``"paper"`` (the paper's acceleration-space design),
+    ``"torque"`` (the torque-space law's) or ``None`` (no switching gain to design: ``gamma`` keeps its
+    default, and the law is judged against the torque-space law's bound). A factory without the
+    attribute (a user's) is ``None``: set ``gain_design = "paper"`` on it to receive the paper's
+    designed gain."""
     _, factory = resolve(spec)
     owner = getattr(factory, "__self__", factory)  # a classmethod factory: its class
-    kind = getattr(owner, "gain_design", "paper")
+    kind = getattr(owner, "gain_design", None)
     if kind not in ("paper", "torque", None):
         raise ConfigError(f"controller {spec!r}: gain_design = {kind!r}: expected 'paper', 'torque' or None")
     return kind

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
 
 from cooparm_mj.experiments.sweep import load_sweep_config, run_sweep
@@ -29,7 +30,12 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         progress=not args.quiet,
     )
     print(sweep_table.format_summary(summary))
-    print(f"wrote {args.out}/: {sweep_table.TABLE}, summary.json, sweep.json, error_vs_*.png")
+    map_file = Path(args.out) / "map.json"
+    if map_file.exists():
+        from cooparm_mj.experiments.sweep.maps import format_map
+
+        print(format_map(json.loads(map_file.read_text())))
+    print(f"wrote {args.out}/: {sweep_table.TABLE}, summary.json, map.json, sweep.json, error_vs_*.png, bound_map.png")
     return 0
 
 

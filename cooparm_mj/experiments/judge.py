@@ -36,7 +36,10 @@ from cooparm_mj.closedloop.loop import design_gains
 from cooparm_mj.closedloop.scenario import Scenario, with_overrides
 from cooparm_mj.experiments.mismatch import MismatchCase, apply, apply_task, plant_hook
 
+YARDSTICK = "smc-torque"  # whose bound a law without a guarantee of its own is judged against
+
 __all__ = [
+    "YARDSTICK",
     "design_case",
     "designed_gains",
     "inside_box",
@@ -108,13 +111,15 @@ def judge(metrics: dict[str, Any], bounds: dict[str, Any], *, timeseries: Path |
             why.append(f"{key} {v if v is None else f'{v:.3g}'} > {bkey} {bounds[bkey]:.3g}")
     out["meets_bound"] = not why
     out["bound_reason"] = "; ".join(why)
-    if timeseries is not None and Path(timeseries).exists() and metrics.get("reached"):
-        ts = np.load(timeseries)
+    ts = np.load(timeseries) if timeseries is not None and Path(timeseries).exists() else None
+    k0 = None
+    if ts is not None and metrics.get("reached"):
         k0 = int(np.searchsorted(ts["t"], metrics["reaching_time_s"] + bounds.get("bound_transient_s", 0.0) - 1e-9))
+    if k0 is not None and k0 < len(ts["t"]):
         e_max = np.max(np.abs(ts["e"][k0:]), axis=0)
         out["max_joint_error_after_reaching_rad"] = [float(x) for x in e_max]
         out["joint_bound_held"] = bool(np.all(e_max <= np.asarray(bounds["bound_joint_rad"]) * (1 + 1e-9)))
-    else:
+    else:  # never reached, or the run ended inside the transient: nothing after it to check
         out["joint_bound_held"] = False
     return out
 
@@ -134,17 +139,24 @@ def run_case(
 
     ``design``: design the law's gains for this case's task (:func:`apply_task`) on the nominal model
     first (:func:`design_case`). Where no gain exists the run is not made: the result has ``status =
-    "no_gain"``, ``meets_bound`` False and the design's one-line reason."""
+    "no_gain"``, ``meets_bound`` False and the design's one-line reason (``"unreachable"`` when the
+    task leaves the workspace). A law with no guarantee of its own (``gain_design = None``: ``ct``,
+    ``pd``) is judged against the torque-space law's bound for the same task (``YARDSTICK``), the
+    sliding-mode bound that exists for every task; ``bound_from`` names the law whose bound it is."""
     from cooparm_mj.closedloop.run import run_scenario
 
     if duration is not None:
         scenario = with_overrides(scenario, duration=duration)
-    joint_bound, transient = None, 0.0
+    joint_bound, transient, bound_from, design_info = None, 0.0, controller, None
     if design:
         task = apply_task(scenario, case)
         try:
             task.check_reachable()
             designed = design_case(task, controller)
+            if gain_design_of(controller) is None:
+                yard = design_case(task, YARDSTICK)
+                designed.update(bound_joint_rad=yard["bound_joint_rad"], bound_transient_s=yard["bound_transient_s"])
+                bound_from = YARDSTICK
         except CooparmError as exc:  # no gain (DesignError), or the task is out of reach
             return {
                 "status": "no_gain" if isinstance(exc, DesignError) else "unreachable",
@@ -158,6 +170,7 @@ def run_case(
             }
         scenario = with_overrides(scenario, gains=designed["gains"])
         joint_bound, transient = designed["bound_joint_rad"], designed["bound_transient_s"]
+        design_info = designed["design"]
     elif gain_design_of(controller) == "torque":
         designed = design_case(apply_task(scenario, case), controller)
         joint_bound, transient = designed["bound_joint_rad"], designed["bound_transient_s"]
@@ -178,7 +191,9 @@ def run_case(
         tracking_bounds(apply_task(scenario, case), joint_bound, transient),
         timeseries=Path(out_dir) / "timeseries.npz",
     )
-    out.update(case=case.name, expect=case.expect)
+    out.update(case=case.name, expect=case.expect, bound_from=bound_from)
+    if design_info is not None:
+        out["design"] = design_info
     return out
 
 

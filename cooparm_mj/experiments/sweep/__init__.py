@@ -8,13 +8,18 @@ A sweep file (TOML) has a ``[sweep]`` table and the space of :mod:`cooparm_mj.ex
     seed = 0                      # sample i draws from SeedSequence(seed).spawn(...)[i]
     samples = 32
     controllers = ["smc-sat", "ct"]
-    gains = "designed"            # Gamma designed for the default box, or "scenario" (its own gains)
+    gains = "designed"            # each task's gains designed for its own task and law over the
+                                  # default box, or "scenario" (the scenario's own gains)
     timeout_s = 600.0             # per run
     [base]                        # fixed mismatch parameters of every sample (optional)
     [ranges]                      # uniform ranges
     link_mass = [0.7, 1.3]
 
 Without a file the space is the sliding-mode design box (link mass, EI, rho A +-30 %, payload 0 to 0.5 kg).
+The space may vary the task as well (``task_amplitude``, ``task_speed``, ``task_start_x``, ``task_start_y``,
+``task_start_theta``, ``task_waypoints``: :mod:`cooparm_mj.experiments.mismatch`); with ``gains = "designed"``
+each run's gains are designed for its task. ``map.json`` / ``bound_map.png`` map where each law meets its
+bound over workspace x mismatch (:mod:`cooparm_mj.experiments.sweep.maps`).
 Every (sample, controller) is one task that re-imports the project and builds its own plant in a
 worker: a spawn-context process pool (``--backend local``) or Ray tasks (``--backend ray``, joining
 ``--address`` or starting a local cluster); same seeds give the same rows on either. Rows go to
@@ -41,7 +46,7 @@ from cooparm_mj.experiments.sweep import table as sweep_table
 from cooparm_mj.experiments.sweep.config import DEFAULT_RANGES, SweepConfig, load_sweep_config
 from cooparm_mj.experiments.sweep.local import run_local
 from cooparm_mj.experiments.sweep.ray_backend import check_ray_address, run_ray
-from cooparm_mj.experiments.sweep.tasks import _scenario, failed_row, make_tasks, run_task
+from cooparm_mj.experiments.sweep.tasks import failed_row, make_tasks, run_task
 
 __all__ = [
     "DEFAULT_RANGES",
@@ -91,15 +96,11 @@ def _open_table(config: SweepConfig, out_dir: Path, *, resume: bool) -> list[dic
     return done_rows
 
 
-def _sweep_gains(config: SweepConfig) -> dict[str, Any] | None:
-    """The gains every task runs with: designed once on the nominal model (``gains = "designed"``),
-    or None to let each run use its scenario's own."""
-    if config.gains != "designed":
-        return None
-    from cooparm_mj.experiments.judge import designed_gains
-
-    nominal = {"scenario": config.scenario, "scenario_file": config.scenario_file, "duration": config.duration}
-    return designed_gains(_scenario({**nominal, "gains": None}))
+def _sweep_gains(config: SweepConfig) -> str | None:
+    """How every task gets its gains: ``"designed"`` (each task designs its controller's gains for its
+    own task on the nominal model, :func:`cooparm_mj.experiments.judge.run_case` with ``design``; where
+    no gain exists the row says ``no_gain``), or None to let each run use its scenario's own."""
+    return "designed" if config.gains == "designed" else None
 
 
 def _progress_printer(total: int) -> Callable[[dict[str, Any]], None]:
@@ -161,4 +162,7 @@ def _summarise(config: SweepConfig, out_dir: Path, *, backend: str, plots: bool)
     (out_dir / "summary.json").write_text(json.dumps(record, indent=1))
     if plots:
         sweep_table.plot_errors(rows, list(config.space.ranges), out_dir)
+    from cooparm_mj.experiments.sweep.maps import write_map
+
+    write_map(rows, dict(config.space.ranges), out_dir, plots=plots)
     return summary

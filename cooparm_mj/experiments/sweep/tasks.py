@@ -16,8 +16,10 @@ __all__ = ["failed_row", "make_tasks", "run_task"]
 _TIMING = ("wall_time_s", "real_time_factor")
 
 
-def make_tasks(config: SweepConfig, gains: dict[str, Any]) -> list[dict[str, Any]]:
-    """Every (sample, controller) task, in order; each a plain picklable dict."""
+def make_tasks(config: SweepConfig, gains: dict[str, Any] | str | None) -> list[dict[str, Any]]:
+    """Every (sample, controller) task, in order; each a plain picklable dict. ``gains``: a
+    ``[gains]`` table every task runs with, ``"designed"`` (each task designs its own), or None (the
+    scenario's)."""
     tasks = []
     for i in range(config.samples):
         case, run_seed = config.space.sample(i, config.seed)
@@ -43,7 +45,7 @@ def _scenario(task: dict[str, Any]):
 
     scenario = load_scenario(task["scenario"], path=task.get("scenario_file"))
     scenario = with_overrides(scenario, duration=task["duration"])
-    return with_overrides(scenario, gains=task["gains"]) if task["gains"] is not None else scenario
+    return with_overrides(scenario, gains=task["gains"]) if isinstance(task["gains"], dict) else scenario
 
 
 def _exc_line(exc: BaseException) -> str:
@@ -72,7 +74,14 @@ def run_task(task: dict[str, Any]) -> dict[str, Any]:
     try:
         case = MismatchCase(f"sample{task['index']}", task["params"])
         with tempfile.TemporaryDirectory(prefix="cooparm-sweep-") as out:
-            m = run_case(_scenario(task), case, Path(out), controller=task["controller_ref"], seed=task["seed"])
+            m = run_case(
+                _scenario(task),
+                case,
+                Path(out),
+                controller=task["controller_ref"],
+                seed=task["seed"],
+                design=task["gains"] == "designed",
+            )
     except Exception as exc:  # the row says why; the sweep goes on
         return failed_row(task, _exc_line(exc))
     timing = {k: m.pop(k, None) for k in _TIMING}
