@@ -313,7 +313,7 @@ def design_gamma(
 
 # ---------------------------------------------------------------------- torque-space law
 class TorqueBound(NamedTuple):
-    """The guaranteed bound of the torque-space law (``docs/model_derivation.md`` section 9):
+    """The guaranteed bound of the torque-space law (``docs/sliding_mode.md`` § 2):
     ``beta`` (1/s) the decay rate in ``dV/dt <= c - beta V``, ``c`` (W) its constant,
     ``V_star = c / beta`` (J) the level of ``V = 1/2 r^T M r`` that ``V`` ends below (exponentially,
     at the rate ``beta``); ``r_bar`` (6,) rad/s, ``|r_i|`` on that level; ``joint`` (6,) rad,

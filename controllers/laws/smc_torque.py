@@ -12,14 +12,14 @@ so that ``M rd = Delta - k_d M_hat r - K sat(r / Phi)`` with the torque-space mo
 term through ``M_hat`` in acceleration space (``M_hat Gamma s``), and its sliding condition then
 needs ``C = M^-1 M_hat`` to be positive definite (or an M-matrix, per joint); here the gain acts on
 ``M rd`` directly and the Lyapunov function ``V = 1/2 r^T M r`` (``M`` the true reduced inertia)
-takes the coupling out: ``dV/dt = r^T (Delta - K s) - k_d r^T M_hat r + 1/2 r^T Mdot r``; the
-damping term (Slotine & Li's ``K_D s``, here ``K_D = k_d M_hat``, positive definite) only helps and
-the bound below ignores it. Elementwise bounds
-``|Delta_i| <= delta_i`` and ``||Mdot|| <= mu`` give ``dV/dt < 0`` outside a box around the layer
-whenever ``K_i > delta_i + mu R / 2`` (``|r| <= R``): a gain exists for any bounded uncertainty.
+takes the coupling out: ``dV/dt = r^T (Delta - K s) - k_d r^T M_hat r + 1/2 r^T Mdot r``. With
+elementwise bounds ``|Delta_i| <= delta_i`` and ``K_i > delta_i``, each joint's switching term
+leaves at most ``c_i = Phi_i delta_i^2 / (4 K_i)``; the damping (Slotine & Li's ``K_D s``, here
+``K_D = k_d M_hat``) and ``||Mdot|| <= mu`` give ``dV/dt <= sum c_i - beta V`` with
+``beta = 2 k_d lambda_min(M_hat, M) - mu / lambda_min(M)``: ``V`` ends below ``sum c_i / beta``
+exponentially, and ``K = 1.5 delta`` exists for any bounded uncertainty.
 The design and the guaranteed bound are :func:`controllers.laws.design.design_torque_gain` and
-:meth:`~controllers.laws.design.TorqueDesign.bound`; the derivation is ``docs/model_derivation.md``,
-section 9.
+:meth:`~controllers.laws.design.TorqueDesign.bound`; the derivation is ``docs/sliding_mode.md``, § 2.
 
 Gains: ``gamma`` holds ``K`` (N m, not rad/s^2 as for the paper's law), ``layer_width`` ``Phi``
 (rad/s) and ``kd`` the damping ``k_d`` (1/s, in acceleration space through ``M_hat`` as for ``ct``;
