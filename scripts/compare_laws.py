@@ -1,0 +1,56 @@
+#!/usr/bin/env python3
+"""Two laws compared where both have a gain: paired runs of a sweep table (``runs.jsonl``) or of an
+evaluation (``evaluation.json``), same task, same mismatch, same seed.
+
+    python scripts/compare_laws.py RESULTS [--a smc-torque] [--b smc-sat]
+
+Over the pairs where both laws ran (neither ``no_gain`` nor failed): how many, the medians of
+position RMS error and torque total variation of each, and in how many pairs ``a`` is at least as
+good as ``b`` on each.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+
+def _rows(path: Path, law: str) -> dict:
+    if path.suffix == ".json":
+        runs = json.loads(path.read_text())["controllers"][law]["runs"]
+        return {(r["pose"], r["case"], r["seed"]): r for r in runs}
+    out = {}
+    for line in path.read_text().splitlines():
+        r = json.loads(line)
+        if r["controller"] == law:
+            out[r["index"]] = {**r.get("metrics", {}), "status": r["status"]}
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("results", type=Path, help="runs.jsonl of a sweep or evaluation.json")
+    ap.add_argument("--a", default="smc-torque")
+    ap.add_argument("--b", default="smc-sat")
+    args = ap.parse_args()
+    ra, rb = _rows(args.results, args.a), _rows(args.results, args.b)
+    ran = ("ok", "torque_saturated")
+    keys = sorted(k for k in ra.keys() & rb.keys() if ra[k]["status"] in ran and rb[k]["status"] in ran)
+    print(f"{len(keys)} pairs where both ran ({len(ra)} runs of {args.a}, {len(rb)} of {args.b})")
+    for metric, unit, scale in (("rms_position_error_m", "mm", 1e3), ("chattering_Nm_per_s", "N m/s", 1.0)):
+        a = np.array([ra[k][metric] for k in keys], dtype=float) * scale
+        b = np.array([rb[k][metric] for k in keys], dtype=float) * scale
+        if not len(keys):
+            continue
+        print(
+            f"{metric}: median {args.a} {np.median(a):.4g} {unit}, {args.b} {np.median(b):.4g} {unit}; "
+            f"{args.a} <= {args.b} in {int(np.sum(a <= b))} of {len(keys)} pairs; "
+            f"median ratio {np.median(a / b):.3g}"
+        )
+
+
+if __name__ == "__main__":
+    main()
