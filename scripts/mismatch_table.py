@@ -7,7 +7,8 @@
 The cases are a mismatch-cases file (``cooparm_mj.experiments.mismatch.load_cases``; default
 ``configs/mismatch_table.toml``: the model's link masses and inertias x1.3 / x0.7, its EI and rho A
 x1.3 / x0.7, an unmodelled 0.5 kg payload at the beam centre, and all of them at once). The
-switching gain is designed once on the nominal model, then each case makes the model wrong
+switching gain of each law is designed once on the nominal model (``ct`` runs with ``smc-sat``'s
+gains, whose Lambda, K_p, K_d and layer it shares), then each case makes the model wrong
 (``cooparm_mj.experiments.judge.run_case``); the runs go to the sweep's local backend. Prints RMS /
 max tracking errors after the reaching phase, peak torque, saturation and chattering per pair.
 """
@@ -47,7 +48,11 @@ def main() -> None:
     args = ap.parse_args()
     scenario = load_scenario(args.scenario)
     duration = args.duration or scenario.duration
-    gains = designed_gains(scenario.replace(duration=duration))
+    controllers = args.controllers.split(",")
+    # each law's own design (the paper's for its layer, the torque-space law's; ct and pd get the
+    # paper's, whose lam, kp, kd and layer they share): once, on the nominal model
+    nominal = scenario.replace(duration=duration)
+    gains = {c: designed_gains(nominal, c if c not in ("ct", "pd") else None) for c in controllers}
     cases = list(load_cases(args.cases))
     tasks = [
         {
@@ -56,12 +61,12 @@ def main() -> None:
             "case": k,
             "scenario": args.scenario,
             "duration": duration,
-            "gains": gains,
+            "gains": gains[c],
             "cases_file": str(args.cases),
             "seed": 0,
             "params": {},
         }  # fmt: skip
-        for i, (c, k) in enumerate((c, k) for c in args.controllers.split(",") for k in cases)
+        for i, (c, k) in enumerate((c, k) for c in controllers for k in cases)
     ]
     rows: dict[int, dict] = {}
     run_local(tasks, workers=args.workers, timeout=3600.0, emit=lambda row: rows.__setitem__(row["index"], row),

@@ -118,3 +118,26 @@ def test_torque_law_error_dynamics():
     s = np.clip(out.r / gains.vector("layer_width"), -1, 1)
     rhs = delta - 160.0 * E.M_hat @ out.r - gains.vector("gamma") * s
     assert np.allclose(T.M_hat @ rdot, rhs, rtol=1e-9, atol=1e-9 * np.abs(rhs).max())
+
+
+def test_torque_gain_exists_at_every_corner_and_the_centre_of_the_workspace_box():
+    """The paper's carry started at each corner and the centre of the box (x, y +-0.3 m, theta
+    +-30 deg), full model and default design box: the torque-space design and its bound exist at
+    all nine, while the paper's vector condition fails at the corners with theta = -30 deg."""
+    from cooparm_mj.closedloop.scenario import load_scenario
+
+    scenario = load_scenario("paper")
+    model = ClosedChainModel(scenario.params)
+    cfg = {"lam": 80.0, "gamma": "design", "layer_bandwidth": 300.0, "kd": 160.0}
+    grid = np.arange(0.0, 1.5, 0.25)
+    th = math.radians(30)
+    failed_paper = []
+    for off in [(0.0, 0.0, 0.0)] + [(x, y, t) for x in (-0.3, 0.3) for y in (-0.3, 0.3) for t in (-th, th)]:
+        traj = TaskTransform(scenario.trajectory(), start_offset=off)
+        d = designed_gains("torque", model, traj, grid, cfg, box=ScalingBox())
+        assert d.info["beta"] > 0 and np.all(np.isfinite(d.joint_bound)) and np.all(d.joint_bound < 0.05)
+        try:
+            designed_gains("paper", model, traj, grid, cfg, layer="vector")
+        except DesignError:
+            failed_paper.append(off)
+    assert sorted(failed_paper) == sorted((x, y, -th) for x in (-0.3, 0.3) for y in (-0.3, 0.3))
