@@ -6,8 +6,14 @@ link masses, inertias, EI, rho A; an unmodelled payload of 0 to 0.5 kg) with
 :func:`controllers.laws.design.design_gamma` along the scenario's reference, ``Gamma = 1.5 C~^-1 d+``, and the
 boundary layer ``Phi = Gamma / layer_bandwidth`` (the scenarios use 300 1/s and ``Lambda = 80 1/s``).
 
+The gains can also be designed per task and per law (``run_case(design=True)``, what sweeps with
+``gains = "designed"`` and ``cooparm evaluate`` do): the paper's law for its layer, the torque-space
+law ``smc-torque`` its own (:func:`controllers.laws.design.designed_gains`).
+
 Bound (Slotine & Li, section 7.2, and ``controllers.laws.smc.Gains.error_bound``): once every sliding
 variable stays in its layer, ``|r_i| <= Phi_i``, the joint error obeys ``|e_i| <= Phi_i / Lambda_i``.
+The torque-space law's bound is ``r_bar_i / Lambda_i`` from its Lyapunov level set
+(``docs/sliding_mode.md``); a law without a guarantee of its own is judged against that one.
 The beam pose follows from arm 1 through the grasp map (paper eq. 8, ``qd_r = W phid_1``,
 ``W = R01^-1 J_1``), so to first order ``|dq_r,k| <= sum_i |W_ki| Phi_i / Lambda_i``; the maximum over
 the reference gives ``bound_position_m`` (the norm of the x and y rows) and ``bound_theta_rad``.
