@@ -12,7 +12,9 @@ static sag, default 0.3), and tables:
 * ``[gains]``: the controller's gains (``controllers.laws.smc.Gains``: ``lam``, ``gamma``, ``phi``, ``kp``,
   ``kd``); ``gamma = "design"`` designs the switching gain for the scenario's trajectory over the
   uncertainty box of ``controllers.laws.design.ScalingBox`` (+-30 % on link masses, inertias, EI, rho A
-  and a payload up to 0.5 kg), and ``layer_bandwidth`` (1/s) sets ``phi = gamma / layer_bandwidth``;
+  and a payload up to 0.5 kg) the way the controller asks (``gain_design``: the paper's condition for
+  its ``layer``, the torque-space law's own, or none), and ``layer_bandwidth`` (1/s) sets
+  ``phi = gamma / layer_bandwidth`` (the torque-space law: ``phi_i = K_i / (layer_bandwidth m_i)``);
 * ``f2_source``, ``f2_blend``: how the controller uses the wrist wrench, ``layer``: ``"joint"`` or
   ``"vector"`` boundary layer (``controllers.laws.smc.Controller``);
 * ``[task]``: the task made from the trajectory (:class:`controllers.trajectory.TaskTransform`):
