@@ -6,8 +6,14 @@ link masses, inertias, EI, rho A; an unmodelled payload of 0 to 0.5 kg) with
 :func:`controllers.laws.design.design_gamma` along the scenario's reference, ``Gamma = 1.5 C~^-1 d+``, and the
 boundary layer ``Phi = Gamma / layer_bandwidth`` (the scenarios use 300 1/s and ``Lambda = 80 1/s``).
 
+The gains can also be designed per task and per law (``run_case(design=True)``, what sweeps with
+``gains = "designed"`` and ``cooparm evaluate`` do): the paper's law for its layer, the torque-space
+law ``smc-torque`` its own (:func:`controllers.laws.design.designed_gains`).
+
 Bound (Slotine & Li, section 7.2, and ``controllers.laws.smc.Gains.error_bound``): once every sliding
 variable stays in its layer, ``|r_i| <= Phi_i``, the joint error obeys ``|e_i| <= Phi_i / Lambda_i``.
+The torque-space law's bound is ``r_bar_i / Lambda_i`` from its Lyapunov level set
+(``docs/sliding_mode.md``); a law without a guarantee of its own is judged against that one.
 The beam pose follows from arm 1 through the grasp map (paper eq. 8, ``qd_r = W phid_1``,
 ``W = R01^-1 J_1``), so to first order ``|dq_r,k| <= sum_i |W_ki| Phi_i / Lambda_i``; the maximum over
 the reference gives ``bound_position_m`` (the norm of the x and y rows) and ``bound_theta_rad``.
@@ -27,15 +33,20 @@ from typing import Any
 
 import numpy as np
 
-from controllers.laws import Gains
+from controllers.errors import CooparmError, DesignError
+from controllers.laws import Gains, gain_design_of
 from controllers.laws.design import ScalingBox
 from controllers.model.closed_chain import ClosedChainModel, grasp_jacobian
 from controllers.trajectory import beam_to_joint
-from cooparm_mj.closedloop.loop import resolve_gains
+from cooparm_mj.closedloop.loop import design_gains
 from cooparm_mj.closedloop.scenario import Scenario, with_overrides
-from cooparm_mj.experiments.mismatch import MismatchCase, apply, plant_hook
+from cooparm_mj.experiments.mismatch import MismatchCase, apply, apply_task, plant_hook
+
+YARDSTICK = "smc-torque"  # whose bound a law without a guarantee of its own is judged against
 
 __all__ = [
+    "YARDSTICK",
+    "design_case",
     "designed_gains",
     "inside_box",
     "judge",
@@ -44,18 +55,35 @@ __all__ = [
 ]
 
 
-def designed_gains(scenario: Scenario) -> dict:
-    """The scenario's ``[gains]`` with the switching gain designed once on the nominal model
-    (``gamma = "design"``, ``layer_bandwidth``: see ``cooparm_mj.closedloop.scenario``), as plain numbers, so
-    that every mismatch case runs the same controller."""
-    gains = resolve_gains(scenario, ClosedChainModel(scenario.params))
-    return {k: [float(x) for x in v] for k, v in dataclasses.asdict(gains).items()}
+def designed_gains(scenario: Scenario, controller: str | None = None) -> dict:
+    """The scenario's ``[gains]`` with the switching gain designed once on the nominal model for
+    ``controller`` (default the scenario's; ``gamma = "design"``, ``layer_bandwidth``: see
+    ``cooparm_mj.closedloop.scenario``), as plain numbers, so that every mismatch case runs the same
+    controller."""
+    return design_case(scenario, controller)["gains"]
 
 
-def tracking_bounds(scenario: Scenario) -> dict[str, Any]:
-    """Joint bound ``Phi / Lambda`` (6,) rad and the beam-pose bounds it implies (module docstring)."""
-    gains = Gains(**scenario.gains)
-    e_bound = gains.error_bound()
+def design_case(scenario: Scenario, controller: str | None = None) -> dict[str, Any]:
+    """The law's design on the nominal model (:func:`cooparm_mj.closedloop.loop.design_gains`) as plain
+    numbers: ``gains`` (a ``[gains]`` table), ``bound_joint_rad`` (6,) the law's guaranteed joint
+    bound, ``design`` the design's numbers. Raises ``ConfigError`` when no gain exists."""
+    d = design_gains(scenario, ClosedChainModel(scenario.params), controller)
+    gains = {k: [float(x) for x in v] for k, v in dataclasses.asdict(d.gains).items()}
+    beta = d.info.get("beta")
+    return {
+        "gains": gains,
+        "bound_joint_rad": [float(x) for x in d.joint_bound],
+        "bound_transient_s": 5.0 / beta if beta else 0.0,
+        "design": d.info,
+    }
+
+
+def tracking_bounds(scenario: Scenario, joint_bound: Any | None = None, transient_s: float = 0.0) -> dict[str, Any]:
+    """Joint bound (6,) rad, ``Phi / Lambda`` of the scenario's gains unless ``joint_bound`` gives the
+    law's own (the torque-space law's), and the beam-pose bounds it implies (module docstring);
+    ``transient_s``: how long after reaching the joint check waits (the torque-space law's level set
+    is approached exponentially at its rate beta: five time constants, ``5 / beta``)."""
+    e_bound = Gains(**scenario.gains).error_bound() if joint_bound is None else np.asarray(joint_bound, dtype=float)
     arm1 = ClosedChainModel(scenario.params).arms[0]
     reference = scenario.trajectory()
     length = scenario.params.beam.length
@@ -69,6 +97,7 @@ def tracking_bounds(scenario: Scenario) -> dict[str, Any]:
         "bound_joint_rad": [float(x) for x in e_bound],
         "bound_position_m": float(np.hypot(worst[0], worst[1])),
         "bound_theta_rad": float(worst[2]),
+        "bound_transient_s": float(transient_s),
     }
 
 
@@ -88,13 +117,15 @@ def judge(metrics: dict[str, Any], bounds: dict[str, Any], *, timeseries: Path |
             why.append(f"{key} {v if v is None else f'{v:.3g}'} > {bkey} {bounds[bkey]:.3g}")
     out["meets_bound"] = not why
     out["bound_reason"] = "; ".join(why)
-    if timeseries is not None and Path(timeseries).exists() and metrics.get("reached"):
-        ts = np.load(timeseries)
-        k0 = int(np.searchsorted(ts["t"], metrics["reaching_time_s"] - 1e-9))
+    ts = np.load(timeseries) if timeseries is not None and Path(timeseries).exists() else None
+    k0 = None
+    if ts is not None and metrics.get("reached"):
+        k0 = int(np.searchsorted(ts["t"], metrics["reaching_time_s"] + bounds.get("bound_transient_s", 0.0) - 1e-9))
+    if k0 is not None and k0 < len(ts["t"]):
         e_max = np.max(np.abs(ts["e"][k0:]), axis=0)
         out["max_joint_error_after_reaching_rad"] = [float(x) for x in e_max]
         out["joint_bound_held"] = bool(np.all(e_max <= np.asarray(bounds["bound_joint_rad"]) * (1 + 1e-9)))
-    else:
+    else:  # never reached, or the run ended inside the transient: nothing after it to check
         out["joint_bound_held"] = False
     return out
 
@@ -107,13 +138,48 @@ def run_case(
     controller: str,
     seed: int = 0,
     duration: float | None = None,
+    design: bool = False,
 ) -> dict[str, Any]:
     """Run ``scenario`` under ``case`` (logging and figures off) and judge it: the metrics of
-    :func:`cooparm_mj.closedloop.run.run_scenario` plus the case's name, ``expect`` and the verdict of :func:`judge`."""
+    :func:`cooparm_mj.closedloop.run.run_scenario` plus the case's name, ``expect`` and the verdict of :func:`judge`.
+
+    ``design``: design the law's gains for this case's task (:func:`apply_task`) on the nominal model
+    first (:func:`design_case`). Where no gain exists the run is not made: the result has ``status =
+    "no_gain"``, ``meets_bound`` False and the design's one-line reason (``"unreachable"`` when the
+    task leaves the workspace). A law with no guarantee of its own (``gain_design = None``: ``ct``,
+    ``pd``) is judged against the torque-space law's bound for the same task (``YARDSTICK``), the
+    sliding-mode bound that exists for every task; ``bound_from`` names the law whose bound it is."""
     from cooparm_mj.closedloop.run import run_scenario
 
     if duration is not None:
         scenario = with_overrides(scenario, duration=duration)
+    joint_bound, transient, bound_from, design_info = None, 0.0, controller, None
+    if design:
+        task = apply_task(scenario, case)
+        try:
+            task.check_reachable()
+            designed = design_case(task, controller)
+            if gain_design_of(controller) is None:
+                yard = design_case(task, YARDSTICK)
+                designed.update(bound_joint_rad=yard["bound_joint_rad"], bound_transient_s=yard["bound_transient_s"])
+                bound_from = YARDSTICK
+        except CooparmError as exc:  # no gain (DesignError), or the task is out of reach
+            return {
+                "status": "no_gain" if isinstance(exc, DesignError) else "unreachable",
+                "reason": str(exc),
+                "meets_bound": False,
+                "bound_reason": str(exc),
+                "joint_bound_held": False,
+                "controller": controller,
+                "case": case.name,
+                "expect": case.expect,
+            }
+        scenario = with_overrides(scenario, gains=designed["gains"])
+        joint_bound, transient = designed["bound_joint_rad"], designed["bound_transient_s"]
+        design_info = designed["design"]
+    elif gain_design_of(controller) == "torque":
+        designed = design_case(apply_task(scenario, case), controller)
+        joint_bound, transient = designed["bound_joint_rad"], designed["bound_transient_s"]
     mismatched = apply(scenario, case)
     hook = plant_hook(case)
     metrics = run_scenario(
@@ -126,8 +192,14 @@ def run_case(
         figures=False,
         progress=False,
     )
-    out = judge(metrics, tracking_bounds(scenario), timeseries=Path(out_dir) / "timeseries.npz")
-    out.update(case=case.name, expect=case.expect)
+    out = judge(
+        metrics,
+        tracking_bounds(apply_task(scenario, case), joint_bound, transient),
+        timeseries=Path(out_dir) / "timeseries.npz",
+    )
+    out.update(case=case.name, expect=case.expect, bound_from=bound_from)
+    if design_info is not None:
+        out["design"] = design_info
     return out
 
 
