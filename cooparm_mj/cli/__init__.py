@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from controllers.params import ConfigError
+from controllers.errors import CooparmError
 from cooparm_mj.cli import bench, export, run, sweep, verify
 from cooparm_mj.provenance import package_version
 
@@ -32,6 +32,6 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except ConfigError as exc:
+    except CooparmError as exc:
         print(f"cooparm: error: {exc}", file=sys.stderr)
         return 2

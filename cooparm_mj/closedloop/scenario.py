@@ -121,6 +121,7 @@ class Scenario:
                 f"unknown key trajectory.{sorted(unknown)[0]} for kind {kind!r}; expected {sorted(_TRAJ_KEYS[kind])}"
             )
         spec.pop("kind")
+        _check_trajectory(kind, spec)
         try:
             if kind == "carry":
                 return traj_mod.carry(spec["waypoints"], spec["durations"], dwell=spec.get("dwell", 0.0))
@@ -148,11 +149,20 @@ class Scenario:
         return self.params.replace(arms={"initial_beam_pose": tuple(float(v) for v in q0)})
 
     def check_reachable(self, dt: float = 0.01) -> None:
-        """Raise ConfigError if the reference leaves the workspace or nears a singularity."""
+        """Raise ConfigError if the reference leaves the workspace or nears a singularity over the
+        run, or if the plant's start pose (reference start - ``initial_error``) does."""
         grid = np.arange(0.0, self.duration + 0.5 * dt, dt)
         res = traj_mod.check_reachable(self.trajectory(), self.params, grid)
         if not res.ok:
             raise ConfigError(f"scenario {self.name!r}: trajectory out of reach: {res.message}")
+        q0 = self.trajectory()(0.0).q - np.asarray(self.initial_error, dtype=float)
+        start = traj_mod.Sample(q0, np.zeros(3), np.zeros(3))
+        res = traj_mod.check_reachable(lambda t: start, self.params, [0.0])
+        if not res.ok:
+            raise ConfigError(
+                f"scenario {self.name!r}: initial_error = {list(self.initial_error)} puts the start pose "
+                f"{[round(float(v), 6) for v in q0]} out of reach: {res.message}; expected a reachable start"
+            )
 
     def to_dict(self) -> dict[str, Any]:
         """The resolved configuration (TOML-serialisable), saved beside each run's results."""
@@ -170,6 +180,54 @@ class Scenario:
             **self.controller_options,
             "system": self.params.to_dict(),
         }
+
+
+# each key of a trajectory table: (what it is, required); a pose is (m, m, rad)
+_TRAJ_FIELDS = {
+    "carry": {"waypoints": ("poses", True), "durations": ("times", True), "dwell": ("time", False)},
+    "quintic": {"start": ("pose", True), "goal": ("pose", True), "duration": ("time", True), "t0": ("time", False)},
+    "sinusoid": {
+        "centre": ("pose", True),
+        "amplitude": ("pose", True),
+        "frequency": ("per-axis", True),
+        "phase": ("per-axis", False),
+        "ramp": ("time", False),
+    },
+}
+
+
+def _check_trajectory(kind: str, spec: dict[str, Any]) -> None:
+    """Each value of a trajectory table by what it is (booleans and strings are not numbers): a pose
+    is 3 finite numbers (m, m, rad), a time a finite number of s (``duration`` and each of
+    ``durations`` positive, ``t0``, ``dwell``, ``ramp`` non-negative), ``frequency`` / ``phase``
+    a number or 3 (Hz / rad)."""
+    for key, (what, required) in _TRAJ_FIELDS[kind].items():
+        name = f"trajectory.{key}"
+        if key not in spec:
+            if required:
+                raise ConfigError(f"trajectory ({kind}) is missing the key {key!r}")
+            continue
+        value = spec[key]
+        if what == "pose":
+            check_vector(name, value, 3, "(m, m, rad)")
+        elif what == "poses":
+            if not isinstance(value, list) or len(value) < 2:
+                raise ConfigError(f"{name} = {value!r}: expected a list of at least 2 poses (m, m, rad)")
+            for k, pose in enumerate(value):
+                check_vector(f"{name}[{k}]", pose, 3, "(m, m, rad)")
+        elif what == "times":
+            if not isinstance(value, list) or not value:
+                raise ConfigError(f"{name} = {value!r}: expected a list of positive times in s")
+            for k, v in enumerate(value):
+                check_number(f"{name}[{k}]", v, "s", positive=True)
+        elif what == "time":
+            check_number(name, value, "s", positive=key == "duration", nonnegative=key != "duration")
+        else:  # per-axis
+            unit = "Hz" if key == "frequency" else "rad"
+            if isinstance(value, list):
+                check_vector(name, value, 3, unit)
+            else:
+                check_number(name, value, unit)
 
 
 def _check_tables(s: Scenario) -> None:
