@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import sys
 from pathlib import Path
 
-from controllers.config import check_integer
+from controllers.config import check_integer, check_number
 from controllers.laws import resolve
 from controllers.params import ConfigError
+from cooparm_mj.closedloop.interrupt import stop_on_signals
 from cooparm_mj.closedloop.run import run_scenario
 from cooparm_mj.closedloop.scenario import SCENARIOS, Scenario, load_scenario
 
@@ -20,8 +22,7 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
         raise ConfigError("give --scenario or --config, not both")
     scenario = load_scenario(args.scenario, path=args.config)
     if args.duration is not None:
-        if not args.duration > 0:
-            raise ConfigError(f"--duration {args.duration!r}: expected a positive time in s")
+        check_number("--duration", args.duration, "s", positive=True)
         scenario = dataclasses.replace(scenario, duration=args.duration)
     return scenario
 
@@ -33,14 +34,16 @@ def cmd_run(args: argparse.Namespace) -> int:
     check_integer("--seed", args.seed, minimum=0)
     check_integer("--log-decimation", args.log_decimation, minimum=1)
     scenario = scenario_from_args(args)
-    m = run_scenario(
-        scenario,
-        Path(args.out),
-        controller=args.controller,
-        seed=args.seed,
-        log=not args.no_log,
-        log_decimation=args.log_decimation,
-    )
+    with stop_on_signals() as stop:  # Ctrl-C or SIGTERM: the run ends at the next tick, saved whole
+        m = run_scenario(
+            scenario,
+            Path(args.out),
+            controller=args.controller,
+            seed=args.seed,
+            log=not args.no_log,
+            log_decimation=args.log_decimation,
+            stop=stop,
+        )
     keys = (
         "status",
         "controller",
@@ -56,11 +59,22 @@ def cmd_run(args: argparse.Namespace) -> int:
     )
     for k in keys:
         print(f"{k:<28} {m.get(k)}")
+    if m.get("status") in ("diverged", "interrupted"):
+        print(f"{'reason':<28} {m.get('reason')}")
+    if m.get("mujoco_warning_count"):
+        top, count = next(iter(m["mujoco_warnings"].items()))
+        print(
+            f"cooparm: MuJoCo warned {m['mujoco_warning_count']} times ({len(m['mujoco_warnings'])} kinds; "
+            f"most often {count} x {top!r}); all counted in metrics.json",
+            file=sys.stderr,
+        )
     print(
         f"wrote {args.out}/: metrics.json, timeseries.npz, config.toml"
         + (", run.rrd" if not args.no_log else "")
         + ", tracking.png, flex_rates.png"
     )
+    if m["status"] == "interrupted" and stop.signum is not None:
+        return 128 + stop.signum  # the shell's convention for a process ended by a signal
     return 0 if m["status"] in ("ok", "torque_saturated") else 1
 
 

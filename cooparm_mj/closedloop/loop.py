@@ -14,8 +14,8 @@ import math
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, field
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -25,10 +25,21 @@ from controllers.laws.contract import as_output
 from controllers.model.closed_chain import ClosedChainModel, ModelScaling
 from controllers.trajectory import beam_to_joint
 from cooparm_mj.closedloop.scenario import Scenario
+from cooparm_mj.plant import mj_warnings
 from cooparm_mj.plant.observer import NoiseSpec, Observer
 from cooparm_mj.plant.view import Plant, rod_arc_length
 
-__all__ = ["build_loop", "ERROR_BOUND", "GRASP_BOUND", "resolve_gains", "run_closed_loop", "RunResult", "Signals"]
+__all__ = [
+    "build_loop",
+    "ERROR_BOUND",
+    "GRASP_BOUND",
+    "prepare",
+    "Prepared",
+    "resolve_gains",
+    "run_closed_loop",
+    "RunResult",
+    "Signals",
+]
 
 GRASP_BOUND = 1e-4  # m: a clamp this far off is no longer a rigid grasp
 ERROR_BOUND = 0.5  # m or rad: a beam this far from its reference has been lost
@@ -61,7 +72,7 @@ class Signals:
 
 @dataclass
 class RunResult:
-    status: str  # "ok", "torque_saturated", "diverged"
+    status: str  # "ok", "torque_saturated", "diverged", "interrupted"
     reason: str
     diverged_at_s: float | None
     signals: dict[str, np.ndarray]
@@ -69,6 +80,7 @@ class RunResult:
     sim_time_s: float
     controller: str
     gains: Gains
+    mujoco_warnings: dict[str, int] = field(default_factory=dict)  # message -> count
 
 
 def _sliding_record(signals: dict[str, np.ndarray], phi_b: np.ndarray, dt: float) -> None:
@@ -102,16 +114,19 @@ def resolve_gains(scenario: Scenario, model: ClosedChainModel) -> Gains:
     return Gains(**{k: (tuple(np.atleast_1d(v).tolist()) if not np.isscalar(v) else v) for k, v in cfg.items()})
 
 
-def build_loop(scenario: Scenario, *, controller: str | None = None, seed: int = 0, plant_hook=None):
-    """Plant, observer, controller, its :class:`~controllers.laws.ControlContext` (its model, gains,
-    control step, torque limits and options) and the reference of ``scenario`` (not yet run).
-    ``controller``: a controller spec (:mod:`controllers.laws.registry`) or factory; default the
-    scenario's.
+class Prepared(NamedTuple):
+    """What :func:`prepare` made of a scenario without building the plant: the plant's parameters
+    (start pose included), the controller's :class:`~controllers.laws.ControlContext` and the law."""
 
-    ``plant_hook`` (``cooparm_mj.experiments.mismatch.PlantHook``): plant-side effects the model does
-    not know that act while it runs, ``on_step(plant, t)`` before each control tick's physics steps."""
-    # everything that can be refused is checked before the plant is built (the tables were checked
-    # when the scenario was made)
+    params: Any
+    context: ControlContext
+    law: Any
+
+
+def prepare(scenario: Scenario, *, controller: str | None = None) -> Prepared:
+    """Everything about a run that can be refused, checked before the plant is built (the tables
+    were checked when the scenario was made): the controller spec, the reach of the reference and of
+    the start pose, the model, the gains (``gamma = "design"`` designed here) and the law itself."""
     spec = controller if controller is not None else scenario.controller
     resolve(spec)
     scenario.check_reachable()
@@ -120,14 +135,28 @@ def build_loop(scenario: Scenario, *, controller: str | None = None, seed: int =
     gains = resolve_gains(scenario, model)
     limits = np.tile(params.arms.torque_limits, 2)
     context = ControlContext(model, gains, scenario.control_dt, limits, dict(scenario.controller_options))
-    law = make_controller(spec, context)
+    return Prepared(params, context, make_controller(spec, context))
+
+
+def build_loop(
+    scenario: Scenario, *, controller: str | None = None, seed: int = 0, plant_hook=None, prepared=None
+):
+    """Plant, observer, controller, its :class:`~controllers.laws.ControlContext` (its model, gains,
+    control step, torque limits and options) and the reference of ``scenario`` (not yet run), and
+    the time (s from the start of settling) at which the plant diverged while it settled, or None.
+    ``controller``: a controller spec (:mod:`controllers.laws.registry`) or factory; default the
+    scenario's. ``prepared``: :func:`prepare`'s result, if already made.
+
+    ``plant_hook`` (``cooparm_mj.experiments.mismatch.PlantHook``): plant-side effects the model does
+    not know that act while it runs, ``on_step(plant, t)`` before each control tick's physics steps."""
+    params, context, law = prepared if prepared is not None else prepare(scenario, controller=controller)
     plant = Plant(params)
-    plant.settle(scenario.settle_time)
+    settle_failed = plant.settle(scenario.settle_time)
     obs_cfg = dict(scenario.observer)
     delay = obs_cfg.pop("delay_ticks", 0)
     noise = NoiseSpec(**obs_cfg) if obs_cfg else None
-    observer = Observer(plant.view, model, noise=noise, delay_ticks=delay, seed=seed)
-    return plant, observer, law, context, scenario.trajectory()
+    observer = Observer(plant.view, context.model, noise=noise, delay_ticks=delay, seed=seed)
+    return plant, observer, law, context, scenario.trajectory(), settle_failed
 
 
 def _derived_signals(packed, times, ref_samples, ref_joint, length) -> dict[str, np.ndarray]:
@@ -216,6 +245,22 @@ def _divergence(plant: Plant, row: np.ndarray, viol: float, pose_err: float) -> 
     return ""
 
 
+def _settle_diverged(scenario, plant, model, law, context, t_fail: float) -> RunResult:
+    """The result of a run whose plant diverged while it settled: no tick, every signal empty."""
+    sig = _tick_signals(model.n_flex, plant.view, 0)
+    signals = _derived_signals(sig.trimmed(), np.zeros(0), [], [], scenario.params.beam.length)
+    return RunResult(
+        status="diverged",
+        reason=f"while settling, {t_fail:.4g} s after its start: {plant.divergence()}",
+        diverged_at_s=t_fail - scenario.settle_time,
+        signals=signals,
+        wall_time_s=0.0,
+        sim_time_s=0.0,
+        controller=law.name,
+        gains=context.gains,
+    )
+
+
 def run_closed_loop(
     scenario: Scenario,
     *,
@@ -225,16 +270,33 @@ def run_closed_loop(
     on_start: Callable[[Plant, ClosedChainModel], None] | None = None,
     progress: bool | None = None,
     plant_hook=None,
+    stop: Any = None,
+    prepared: Prepared | None = None,
 ) -> RunResult:
     """Run ``scenario`` to its end (or to divergence). ``on_start(plant, model)`` is called once, with
     the settled plant and the controller's own model, before the first tick; ``on_tick(t, plant,
-    meas, ref, out, q_r_d)`` after each control tick (both for logging)."""
-    plant, observer, law, context, reference = build_loop(
-        scenario, controller=controller, seed=seed, plant_hook=plant_hook
+    meas, ref, out, q_r_d)`` after each control tick (both for logging). ``stop``: an object whose
+    ``reason`` (a string) becomes non-empty to end the run at the next tick with status
+    ``"interrupted"`` (:func:`cooparm_mj.closedloop.interrupt.stop_on_signals`).
+
+    MuJoCo's warnings are counted, not printed (:mod:`cooparm_mj.plant.mj_warnings`): the result's
+    ``mujoco_warnings``. A plant that diverges while it settles gives a ``"diverged"`` result with no
+    tick, at a negative ``diverged_at_s`` (before t = 0)."""
+    with mj_warnings.counting() as warned:
+        result = _run(scenario, controller, seed, on_tick, on_start, progress, plant_hook, stop, prepared)
+    result.mujoco_warnings = warned.summary()
+    return result
+
+
+def _run(scenario, controller, seed, on_tick, on_start, progress, plant_hook, stop, prepared) -> RunResult:
+    plant, observer, law, context, reference, settle_failed = build_loop(
+        scenario, controller=controller, seed=seed, plant_hook=plant_hook, prepared=prepared
     )
     model = context.model
     if on_start is not None:
         on_start(plant, model)
+    if settle_failed is not None:
+        return _settle_diverged(scenario, plant, model, law, context, settle_failed)
     on_step = plant_hook.on_step if plant_hook is not None and plant_hook.active else None
     nsub = scenario.substeps
     dt = scenario.control_dt
@@ -284,6 +346,9 @@ def run_closed_loop(
         reason = _divergence(plant, row, viol, pose_err)
         if reason:
             status, t_div = "diverged", t
+            break
+        if stop is not None and stop.reason:
+            status, reason = "interrupted", f"{stop.reason} at t = {t:.4g} s"
             break
         if k < nticks - 1:
             if on_step is not None:

@@ -97,6 +97,7 @@ class Recorder:
         self.basis_draw = model.beam.basis(self.v_draw)  # (41, n)
         self.n_flex_shown = n = min(self._n_flex_asked, model.n_flex)
         self.rec = rr.RecordingStream("cooparm", recording_id=None)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
         self.rec.save(str(self.path), default_blueprint=blueprint(n))
         self._k = 0
         self._series = (

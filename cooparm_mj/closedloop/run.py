@@ -12,7 +12,11 @@ control tick and still writes all of them, with ``status = "diverged"`` and the 
 from __future__ import annotations
 
 import dataclasses
+import os
+import shutil
+import tempfile
 import traceback
+import uuid
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -21,11 +25,56 @@ import tomli_w
 
 from controllers.laws import resolve
 from controllers.params import ConfigError
-from cooparm_mj.closedloop.loop import RunResult, run_closed_loop
+from cooparm_mj.closedloop.loop import Prepared, RunResult, prepare, run_closed_loop
 from cooparm_mj.closedloop.report import compute_metrics, make_figures, save_timeseries, write_metrics
 from cooparm_mj.closedloop.scenario import Scenario
 
-__all__ = ["Run", "run_scenario", "simulate"]
+__all__ = ["check_out", "Run", "RUN_FILES", "run_scenario", "simulate"]
+
+
+RUN_FILES = ("config.toml", "metrics.json", "timeseries.npz", "run.rrd", "tracking.png", "flex_rates.png")
+
+
+def check_out(out_dir: str | Path) -> None:
+    """ConfigError unless ``out_dir`` can receive a run, without writing anything: it is new, an
+    empty folder or an earlier run's folder (only :data:`RUN_FILES`, which the new run replaces as a
+    whole when it ends), and the folder it is (or will be) in is writable."""
+    out = Path(out_dir)
+    if out.exists():
+        if not out.is_dir():
+            raise ConfigError(f"--out {str(out)!r} is a file: expected a folder")
+        try:
+            entries = sorted(p.name for p in out.iterdir())
+        except OSError as exc:
+            raise ConfigError(f"--out {str(out)!r} cannot be read: {exc.strerror}") from None
+        other = [e for e in entries if e not in RUN_FILES]
+        if other:
+            raise ConfigError(
+                f"--out {str(out)!r} holds {other[0]!r}, which is not a file of a run: expected a new or "
+                "empty folder, or an earlier run's folder (replaced as a whole)"
+            )
+    parent = out.absolute().parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
+        raise ConfigError(f"--out {str(out)!r} cannot be written: {str(parent)!r} is not a writable folder")
+
+
+def _staging(out_dir: Path) -> Path:
+    """A fresh path beside ``out_dir`` for the run to be written into (not created yet)."""
+    return out_dir.absolute().parent / f".{out_dir.name}.partial-{uuid.uuid4().hex[:12]}"
+
+
+def _publish(staged: Path, out_dir: Path) -> None:
+    """Move the finished run ``staged`` to ``out_dir`` (renames within one folder): onto a missing
+    or empty folder directly; an earlier run there is first moved aside, then deleted."""
+    if out_dir.is_dir() and any(out_dir.iterdir()):
+        old = Path(tempfile.mkdtemp(dir=out_dir.absolute().parent, prefix=f".{out_dir.name}.old-"))
+        os.replace(out_dir, old)
+        os.replace(staged, out_dir)
+        shutil.rmtree(old, ignore_errors=True)
+    else:
+        os.replace(staged, out_dir)
 
 
 def _writable(out_dir: Path) -> None:
@@ -85,11 +134,15 @@ def simulate(
     log_decimation: int = 20,
     progress: bool | None = False,
     plant_hook=None,
+    stop: Any = None,
+    prepared: Prepared | None = None,
 ) -> Run:
     """Run ``scenario`` with ``controller`` (a name, ``"package.module:factory"`` reference or factory:
     :mod:`controllers.laws.registry`; default the scenario's) and the observer noise of ``seed``.
     ``recording``: a Rerun ``.rrd`` path to log to while running (the 3D scene every
-    ``log_decimation`` control ticks). Writes nothing else."""
+    ``log_decimation`` control ticks; its folder is made when the loop starts). Writes nothing else.
+    ``stop``: see :func:`~cooparm_mj.closedloop.loop.run_closed_loop`; ``prepared``:
+    :func:`~cooparm_mj.closedloop.loop.prepare`'s result, if already made."""
     name, _ = resolve(controller if controller is not None else scenario.controller)
     recorder = None
     if recording is not None:
@@ -105,6 +158,8 @@ def simulate(
             on_start=recorder.start if recorder else None,
             progress=progress,
             plant_hook=plant_hook,
+            stop=stop,
+            prepared=prepared,
         )
     finally:
         if recorder is not None:
@@ -112,6 +167,8 @@ def simulate(
     # the scenario's boundary layer is the yardstick of the reaching phase for every law
     metrics = compute_metrics(result, scenario=scenario.name, seed=seed, phi_layer=result.gains.vector("layer_width"))
     metrics["gains"] = {k: list(v) for k, v in dataclasses.asdict(result.gains).items()}
+    metrics["mujoco_warning_count"] = sum(result.mujoco_warnings.values())
+    metrics["mujoco_warnings"] = result.mujoco_warnings
     return Run(scenario, name, seed, result, metrics)
 
 
@@ -126,26 +183,42 @@ def run_scenario(
     figures: bool = True,
     progress: bool | None = None,
     plant_hook=None,
+    stop: Any = None,
 ) -> dict[str, Any]:
     """Run ``scenario`` and write its results in ``out_dir`` (``run.rrd`` when ``log``); returns the
-    metrics. A run that raises still leaves ``metrics.json`` with ``status = "error"`` and why."""
+    metrics.
+
+    Everything that can be refused is refused first, with a ConfigError and nothing written
+    (:func:`check_out`, :func:`~cooparm_mj.closedloop.loop.prepare`). The run is then written into a
+    fresh hidden folder beside ``out_dir`` and renamed to ``out_dir`` when it ends, so ``out_dir``
+    only ever holds one whole run: the new one or, until then, the earlier one. That holds for a
+    run that diverges, is interrupted (``stop``: status ``"interrupted"``, what ran is saved) or
+    raises (``metrics.json`` with ``status = "error"`` and why, then the exception goes on); a
+    ``KeyboardInterrupt`` or ``SystemExit`` (a second Ctrl-C) discards the unfinished folder."""
     out_dir = Path(out_dir)
-    _writable(out_dir)
+    check_out(out_dir)
     name, _ = resolve(controller if controller is not None else scenario.controller)
+    prepared = prepare(scenario, controller=controller)
+    staged = _staging(out_dir)
     try:
         run = simulate(
             scenario,
             controller=controller,
             seed=seed,
-            recording=out_dir / "run.rrd" if log else None,
+            recording=staged / "run.rrd" if log else None,
             log_decimation=log_decimation,
             progress=progress,
             plant_hook=plant_hook,
+            stop=stop,
+            prepared=prepared,
         )
+        run.save(staged, figures=figures)
     except ConfigError:
+        shutil.rmtree(staged, ignore_errors=True)
         raise
     except Exception as exc:  # keep what the run produced; report the failure in metrics.json
-        (out_dir / "config.toml").write_text(tomli_w.dumps(_config(scenario, name, seed)))
+        _writable(staged)
+        (staged / "config.toml").write_text(tomli_w.dumps(_config(scenario, name, seed)))
         metrics = {
             "status": "error",
             "reason": f"{type(exc).__name__}: {exc}",
@@ -154,7 +227,11 @@ def run_scenario(
             "seed": seed,
             "traceback": traceback.format_exc(),
         }
-        write_metrics(metrics, out_dir / "metrics.json")
+        write_metrics(metrics, staged / "metrics.json")
+        _publish(staged, out_dir)
         raise
-    run.save(out_dir, figures=figures)
+    except BaseException:
+        shutil.rmtree(staged, ignore_errors=True)
+        raise
+    _publish(staged, out_dir)
     return run.metrics

@@ -362,18 +362,32 @@ class Plant:
     def time(self) -> float:
         return float(self.data.time)
 
-    def settle(self, duration: float, *, kp: float = HOLD_KP, kd: float = HOLD_KD) -> None:
+    def settle(self, duration: float, *, kp: float = HOLD_KP, kd: float = HOLD_KD) -> float | None:
         """Bring the plant to rest at its initial pose before a run: the arms hold qpos0 (stiff joint
         PD plus MuJoCo's own bias forces) while the beam sags to its static shape under gravity and
         its transient decays; then the clock is reset to 0. The beam starts straight in qpos0 (its
-        rest shape), so without this a run would begin with the beam dropping into its sag."""
+        rest shape), so without this a run would begin with the beam dropping into its sag.
+
+        Returns None, or the settling time (s from its start) at which the plant diverged (a MuJoCo
+        warning or a non-finite state); settling stops there and :meth:`divergence` says why."""
         lay, m, d = self.view.layout, self.model, self.data
         q0 = m.qpos0[lay.qpos_arm]
-        for _ in range(int(round(duration / m.opt.timestep))):
+        for k in range(int(round(duration / m.opt.timestep))):
             d.ctrl[:] = hold_torque(m, d, q0, kp=kp, kd=kd)
             mujoco.mj_step(m, d)
+            if self.divergence():
+                return (k + 1) * m.opt.timestep
         d.time = 0.0
         mujoco.mj_forward(m, d)
+        return None
+
+    def divergence(self) -> str:
+        """Why the plant's state is no longer usable (a MuJoCo warning or a non-finite state), or ""."""
+        if self.has_warnings():
+            return f"MuJoCo warnings {self.warnings()}"
+        if not (np.isfinite(self.data.qpos).all() and np.isfinite(self.data.qvel).all()):
+            return "non-finite state"
+        return ""
 
     def has_warnings(self) -> bool:
         """Whether MuJoCo raised any warning so far (cheap: one array test)."""
