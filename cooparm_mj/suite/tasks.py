@@ -28,6 +28,7 @@ from __future__ import annotations
 import collections
 import dataclasses
 import math
+import numbers
 from typing import Any
 
 import numpy as np
@@ -131,7 +132,11 @@ class CoopArmTask(base.Task):
         self.time_limit = float(time_limit)
         self.n_steps = max(1, math.ceil(time_limit / control_timestep - 1e-9))
         self.noise = NoiseSpec(**noise) if isinstance(noise, dict) else noise
-        self.delay_ticks = delay_ticks
+        if noise is not None and not isinstance(self.noise, NoiseSpec):
+            raise ValueError(f"noise = {noise!r}: expected a NoiseSpec, a dict of its fields or None")
+        if not isinstance(delay_ticks, numbers.Integral) or isinstance(delay_ticks, bool) or delay_ticks < 0:
+            raise ValueError(f"delay_ticks = {delay_ticks!r}: expected a non-negative integer number of ticks")
+        self.delay_ticks = int(delay_ticks)
         if isinstance(model_scaling, dict):
             model_scaling = ModelScaling(**model_scaling)
         self.model_scaling = model_scaling
@@ -202,12 +207,14 @@ class CoopArmTask(base.Task):
     def before_step(self, action, physics) -> None:
         """Check ``action`` against the spec and set the torques ``action * limits`` (N m)."""
         try:
-            a = np.asarray(action, dtype=np.float64)
+            raw = np.asarray(action)
+            # a complex, boolean or text action is refused: converting it would drop or invent a value
+            a = None if raw.dtype.kind not in "iuf" else raw.astype(np.float64)
         except (TypeError, ValueError):
             a = None
         if a is None or a.shape != (6,) or not (a.min() >= -1.0 and a.max() <= 1.0):
             if a is None:
-                what = f"action {action!r} is not numeric"
+                what = f"action {action!r} is not real numbers"
             elif a.shape != (6,):
                 what = f"action has shape {a.shape}"
             elif not np.all(np.isfinite(a)):

@@ -195,6 +195,13 @@ def test_control_timestep_must_be_a_multiple():
         _env("track", time_limit=-1.0)
 
 
+@pytest.mark.parametrize("delay", [-1, 1.5, True, "2"])
+def test_a_bad_delay_is_refused_when_the_environment_is_made(delay):
+    """Not later, at the first reset: suite.load itself names the value and what was expected."""
+    with pytest.raises(ValueError, match=f"delay_ticks = {delay!r}: expected a non-negative integer"):
+        suite.load("track", preset="fast", task_kwargs={"delay_ticks": delay})
+
+
 @pytest.mark.parametrize(
     "action, what",
     [
@@ -204,7 +211,9 @@ def test_control_timestep_must_be_a_multiple():
         (np.array([0, 0, 0, -2, 0, 0]), "outside the bounds"),
         (np.array([0, 0, np.nan, 0, 0, 0]), "not finite"),
         (np.array([0, 0, np.inf, 0, 0, 0]), "not finite"),
-        (["a"] * 6, "not numeric"),
+        (["a"] * 6, "not real numbers"),
+        (np.full(6, 0.1 + 0.1j), "not real numbers"),  # not its real part silently
+        ([True] * 6, "not real numbers"),  # booleans are not numbers
     ],
 )
 def test_bad_action_is_an_error(action, what):
