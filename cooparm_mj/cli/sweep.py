@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import signal
 from pathlib import Path
 
 from cooparm_mj.experiments.sweep import load_sweep_config, run_sweep
@@ -11,7 +12,13 @@ from cooparm_mj.experiments.sweep import table as sweep_table
 __all__ = ["add_parser", "cmd_sweep"]
 
 
+def _terminate(signum, frame) -> None:
+    """SIGTERM as an exit that unwinds: the workers are stopped and the finished rows are on disk."""
+    raise SystemExit(128 + signum)
+
+
 def cmd_sweep(args: argparse.Namespace) -> int:
+    signal.signal(signal.SIGTERM, _terminate)
     config = load_sweep_config(
         args.config,
         samples=args.samples,

@@ -138,9 +138,7 @@ def prepare(scenario: Scenario, *, controller: str | None = None) -> Prepared:
     return Prepared(params, context, make_controller(spec, context))
 
 
-def build_loop(
-    scenario: Scenario, *, controller: str | None = None, seed: int = 0, plant_hook=None, prepared=None
-):
+def build_loop(scenario: Scenario, *, controller: str | None = None, seed: int = 0, plant_hook=None, prepared=None):
     """Plant, observer, controller, its :class:`~controllers.laws.ControlContext` (its model, gains,
     control step, torque limits and options) and the reference of ``scenario`` (not yet run), and
     the time (s from the start of settling) at which the plant diverged while it settled, or None.

@@ -30,6 +30,7 @@ extent of the misses), ``error_vs_<parameter>.png``, and the summary on stdout.
 from __future__ import annotations
 
 import json
+import shutil
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -42,6 +43,8 @@ from cooparm_mj.experiments.sweep.config import DEFAULT_RANGES, SweepConfig, loa
 from cooparm_mj.experiments.sweep.local import run_local
 from cooparm_mj.experiments.sweep.ray_backend import check_ray_address, run_ray
 from cooparm_mj.experiments.sweep.tasks import _scenario, failed_row, make_tasks, run_task
+
+WORK_DIR = ".runs-in-progress"  # under the sweep's folder: each run's own folder while it runs
 
 __all__ = [
     "DEFAULT_RANGES",
@@ -64,30 +67,48 @@ def _check_backend(backend: str, workers: int, address: str | None) -> None:
     if address is not None and backend != "ray":
         raise ConfigError(f"--address {address!r}: only with --backend ray")
     if backend == "ray":
-        try:
-            import ray  # noqa: F401
-        except ImportError:
-            raise ConfigError(
-                "--backend ray: the package 'ray' is not installed (pip install 'cooparm[ray]')"
-            ) from None
+        import importlib.util
+
+        if importlib.util.find_spec("ray") is None:  # not imported here: see ray_backend.LOOPBACK_ENV
+            raise ConfigError("--backend ray: the package 'ray' is not installed (pip install 'cooparm[ray]')")
         if address:
             check_ray_address(address)
 
 
+def _differs(theirs: Any, ours: dict[str, Any]) -> str:
+    """The first field in which a recorded identity differs from this sweep's, for a message."""
+    if not isinstance(theirs, dict):
+        return f"it holds {json.dumps(theirs)[:40]}"
+    for name in sorted(set(theirs) | set(ours)):
+        if theirs.get(name) != ours.get(name):
+            return f"{name} {json.dumps(theirs.get(name))} there, {json.dumps(ours.get(name))} here"
+    return ""
+
+
 def _open_table(config: SweepConfig, out_dir: Path, *, resume: bool) -> list[dict[str, Any]]:
-    """Make ``out_dir``, check that a table already there is this sweep's and that ``resume`` was
-    asked for, record the sweep's identity in ``sweep.json``; returns the rows already done."""
+    """Make ``out_dir``, check that a table already there is this sweep's (every row, and
+    ``sweep.json``) and that ``resume`` was asked for, record the sweep's identity in
+    ``sweep.json``; returns the rows already done, duplicates dropped with a warning."""
+    table, meta = out_dir / sweep_table.TABLE, out_dir / "sweep.json"
+    identity = config.identity()
+    if table.exists() and not resume and sweep_table.read_rows(table):
+        raise ConfigError(f"--out {str(out_dir)!r} already holds a sweep table: expected --resume or a new folder")
+    if resume and meta.exists():
+        try:
+            recorded = json.loads(meta.read_text())
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            raise ConfigError(f"--resume: {str(meta)!r} cannot be read ({exc})") from None
+        if recorded != identity:
+            raise ConfigError(
+                f"--resume: {str(meta)!r} describes another sweep ({_differs(recorded, identity)}); "
+                "expected the same configuration"
+            )
+    done_rows = sweep_table.read_table(table, sweep=sweep_table.sweep_id(identity)) if resume else []
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
+        meta.write_text(json.dumps(identity, indent=1))
     except OSError as exc:
         raise ConfigError(f"--out {str(out_dir)!r} cannot be written: {exc.strerror}") from None
-    table, meta = out_dir / sweep_table.TABLE, out_dir / "sweep.json"
-    done_rows = sweep_table.read_rows(table)
-    if done_rows and not resume:
-        raise ConfigError(f"--out {str(out_dir)!r} already holds a sweep table: expected --resume or a new folder")
-    if resume and meta.exists() and json.loads(meta.read_text()) != config.identity():
-        raise ConfigError(f"--resume: {str(meta)!r} describes another sweep; expected the same configuration")
-    meta.write_text(json.dumps(config.identity(), indent=1))
     return done_rows
 
 
@@ -130,14 +151,23 @@ def run_sweep(
     before any run starts."""
     _check_backend(backend, workers, address)
     out_dir = Path(out_dir)
+    _scenario({"scenario": config.scenario, "scenario_file": config.scenario_file, "duration": config.duration,
+               "gains": None})  # fmt: skip
+    gains = _sweep_gains(config)  # the scenario and the gains, refused before anything is written
     done_rows = _open_table(config, out_dir, resume=resume)
+    sid = sweep_table.sweep_id(config.identity())
     have = {sweep_table.key(r) for r in done_rows}
-    tasks = [t for t in make_tasks(config, _sweep_gains(config)) if sweep_table.key(t) not in have]
+    # the runs' own folders live under the sweep's (not the system's temporary folder), so that
+    # nothing of a killed sweep is left elsewhere; a joined Ray cluster may be on other machines
+    work = out_dir / WORK_DIR
+    shutil.rmtree(work, ignore_errors=True)  # left by a sweep that was killed
+    work_dir = str(work.absolute()) if backend == "local" or not address else None
+    tasks = [{**t, "work_dir": work_dir} for t in make_tasks(config, gains) if sweep_table.key(t) not in have]
     writer = sweep_table.TableWriter(out_dir / sweep_table.TABLE)
     show = _progress_printer(len(tasks)) if progress else None
 
     def emit(row: dict[str, Any]) -> None:
-        writer.write(row)
+        writer.write({"sweep": sid, **row})
         if show is not None:
             show(row)
 
@@ -148,16 +178,31 @@ def run_sweep(
             run_ray(tasks, workers=workers, timeout=config.timeout_s, emit=emit, task_fn=task_fn, address=address)
     finally:
         writer.close()
+        shutil.rmtree(work, ignore_errors=True)
     return _summarise(config, out_dir, backend=backend, plots=plots)
 
 
 def _summarise(config: SweepConfig, out_dir: Path, *, backend: str, plots: bool) -> dict[str, Any]:
-    """``summary.json`` (with the provenance) and the error figures, from the whole table."""
+    """``summary.json`` (with the provenance) and the error figures, from the rows of exactly this
+    sweep: its identity, its samples and its controllers (a table may hold more of the same sweep)."""
     from cooparm_mj.provenance import provenance
 
-    rows = sorted(sweep_table.read_rows(out_dir / sweep_table.TABLE), key=sweep_table.key)
+    wanted = {(i, c) for i in range(config.samples) for c in config.controllers}
+    table = sweep_table.read_table(out_dir / sweep_table.TABLE, sweep=sweep_table.sweep_id(config.identity()),
+                                   warn=None)  # fmt: skip
+    rows = sorted((r for r in table if sweep_table.key(r) in wanted), key=sweep_table.key)
     summary = sweep_table.summarise(rows, ranges=dict(config.space.ranges))
-    record = {"provenance": provenance(extra=("ray",)), "backend": backend, "controllers": summary}
+    record = {
+        "provenance": provenance(extra=("ray",)),
+        "backend": backend,
+        "sweep": {
+            **config.identity(),
+            "id": sweep_table.sweep_id(config.identity()),
+            "samples": config.samples,
+            "controllers": list(config.controllers),
+        },
+        "controllers": summary,
+    }
     (out_dir / "summary.json").write_text(json.dumps(record, indent=1))
     if plots:
         sweep_table.plot_errors(rows, list(config.space.ranges), out_dir)

@@ -65,8 +65,13 @@ class SweepConfig:
             raise ConfigError(f"sweep.gains = {self.gains!r}: expected 'designed' or 'scenario'")
 
     def identity(self) -> dict[str, Any]:
-        """What determines the rows (stored in ``sweep.json``; ``--resume`` must match it)."""
+        """What determines the rows (stored in ``sweep.json``, hashed into each row's ``sweep``;
+        ``--resume`` must match it): everything but the number of samples, the controllers and the
+        timeout, so that a sweep can be extended by samples or controllers."""
+        from cooparm_mj.provenance import package_version
+
         return {
+            "cooparm": package_version(),
             "scenario": self.scenario,
             "scenario_file": self.scenario_file,
             "duration": self.duration,

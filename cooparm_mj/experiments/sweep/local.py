@@ -9,23 +9,49 @@ from collections import deque
 from collections.abc import Callable
 from typing import Any
 
-from cooparm_mj.experiments.sweep.tasks import _exc_line, failed_row, run_task
+from cooparm_mj.experiments.sweep.tasks import RUN_PREFIX, _exc_line, failed_row, run_task
 
 __all__ = ["run_local"]
 
 Emit = Callable[[dict[str, Any]], None]
 
 
+def _remove_own_runs(work_dir: str | None) -> None:
+    """Remove this process's run folders under the sweep's ``work_dir`` (and the folder itself
+    when that leaves it empty)."""
+    import os
+    import shutil
+    from pathlib import Path
+
+    if work_dir is None:
+        return
+    own = f"{RUN_PREFIX}{os.getpid()}-*"
+    for pattern in (own, f".{own}"):  # the run's folder, and the one it is being saved into
+        for folder in Path(work_dir).glob(pattern):
+            shutil.rmtree(folder, ignore_errors=True)
+    try:
+        os.rmdir(work_dir)
+    except OSError:
+        pass  # another worker's run is still there, or it is gone already
+
+
 def _serve(conn, task_fn: Callable[[dict[str, Any]], dict[str, Any]], parent: int) -> None:
     """A worker process: run the tasks that arrive on ``conn`` one at a time and send back
     ``("row", row)`` or ``("error", reason)``, until ``None`` arrives or the sweep's process is gone
-    (then it exits at once, even in the middle of a task, so that no worker outlives its sweep)."""
+    (then it removes its run's folder and exits at once, even in the middle of a task, so that
+    nothing of it outlives its sweep). Ctrl-C is the sweep's to handle: a worker ignores SIGINT (the
+    terminal sends it to the whole process group) and is stopped by the sweep."""
     import os
+    import signal
     import threading
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    current: dict[str, Any] = {}
 
     def watch_parent() -> None:
         while os.getppid() == parent:
-            time.sleep(0.5)
+            time.sleep(0.2)
+        _remove_own_runs(current.get("work_dir"))
         os._exit(1)
 
     threading.Thread(target=watch_parent, daemon=True).start()
@@ -36,6 +62,7 @@ def _serve(conn, task_fn: Callable[[dict[str, Any]], dict[str, Any]], parent: in
             return
         if task is None:
             return
+        current["work_dir"] = task.get("work_dir")
         try:
             reply = ("row", task_fn(task))
         except Exception as exc:  # the row says why; the worker goes on

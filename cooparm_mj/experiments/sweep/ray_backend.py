@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ipaddress
 import socket
 import time
 from collections import deque
@@ -11,7 +12,13 @@ from controllers.params import ConfigError
 from cooparm_mj.experiments.sweep.local import Emit
 from cooparm_mj.experiments.sweep.tasks import _exc_line, failed_row, run_task
 
-__all__ = ["check_ray_address", "run_ray"]
+__all__ = ["check_ray_address", "LOOPBACK_ENV", "run_ray"]
+
+# Ray's own switch (ray._private.ray_constants.ENABLE_RAY_CLUSTER, read when ray is imported): "0"
+# keeps every process of a cluster it starts on 127.0.0.1, as Ray does by default on macOS and
+# Windows. On Linux Ray otherwise replaces 127.0.0.1 (even ray.init(_node_ip_address="127.0.0.1"))
+# with the machine's address, and its GCS and raylet listen on every interface.
+LOOPBACK_ENV = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
 
 
 def check_ray_address(address: str) -> None:
@@ -36,12 +43,19 @@ def _start_ray(address: str | None, workers: int) -> str | None:
 
     Without ``address`` a new local cluster is started with ``workers`` CPUs, explicitly
     (``address="local"``), never one that ``RAY_ADDRESS`` or ``/tmp/ray/ray_current_cluster`` point
-    at, with the dashboard off and Ray's usage statistics off unless the user turned them on. Only
+    at, on loopback only (:data:`LOOPBACK_ENV`, set while it starts unless the user set it; when
+    ``ray`` was imported before, Ray has read it already, and a warning says where the cluster
+    listens), with the dashboard off and Ray's usage statistics off unless the user turned them on. Only
     ``ray.init``'s public arguments are used, so the start takes as long as Ray's own (about 1-2 s):
     for short sweeps, start a cluster once (``ray start --head``) and join it with ``--address``."""
     import os
+    import sys
 
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+    loopback = address is None and "ray" not in sys.modules
+    if loopback:  # Ray reads this once, when it is imported (module docstring)
+        previous = os.environ.get(LOOPBACK_ENV)
+        os.environ.setdefault(LOOPBACK_ENV, "0")
     import ray
 
     if ray.is_initialized():
@@ -54,7 +68,18 @@ def _start_ray(address: str | None, workers: int) -> str | None:
                 f"--address {address!r}: could not join the Ray cluster there ({_join_reason(exc)})"
             ) from None
         return "joined"
-    ray.init(address="local", num_cpus=workers, include_dashboard=False, log_to_driver=False)
+    try:
+        ray.init(address="local", num_cpus=workers, include_dashboard=False, log_to_driver=False)
+    finally:
+        if loopback and previous is None:
+            os.environ.pop(LOOPBACK_ENV, None)
+    node = ray.util.get_node_ip_address()
+    if not ipaddress.ip_address(node).is_loopback:
+        print(
+            f"cooparm: warning: the sweep's own Ray cluster listens on {node}, not on loopback only: Ray was "
+            f"imported before the sweep started it; set {LOOPBACK_ENV}=0 before importing ray",
+            file=sys.stderr,
+        )
     return "started"
 
 
@@ -91,9 +116,9 @@ def _ray_reason(exc: Exception) -> str:
 def run_ray(tasks, *, workers: int, timeout: float, emit: Emit, task_fn=run_task, address: str | None = None) -> None:
     """The same tasks as Ray tasks (``num_cpus=1``, no retries), at most ``workers`` in flight, on the
     cluster at ``address`` or on a local one started (and stopped) here."""
+    how = _start_ray(address, workers)  # before anything else imports ray (LOOPBACK_ENV)
     import ray
 
-    how = _start_ray(address, workers)
     try:
         remote = ray.remote(num_cpus=1, max_retries=0)(task_fn)
         pending = deque(tasks)

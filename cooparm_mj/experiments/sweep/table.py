@@ -1,27 +1,40 @@
 """The sweep's results table (JSON lines), its summary and its plots.
 
 One row per run, written as soon as the run ends (``append`` + ``flush`` + ``fsync``), so a sweep that
-is interrupted leaves every finished row on disk and ``--resume`` skips them by their key
-``(index, controller)``. A row::
+is interrupted leaves every finished row on disk and ``--resume`` skips them. A row::
 
-    {"index": 3, "controller": "smc-sat", "seed": ..., "params": {"link_mass": 1.12, ...},
-     "status": "torque_saturated", "meets_bound": true, "reason": "", "metrics": {...},
-     "timing": {"wall_time_s": ..., "real_time_factor": ...}}
+    {"sweep": "3f0c...", "index": 3, "controller": "smc-sat", "seed": ...,
+     "params": {"link_mass": 1.12, ...}, "status": "torque_saturated", "meets_bound": true,
+     "reason": "", "metrics": {...}, "timing": {"wall_time_s": ..., "real_time_factor": ...}}
 
+``sweep`` is the sweep's identity (:func:`sweep_id`: a hash of everything that determines the rows,
+the space, the seed, the scenario, the gains and the project's version; not the number of samples or
+the controllers, so that a sweep can be extended), and a row's key is ``(sweep, index, controller)``.
 ``status`` is the run's (``ok``, ``torque_saturated``, ``diverged``) or ``failed`` when the task itself
 did not finish (exception, killed worker, timeout); ``reason`` says why. Everything but ``timing`` is
 a function of the sweep's configuration and seed only.
+
+Reading a table (:func:`read_table`) trusts nothing: each line must be a row (a JSON object with an
+``index`` >= 0, a ``controller``, a ``status``, ``params`` and ``metrics``), else a one-line
+ConfigError names the line; only a torn last line (no newline: the sweep was killed while writing
+it) is dropped. A row of another sweep is refused; a row repeating an earlier key is ignored with a
+warning that names both lines.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
+import numbers
 import os
-from collections.abc import Iterable
+import sys
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from controllers.errors import ConfigError
 
 __all__ = [
     "ERRORS",
@@ -30,7 +43,9 @@ __all__ = [
     "plot_errors",
     "QUANTILES",
     "read_rows",
+    "read_table",
     "summarise",
+    "sweep_id",
     "TABLE",
     "TableWriter",
 ]
@@ -41,20 +56,87 @@ ERRORS = ("rms_position_error_m", "rms_theta_error_rad")
 
 
 def key(row: dict[str, Any]) -> tuple[int, str]:
+    """``(index, controller)``: a row's place within its sweep (rows sort by it)."""
     return int(row["index"]), str(row["controller"])
 
 
-def read_rows(path: Path) -> list[dict[str, Any]]:
-    """Rows of ``path`` (none if missing); a torn last line (the sweep was killed mid-write) is dropped."""
-    rows = []
-    if not path.exists():
-        return rows
-    for line in path.read_text().splitlines():
-        try:
-            rows.append(json.loads(line))
-        except json.JSONDecodeError:
+def sweep_id(identity: dict[str, Any]) -> str:
+    """The identity of a sweep (``SweepConfig.identity()``) as 16 hex digits of its SHA-256."""
+    return hashlib.sha256(json.dumps(identity, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def _warn(message: str) -> None:
+    print(f"cooparm: warning: {message}", file=sys.stderr, flush=True)
+
+
+def _row_problem(row: Any) -> str:
+    """What is wrong with ``row`` as a row of the table, or ""."""
+    if not isinstance(row, dict):
+        return f"{json.dumps(row)[:60]} is not a JSON object"
+    index = row.get("index")
+    if not isinstance(index, numbers.Integral) or isinstance(index, bool) or index < 0:
+        return f"index = {index!r} is not an integer >= 0"
+    for name, kind, what in (
+        ("controller", str, "a string"),
+        ("status", str, "a string"),
+        ("params", dict, "a table"),
+        ("metrics", dict, "a table"),
+    ):
+        if not isinstance(row.get(name), kind) or (kind is str and not row[name]):
+            return f"{name} = {row.get(name)!r} is not {what}"
+    if "sweep" in row and not isinstance(row["sweep"], str):
+        return f"sweep = {row['sweep']!r} is not a string"
+    return ""
+
+
+def read_table(
+    path: Path, *, sweep: str | None = None, warn: Callable[[str], None] | None = _warn
+) -> list[dict[str, Any]]:
+    """The rows of the table ``path`` (none if it is missing), checked (module docstring): a
+    malformed line, or (with ``sweep``) a row of another sweep, is a ConfigError naming its line;
+    a repeated key is dropped after the first, and ``warn`` (None: silently) says so."""
+    path = Path(path)
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except FileNotFoundError:
+        return []
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{str(path)!r} cannot be read as a sweep table ({exc})") from None
+    lines = text.split("\n")
+    torn = lines.pop()  # "" after a final newline; else a line cut short by a kill
+    rows: list[dict[str, Any]] = []
+    seen: dict[tuple[int, str], int] = {}
+    for n, line in enumerate(lines, start=1):
+        if not line.strip():
             continue
+        try:
+            row = json.loads(line)
+        except json.JSONDecodeError as exc:
+            raise ConfigError(f"{str(path)!r} line {n}: not JSON ({exc.msg}): expected one row per line") from None
+        problem = _row_problem(row)
+        if problem:
+            raise ConfigError(f"{str(path)!r} line {n}: {problem}: expected a row of a sweep table")
+        if sweep is not None and row.get("sweep") != sweep:
+            theirs = row.get("sweep") or "none (a table of an older cooparm)"
+            raise ConfigError(
+                f"{str(path)!r} line {n} belongs to another sweep (identity {theirs}, this one {sweep}): "
+                "expected a new folder, or the same space, seed, scenario, gains and cooparm version"
+            )
+        k = key(row)
+        if k in seen:
+            if warn is not None:
+                warn(f"{str(path)!r} line {n} repeats sample {k[0]} / {k[1]} of line {seen[k]}: ignored")
+            continue
+        seen[k] = n
+        rows.append(row)
+    if torn.strip() and warn is not None:
+        warn(f"{str(path)!r}: its last line was cut short (the sweep was stopped while writing it): ignored")
     return rows
+
+
+def read_rows(path: Path) -> list[dict[str, Any]]:
+    """:func:`read_table` without the identity check, silently (none if ``path`` is missing)."""
+    return read_table(path, warn=None)
 
 
 class TableWriter:
@@ -188,10 +270,14 @@ def plot_errors(rows: list[dict[str, Any]], parameters: Iterable[str], out_dir: 
                         label=f"{ctrl} ({'meets' if meets else 'misses'} bound)",
                     )
         for ax, err in zip(axes, ERRORS, strict=True):
-            ax.set_yscale("log")
+            if not any(r.get("metrics", {}).get(err) for r in rows if r.get("metrics", {}).get(err) is not None):
+                ax.text(0.5, 0.5, "no run produced this error", ha="center", va="center", transform=ax.transAxes)
+            else:  # a log axis needs a positive value to scale
+                ax.set_yscale("log")
             ax.set_ylabel(err)
             ax.grid(alpha=0.3)
-        axes[0].legend(fontsize=7, loc="best")
+        if axes[0].get_legend_handles_labels()[0]:
+            axes[0].legend(fontsize=7, loc="best")
         axes[0].set_title(f"Tracking error against {p}")
         axes[-1].set_xlabel(p)
         fig.tight_layout()

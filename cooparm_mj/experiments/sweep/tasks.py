@@ -3,6 +3,7 @@ into a row (a failure becomes a failed row that says why)."""
 
 from __future__ import annotations
 
+import os
 import tempfile
 from pathlib import Path
 from typing import Any
@@ -14,6 +15,7 @@ from cooparm_mj.experiments.sweep.config import SweepConfig
 __all__ = ["failed_row", "make_tasks", "run_task"]
 
 _TIMING = ("wall_time_s", "real_time_factor")
+RUN_PREFIX = "cooparm-sweep-"  # + the worker's pid: a run's folder, removed when it ends
 
 
 def make_tasks(config: SweepConfig, gains: dict[str, Any]) -> list[dict[str, Any]]:
@@ -71,7 +73,10 @@ def run_task(task: dict[str, Any]) -> dict[str, Any]:
 
     try:
         case = MismatchCase(f"sample{task['index']}", task["params"])
-        with tempfile.TemporaryDirectory(prefix="cooparm-sweep-") as out:
+        work = task.get("work_dir")  # the sweep's folder for runs in progress (None: the system's)
+        if work is not None:
+            Path(work).mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory(prefix=f"{RUN_PREFIX}{os.getpid()}-", dir=work) as out:
             m = run_case(_scenario(task), case, Path(out), controller=task["controller_ref"], seed=task["seed"])
     except Exception as exc:  # the row says why; the sweep goes on
         return failed_row(task, _exc_line(exc))
