@@ -279,7 +279,7 @@ def scenario_from_mapping(data: dict[str, Any], *, name: str, source: str | None
         duration=data.get("duration", 5.0),
         control_rate=data.get("control_rate", 1000.0),
         controller=data.get("controller", "smc-sat"),
-        initial_error=tuple(data.get("initial_error", (0.0, 0.0, 0.0))),
+        initial_error=data.get("initial_error", (0.0, 0.0, 0.0)),  # checked as 3 numbers, text refused
         gains=dict(data.get("gains", {})),
         observer=dict(data.get("observer", {})),
         model=dict(data.get("model", {})),
