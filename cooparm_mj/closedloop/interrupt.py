@@ -5,8 +5,8 @@ the closed loop (``run_closed_loop(stop=...)``) reads the record once per contro
 run there with status ``"interrupted"``, so that what ran is saved whole: the Rerun recording is
 closed with its footer, ``metrics.json``, ``timeseries.npz`` and the figures are written. The first
 signal also puts the previous handlers back, so a second one acts as it would have (Ctrl-C raises
-``KeyboardInterrupt``, SIGTERM terminates). Signal handlers exist only in the main thread: elsewhere
-the block runs without them.
+``KeyboardInterrupt``, SIGTERM terminates). A signal the process ignores stays ignored. Signal
+handlers exist only in the main thread: elsewhere the block runs without them.
 """
 
 from __future__ import annotations
@@ -35,7 +35,8 @@ def stop_on_signals(signals=(signal.SIGINT, signal.SIGTERM)) -> Iterator[StopReq
     if threading.current_thread() is not threading.main_thread():
         yield stop
         return
-    previous = {s: signal.getsignal(s) for s in signals}
+    # a signal this process was told to ignore (nohup, a background job) stays ignored
+    previous = {s: h for s in signals if (h := signal.getsignal(s)) is not signal.SIG_IGN}
 
     def restore() -> None:
         for s, handler in previous.items():
@@ -47,7 +48,7 @@ def stop_on_signals(signals=(signal.SIGINT, signal.SIGTERM)) -> Iterator[StopReq
             stop.reason = f"interrupted by {signal.Signals(signum).name}"
         restore()
 
-    for s in signals:
+    for s in previous:
         signal.signal(s, record)
     try:
         yield stop
