@@ -67,7 +67,11 @@ def _serve(conn, task_fn: Callable[[dict[str, Any]], dict[str, Any]], parent: in
             reply = ("row", task_fn(task))
         except Exception as exc:  # the row says why; the worker goes on
             reply = ("error", _exc_line(exc))
-        conn.send(reply)
+        try:
+            conn.send(reply)
+        except OSError:  # the sweep is gone (killed): leave nothing behind, quietly
+            _remove_own_runs(current.get("work_dir"))
+            return
 
 
 class _Worker:
