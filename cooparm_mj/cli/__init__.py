@@ -35,3 +35,6 @@ def main(argv: list[str] | None = None) -> int:
     except CooparmError as exc:
         print(f"cooparm: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # a second Ctrl-C during a run, or one during a sweep
+        print("cooparm: interrupted", file=sys.stderr)
+        return 130

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import signal
+import sys
 from pathlib import Path
 
 from cooparm_mj.experiments.sweep import load_sweep_config, run_sweep
@@ -14,6 +15,7 @@ __all__ = ["add_parser", "cmd_sweep"]
 
 def _terminate(signum, frame) -> None:
     """SIGTERM as an exit that unwinds: the workers are stopped and the finished rows are on disk."""
+    print("cooparm: stopped by SIGTERM; the finished runs are in the table, --resume goes on", file=sys.stderr)
     raise SystemExit(128 + signum)
 
 

@@ -24,6 +24,7 @@ Unknown keys are errors naming the key and what was expected.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import tomllib
 from dataclasses import dataclass, field
@@ -230,6 +231,16 @@ def _check_trajectory(kind: str, spec: dict[str, Any]) -> None:
                 check_number(name, value, unit)
 
 
+@contextlib.contextmanager
+def _as_table(where: str, cls: str, table: str):
+    """A ConfigError of ``cls`` (``"Gains.lam = ..."``) re-raised as the file's field
+    (``"scenario 'x': gains.lam = ..."``)."""
+    try:
+        yield
+    except ConfigError as exc:
+        raise ConfigError(f"{where}: {str(exc).replace(f'{cls}.', f'{table}.', 1)}") from None
+
+
 def _check_tables(s: Scenario) -> None:
     """The typed tables of a scenario, checked when it is made (before any plant is built):
     ``[gains]`` as :class:`~controllers.laws.Gains` (``gamma`` may be ``"design"``, plus
@@ -244,16 +255,19 @@ def _check_tables(s: Scenario) -> None:
         if trial["gamma"] != "design":
             raise ConfigError(f'{where}: gains.gamma = {trial["gamma"]!r}: expected numbers or "design"')
         trial["gamma"] = 0.0  # designed when the run starts
-    Gains(**trial)
+    with _as_table(where, "Gains", "gains"):
+        Gains(**trial)
     if "layer_bandwidth" in s.gains:
         check_number("gains.layer_bandwidth", s.gains["layer_bandwidth"], "1/s", positive=True)
     noise_keys = {f.name for f in dataclasses.fields(NoiseSpec)}
     check_keys(s.observer, noise_keys | {"delay_ticks"}, where=where, prefix="observer.")
-    NoiseSpec(**{k: v for k, v in s.observer.items() if k != "delay_ticks"})
+    with _as_table(where, "NoiseSpec", "observer"):
+        NoiseSpec(**{k: v for k, v in s.observer.items() if k != "delay_ticks"})
     if "delay_ticks" in s.observer:
         check_integer("observer.delay_ticks", s.observer["delay_ticks"], minimum=0)
     check_keys(s.model, {f.name for f in dataclasses.fields(ModelScaling)}, where=where, prefix="model.")
-    ModelScaling(**s.model)
+    with _as_table(where, "ModelScaling", "model"):
+        ModelScaling(**s.model)
     check_options(s.controller_options, where=where)
 
 

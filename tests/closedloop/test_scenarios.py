@@ -83,8 +83,8 @@ def test_pure_sign_law_runs_to_the_end_and_chatters_more():
     [
         ({"gains": {"lamb": 80.0}}, "unknown key 'gains.lamb'"),
         ({"gains": {"gamma": "designn"}}, "gains.gamma = 'designn': expected numbers or \"design\""),
-        ({"gains": {"lam": [1.0] * 5}}, "Gains.lam = [1.0, 1.0, 1.0, 1.0, 1.0]: expected a scalar or 6 numbers"),
-        ({"gains": {"lam": float("inf")}}, "Gains.lam = inf: expected finite numbers"),
+        ({"gains": {"lam": [1.0] * 5}}, "gains.lam = [1.0, 1.0, 1.0, 1.0, 1.0]: expected a scalar or 6 numbers"),
+        ({"gains": {"lam": float("inf")}}, "gains.lam = inf: expected finite numbers"),
         ({"gains": {"layer_bandwidth": 0.0}}, "gains.layer_bandwidth = 0.0: expected a positive value"),
         ({"observer": {"delay_ticks": -1}}, "observer.delay_ticks = -1: expected an integer >= 0"),
         ({"observer": {"jitter": 1.0}}, "unknown key 'observer.jitter'"),
