@@ -159,15 +159,24 @@ def _descendants(pid: int):
         return []
 
 
-@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])
-def test_a_killed_sweep_leaves_no_process_or_folder_and_resumes(sig, tmp_path):
+@pytest.mark.parametrize(
+    "backend, sig",
+    [
+        ("local", signal.SIGKILL),
+        ("local", signal.SIGTERM),
+        pytest.param("ray", signal.SIGKILL, marks=pytest.mark.slow),
+    ],
+)
+def test_a_killed_sweep_leaves_no_process_or_folder_and_resumes(backend, sig, tmp_path):
     """Only the sweep's main process is signalled (not its process group): its workers and
-    multiprocessing's resource tracker must go by themselves, with the runs' folders; --resume then
-    completes the table, each run once."""
+    multiprocessing's resource tracker (or the Ray cluster it started, agents included) must go by
+    themselves, with the runs' folders; --resume then completes the table, each run once."""
     psutil = pytest.importorskip("psutil")
+    if backend == "ray":
+        pytest.importorskip("ray")
     out = tmp_path / "s"
     args = [sys.executable, "-m", "cooparm_mj.cli", "sweep", "--samples", "3", "--duration", "0.05", "--workers", "2"]
-    args += ["--controllers", "smc-sat,ct", "--out", str(out), "--quiet"]
+    args += ["--controllers", "smc-sat,ct", "--backend", backend, "--out", str(out), "--quiet"]
     proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     seen: dict[int, object] = {}
     deadline = time.monotonic() + 240
@@ -178,12 +187,12 @@ def test_a_killed_sweep_leaves_no_process_or_folder_and_resumes(sig, tmp_path):
         time.sleep(0.05)
     assert proc.poll() is None, "the sweep finished before it could be signalled"
     seen.update({p.pid: p for p in _descendants(proc.pid)})
-    assert len(seen) >= 3, seen  # two workers and the resource tracker
+    assert len(seen) >= 3, seen  # two workers and the resource tracker, or Ray's processes
     os.kill(proc.pid, sig)
     _, stderr = proc.communicate(timeout=60)
     assert proc.returncode == (-signal.SIGKILL if sig == signal.SIGKILL else 128 + sig), stderr
     assert "Traceback" not in stderr
-    gone_by = time.monotonic() + 10
+    gone_by = time.monotonic() + 15
     alive = list(seen.values())
     while alive and time.monotonic() < gone_by:
         alive = [p for p in alive if p.is_running() and p.status() != psutil.STATUS_ZOMBIE]

@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import ipaddress
+import os
 import socket
+import subprocess
+import sys
 import time
 from collections import deque
 from typing import Any
@@ -48,9 +51,6 @@ def _start_ray(address: str | None, workers: int) -> str | None:
     listens), with the dashboard off and Ray's usage statistics off unless the user turned them on. Only
     ``ray.init``'s public arguments are used, so the start takes as long as Ray's own (about 1-2 s):
     for short sweeps, start a cluster once (``ray start --head``) and join it with ``--address``."""
-    import os
-    import sys
-
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
     loopback = address is None and "ray" not in sys.modules
     if loopback:  # Ray reads this once, when it is imported (module docstring)
@@ -94,6 +94,23 @@ def _join_reason(exc: BaseException) -> str:
     return _exc_line(exc)
 
 
+def _start_guard(work_dir: str | None) -> subprocess.Popen:
+    """The :mod:`~cooparm_mj.experiments.sweep.reaper` of the cluster this process started."""
+    args = [sys.executable, "-m", "cooparm_mj.experiments.sweep.reaper", str(os.getpid()), work_dir or ""]
+    return subprocess.Popen(args, stdin=subprocess.PIPE, text=True)
+
+
+def _stop_guard(guard: subprocess.Popen | None) -> None:
+    if guard is None:
+        return
+    try:
+        guard.stdin.write("stop\n")
+        guard.stdin.close()
+    except OSError:
+        pass
+    guard.wait(timeout=30)
+
+
 def _stop_ray(how: str | None) -> None:
     """Undo :func:`_start_ray`: disconnect; if this sweep started the cluster, ``ray.shutdown`` also
     stops its processes, and waits for them to exit. A joined cluster, or a Ray the caller
@@ -119,6 +136,8 @@ def run_ray(tasks, *, workers: int, timeout: float, emit: Emit, task_fn=run_task
     how = _start_ray(address, workers)  # before anything else imports ray (LOOPBACK_ENV)
     import ray
 
+    # a cluster started here is also stopped if this process is killed (SIGKILL)
+    guard = _start_guard(tasks[0].get("work_dir") if tasks else None) if how == "started" else None
     try:
         remote = ray.remote(num_cpus=1, max_retries=0)(task_fn)
         pending = deque(tasks)
@@ -142,3 +161,4 @@ def run_ray(tasks, *, workers: int, timeout: float, emit: Emit, task_fn=run_task
                     emit(failed_row(t, f"timeout: no result after {timeout:g} s"))
     finally:
         _stop_ray(how)
+        _stop_guard(guard)
