@@ -5,8 +5,11 @@ signals (``run.result``) and the metrics (``run.metrics``); it writes nothing un
 Rerun recording (``recording="run.rrd"``, logged while it runs). ``run.save(out_dir)`` writes
 ``metrics.json``, ``timeseries.npz`` (raw per-tick signals), ``config.toml`` (the resolved
 configuration) and, with ``figures``, ``tracking.png`` (the paper's Fig. 2) and ``flex_rates.png``
-(Fig. 3). ``run_scenario`` is both, as ``cooparm run`` does it; a run that diverges stops within one
-control tick and still writes all of them, with ``status = "diverged"`` and the time it happened.
+(Fig. 3). ``run_scenario`` is both, as ``cooparm run`` does it: it refuses bad input before writing
+anything, stages the run beside ``out_dir`` and renames it onto ``out_dir`` when it ends, so the
+folder always holds one whole run. A run that diverges stops within one control tick and still
+writes all of them, with ``status = "diverged"`` and the time it happened; one stopped by a signal
+(``stop``, :mod:`cooparm_mj.closedloop.interrupt`) likewise, with ``status = "interrupted"``.
 """
 
 from __future__ import annotations
