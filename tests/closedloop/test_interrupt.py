@@ -100,6 +100,7 @@ def test_a_plant_that_diverges_while_settling_is_a_diverged_run_with_its_outputs
     base = load_scenario("point-to-point")
     scenario = with_overrides(base, duration=0.2, params=base.params.replace(beam={"young": 1e30}))
     out = tmp_path / "run"
+    handler = mujoco.get_mju_user_warning()  # MuJoCo's (None) or dm_control's, if it was imported
     m = run_scenario(scenario, out, progress=False)
     printed = capfd.readouterr()
     assert m["status"] == "diverged" and "while settling" in m["reason"]
@@ -109,5 +110,5 @@ def test_a_plant_that_diverges_while_settling_is_a_diverged_run_with_its_outputs
     assert on_disk["mujoco_warning_count"] == sum(on_disk["mujoco_warnings"].values()) > 0
     assert any("Nan, Inf or huge value" in text for text in on_disk["mujoco_warnings"])
     assert "WARNING" not in printed.out + printed.err
-    assert mujoco.get_mju_user_warning() is None  # MuJoCo's own handler is back
+    assert mujoco.get_mju_user_warning() is handler  # the handler before the run is back
     _verify(out / "run.rrd")
