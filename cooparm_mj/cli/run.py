@@ -59,7 +59,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     )
     for k in keys:
         print(f"{k:<28} {m.get(k)}")
-    if m.get("status") in ("diverged", "interrupted"):
+    if m.get("status") in ("diverged", "interrupted", "error"):
         print(f"{'reason':<28} {m.get('reason')}")
     if m.get("mujoco_warning_count"):
         top, count = next(iter(m["mujoco_warnings"].items()))

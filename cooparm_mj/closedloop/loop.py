@@ -5,7 +5,9 @@ At each tick k (t = k * control_dt) the observer samples the sensors, the contro
 torque from the measurement and the reference (inverse kinematics of q_r,d(t)), and the plant steps
 ``substeps`` times with that torque held. The loop stops within one tick when the run diverges:
 non-finite state, a MuJoCo warning, a grasp violation above ``GRASP_BOUND`` or a beam-pose error
-above ``ERROR_BOUND``. Every tick's signals are kept (``Signals``) whatever happens.
+above ``ERROR_BOUND``. A law, observer or plant hook that raises ends the run at that tick with
+status ``"error"`` and the exception as its reason. Every tick's signals are kept (``Signals``)
+whatever happens.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from controllers.errors import ConfigError
 from controllers.laws import ControlContext, Gains, resolve
 from controllers.laws import make as make_controller
 from controllers.laws.contract import as_output
@@ -72,7 +75,7 @@ class Signals:
 
 @dataclass
 class RunResult:
-    status: str  # "ok", "torque_saturated", "diverged", "interrupted"
+    status: str  # "ok", "torque_saturated", "diverged", "interrupted", "error"
     reason: str
     diverged_at_s: float | None
     signals: dict[str, np.ndarray]
@@ -108,7 +111,13 @@ def resolve_gains(scenario: Scenario, model: ClosedChainModel) -> Gains:
         from controllers.laws.design import design_gamma
 
         grid = np.arange(0.0, scenario.duration, 0.25)
-        cfg["gamma"] = design_gamma(model, scenario.trajectory(), grid, lam=cfg.get("lam", 20.0)).gamma
+        try:
+            cfg["gamma"] = design_gamma(model, scenario.trajectory(), grid, lam=cfg.get("lam", 20.0)).gamma
+        except (ArithmeticError, np.linalg.LinAlgError) as exc:  # e.g. a mass matrix singular in floating point
+            raise ConfigError(
+                f"scenario {scenario.name!r}: gains.gamma = 'design' failed: the controller's model cannot be "
+                f"evaluated for these parameters ({type(exc).__name__}: {exc}); expected a system it can represent"
+            ) from None
     if bandwidth is not None:
         cfg["layer_width"] = np.broadcast_to(np.asarray(cfg.get("gamma", 10.0), dtype=float), (6,)) / bandwidth
     return Gains(**{k: (tuple(np.atleast_1d(v).tolist()) if not np.isscalar(v) else v) for k, v in cfg.items()})
@@ -310,50 +319,55 @@ def _run(scenario, controller, seed, on_tick, on_start, progress, plant_hook, st
     status, reason, t_div = "ok", "", None
     rod_vertices = view.rod_vertices
     t0 = time.perf_counter()
-    for k in range(nticks):
-        t = times[k]
-        snap = view.beam_snapshot()
-        meas = observer.measure(snap)
-        ref = ref_joint[k]
-        out = as_output(law.compute(t, meas, ref), meas, ref, lam)
-        tau = np.minimum(np.maximum(out.tau, -limits), limits)  # the motors' limits
-        frame = snap.frame
-        viol, _ = view.grasp_violation(snap.grasp_poses)
-        row = np.concatenate(
-            (
-                frame.pose,
-                frame.velocity,
-                meas.phi,
-                out.r,
-                out.tau_unsat,
-                tau,
-                meas.q_f,
-                meas.dq_f,
-                meas.f2,
-                snap.w,
-                rod_vertices().ravel(),
-                (viol,),
+    k = 0
+    try:
+        for k in range(nticks):
+            t = times[k]
+            snap = view.beam_snapshot()
+            meas = observer.measure(snap)
+            ref = ref_joint[k]
+            out = as_output(law.compute(t, meas, ref), meas, ref, lam)
+            tau = np.minimum(np.maximum(out.tau, -limits), limits)  # the motors' limits
+            frame = snap.frame
+            viol, _ = view.grasp_violation(snap.grasp_poses)
+            row = np.concatenate(
+                (
+                    frame.pose,
+                    frame.velocity,
+                    meas.phi,
+                    out.r,
+                    out.tau_unsat,
+                    tau,
+                    meas.q_f,
+                    meas.dq_f,
+                    meas.f2,
+                    snap.w,
+                    rod_vertices().ravel(),
+                    (viol,),
+                )
             )
-        )
-        sig.append(row)
-        if on_tick is not None:
-            on_tick(t, plant, meas, ref, out._replace(tau=tau), ref_samples[k].q)
-        px, py, th = frame.pose.tolist()
-        qx, qy, qth = ref_pose[k]
-        pose_err = max(abs(px - qx), abs(py - qy), abs(th - qth))
-        reason = _divergence(plant, row, viol, pose_err)
-        if reason:
-            status, t_div = "diverged", t
-            break
-        if stop is not None and stop.reason:
-            status, reason = "interrupted", f"{stop.reason} at t = {t:.4g} s"
-            break
-        if k < nticks - 1:
-            if on_step is not None:
-                on_step(plant, t)
-            plant.step(tau, nsub)
-        if bar is not None:
-            bar.update(1)
+            sig.append(row)
+            if on_tick is not None:
+                on_tick(t, plant, meas, ref, out._replace(tau=tau), ref_samples[k].q)
+            px, py, th = frame.pose.tolist()
+            qx, qy, qth = ref_pose[k]
+            pose_err = max(abs(px - qx), abs(py - qy), abs(th - qth))
+            reason = _divergence(plant, row, viol, pose_err)
+            if reason:
+                status, t_div = "diverged", t
+                break
+            if stop is not None and stop.reason:
+                status, reason = "interrupted", f"{stop.reason} at t = {t:.4g} s"
+                break
+            if k < nticks - 1:
+                if on_step is not None:
+                    on_step(plant, t)
+                plant.step(tau, nsub)
+            if bar is not None:
+                bar.update(1)
+    except Exception as exc:  # the law, the observer or a hook raised: the run ends here, what ran is kept
+        status, t_div = "error", float(times[k])
+        reason = f"{type(exc).__name__}: {exc} (at t = {times[k]:.4g} s)"
     wall = time.perf_counter() - t0
     if bar is not None:
         bar.close()

@@ -79,6 +79,8 @@ SCENARIO_CASES = {
     "beam table is text": (_edit(('preset = "paper"', 'preset = "paper"\nbeam = "x"')), "= 'x': expected a table"),
     "segments true": (_edit(tables="[plant]\nsegments = true\n"), "plant.segments = True"),
     "negative density": (_edit(tables="[beam]\ndensity = -2712.0\n"), "beam.density"),
+    # the design cannot evaluate a model this heavy (its mass matrix is singular in floating point)
+    "density 1e30 with a designed gain": (_edit(tables="[beam]\ndensity = 1e30\n"), "gains.gamma = 'design' failed"),
     "unknown beam key": (_edit(tables="[beam]\nlenght = 0.5\n"), "beam.lenght"),
 }
 # fmt: on

@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 
 from controllers.params import ConfigError
+from cooparm_mj.closedloop import loop
 from cooparm_mj.closedloop.run import run_scenario
 from cooparm_mj.closedloop.scenario import load_scenario, with_overrides
 
@@ -72,9 +73,10 @@ class _Raises:
         raise RuntimeError("the law broke")
 
 
-def test_out_holds_one_whole_run(tmp_path):
+def test_out_holds_one_whole_run(tmp_path, monkeypatch):
     """A refused run leaves the earlier run byte for byte; a new run replaces it as a whole (no file
-    of the earlier one is left, e.g. its figures); a run that raises is written whole too."""
+    of the earlier one is left, e.g. its figures); a run whose law raises, or that fails before its
+    loop, is written whole too."""
     out = tmp_path / "run"
     run_scenario(_short(), out, log=False, progress=False)
     before = {p.name: p.read_bytes() for p in out.iterdir()}
@@ -85,11 +87,19 @@ def test_out_holds_one_whole_run(tmp_path):
     run_scenario(_short(), out, log=False, figures=False, seed=1, progress=False)
     assert {p.name for p in out.iterdir()} == {"config.toml", "metrics.json", "timeseries.npz"}
     assert json.loads((out / "metrics.json").read_text())["seed"] == 1
-    with pytest.raises(RuntimeError, match="the law broke"):
-        run_scenario(_short(), out, controller=lambda context: _Raises(), log=False, progress=False)
+    m = run_scenario(_short(), out, controller=lambda context: _Raises(), log=False, progress=False)
+    assert m["status"] == "error" and m["reason"] == "RuntimeError: the law broke (at t = 0 s)"
+    assert {p.name for p in out.iterdir()} == FILES - {"run.rrd"}  # its (empty) series and figures too
+
+    def broken(params):
+        raise RuntimeError("no plant today")
+
+    monkeypatch.setattr(loop, "Plant", broken)
+    with pytest.raises(RuntimeError, match="no plant today"):
+        run_scenario(_short(), out, log=False, progress=False)
     assert {p.name for p in out.iterdir()} == {"config.toml", "metrics.json"}
     m = json.loads((out / "metrics.json").read_text())
-    assert m["status"] == "error" and "RuntimeError: the law broke" in m["reason"]
+    assert m["status"] == "error" and "RuntimeError: no plant today" in m["reason"]
     assert [p.name for p in tmp_path.iterdir()] == ["run"]  # nothing staged or set aside is left
 
 
