@@ -10,8 +10,9 @@ is interrupted leaves every finished row on disk and ``--resume`` skips them. A 
 ``sweep`` is the sweep's identity (:func:`sweep_id`: a hash of everything that determines the rows,
 the space, the seed, the scenario, the gains and the project's version; not the number of samples or
 the controllers, so that a sweep can be extended), and a row's key is ``(sweep, index, controller)``.
-``status`` is the run's (``ok``, ``torque_saturated``, ``diverged``) or ``failed`` when the task itself
-did not finish (exception, killed worker, timeout); ``reason`` says why. Everything but ``timing`` is
+``status`` is the run's (``ok``, ``torque_saturated``, ``diverged``, or ``error`` when its law
+raised) or ``failed`` when the task itself did not finish (exception, killed worker, timeout);
+``reason`` says why. Everything but ``timing`` is
 a function of the sweep's configuration and seed only.
 
 Reading a table (:func:`read_table`) trusts nothing: each line must be a row (a JSON object with an
