@@ -58,7 +58,8 @@ def _serve(conn, task_fn: Callable[[dict[str, Any]], dict[str, Any]], parent: in
     while True:
         try:
             task = conn.recv()
-        except EOFError:
+        except (EOFError, OSError):  # the sweep closed the pipe, or died (connection reset)
+            _remove_own_runs(current.get("work_dir"))
             return
         if task is None:
             return
