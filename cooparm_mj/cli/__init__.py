@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from controllers.params import ConfigError
+from controllers.errors import CooparmError
 from cooparm_mj.cli import bench, evaluate, export, run, sweep, verify
 from cooparm_mj.provenance import package_version
 
@@ -32,6 +32,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except ConfigError as exc:
+    except CooparmError as exc:
         print(f"cooparm: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # a second Ctrl-C during a run, or one during a sweep
+        print("cooparm: interrupted", file=sys.stderr)
+        return 130

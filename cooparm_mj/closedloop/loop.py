@@ -5,7 +5,9 @@ At each tick k (t = k * control_dt) the observer samples the sensors, the contro
 torque from the measurement and the reference (inverse kinematics of q_r,d(t)), and the plant steps
 ``substeps`` times with that torque held. The loop stops within one tick when the run diverges:
 non-finite state, a MuJoCo warning, a grasp violation above ``GRASP_BOUND`` or a beam-pose error
-above ``ERROR_BOUND``. Every tick's signals are kept (``Signals``) whatever happens.
+above ``ERROR_BOUND``. A law, observer or plant hook that raises ends the run at that tick with
+status ``"error"`` and the exception as its reason. Every tick's signals are kept (``Signals``)
+whatever happens.
 """
 
 from __future__ import annotations
@@ -14,17 +16,19 @@ import math
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, field
+from typing import Any, NamedTuple
 
 import numpy as np
 
+from controllers.errors import ConfigError
 from controllers.laws import ControlContext, Gains, gain_design_of, resolve
 from controllers.laws import make as make_controller
 from controllers.laws.contract import as_output
 from controllers.model.closed_chain import ClosedChainModel, ModelScaling
 from controllers.trajectory import beam_to_joint
 from cooparm_mj.closedloop.scenario import Scenario
+from cooparm_mj.plant import mj_warnings
 from cooparm_mj.plant.observer import NoiseSpec, Observer
 from cooparm_mj.plant.view import Plant, rod_arc_length
 
@@ -33,6 +37,8 @@ __all__ = [
     "design_gains",
     "ERROR_BOUND",
     "GRASP_BOUND",
+    "prepare",
+    "Prepared",
     "resolve_gains",
     "run_closed_loop",
     "RunResult",
@@ -70,7 +76,7 @@ class Signals:
 
 @dataclass
 class RunResult:
-    status: str  # "ok", "torque_saturated", "diverged"
+    status: str  # "ok", "torque_saturated", "diverged", "interrupted", "error"
     reason: str
     diverged_at_s: float | None
     signals: dict[str, np.ndarray]
@@ -78,6 +84,7 @@ class RunResult:
     sim_time_s: float
     controller: str
     gains: Gains
+    mujoco_warnings: dict[str, int] = field(default_factory=dict)  # message -> count
 
 
 def _sliding_record(signals: dict[str, np.ndarray], phi_b: np.ndarray, dt: float) -> None:
@@ -108,9 +115,15 @@ def design_gains(scenario: Scenario, model: ClosedChainModel, controller: str | 
     grid = np.arange(0.0, scenario.duration, 0.25)
     layer = scenario.controller_options.get("layer", "joint")
     kind = gain_design_of(spec)
-    return designed_gains(
-        kind, model, scenario.trajectory(), grid, dict(scenario.gains), layer=layer, with_bound=with_bound
-    )
+    try:
+        return designed_gains(
+            kind, model, scenario.trajectory(), grid, dict(scenario.gains), layer=layer, with_bound=with_bound
+        )
+    except (ArithmeticError, np.linalg.LinAlgError) as exc:  # e.g. a mass matrix singular in floating point
+        raise ConfigError(
+            f"scenario {scenario.name!r}: gains.gamma = 'design' failed: the controller's model cannot be "
+            f"evaluated for these parameters ({type(exc).__name__}: {exc}); expected a system it can represent"
+        ) from None
 
 
 def resolve_gains(scenario: Scenario, model: ClosedChainModel, controller: str | None = None) -> Gains:
@@ -118,16 +131,19 @@ def resolve_gains(scenario: Scenario, model: ClosedChainModel, controller: str |
     return design_gains(scenario, model, controller, with_bound=False).gains
 
 
-def build_loop(scenario: Scenario, *, controller: str | None = None, seed: int = 0, plant_hook=None):
-    """Plant, observer, controller, its :class:`~controllers.laws.ControlContext` (its model, gains,
-    control step, torque limits and options) and the reference of ``scenario`` (not yet run).
-    ``controller``: a controller spec (:mod:`controllers.laws.registry`) or factory; default the
-    scenario's.
+class Prepared(NamedTuple):
+    """What :func:`prepare` made of a scenario without building the plant: the plant's parameters
+    (start pose included), the controller's :class:`~controllers.laws.ControlContext` and the law."""
 
-    ``plant_hook`` (``cooparm_mj.experiments.mismatch.PlantHook``): plant-side effects the model does
-    not know that act while it runs, ``on_step(plant, t)`` before each control tick's physics steps."""
-    # everything that can be refused is checked before the plant is built (the tables were checked
-    # when the scenario was made)
+    params: Any
+    context: ControlContext
+    law: Any
+
+
+def prepare(scenario: Scenario, *, controller: str | None = None) -> Prepared:
+    """Everything about a run that can be refused, checked before the plant is built (the tables
+    were checked when the scenario was made): the controller spec, the reach of the reference and of
+    the start pose, the model, the gains (``gamma = "design"`` designed here) and the law itself."""
     spec = controller if controller is not None else scenario.controller
     resolve(spec)
     scenario.check_reachable()
@@ -136,14 +152,26 @@ def build_loop(scenario: Scenario, *, controller: str | None = None, seed: int =
     gains = resolve_gains(scenario, model, spec)
     limits = np.tile(params.arms.torque_limits, 2)
     context = ControlContext(model, gains, scenario.control_dt, limits, dict(scenario.controller_options))
-    law = make_controller(spec, context)
+    return Prepared(params, context, make_controller(spec, context))
+
+
+def build_loop(scenario: Scenario, *, controller: str | None = None, seed: int = 0, plant_hook=None, prepared=None):
+    """Plant, observer, controller, its :class:`~controllers.laws.ControlContext` (its model, gains,
+    control step, torque limits and options) and the reference of ``scenario`` (not yet run), and
+    the time (s from the start of settling) at which the plant diverged while it settled, or None.
+    ``controller``: a controller spec (:mod:`controllers.laws.registry`) or factory; default the
+    scenario's. ``prepared``: :func:`prepare`'s result, if already made.
+
+    ``plant_hook`` (``cooparm_mj.experiments.mismatch.PlantHook``): plant-side effects the model does
+    not know that act while it runs, ``on_step(plant, t)`` before each control tick's physics steps."""
+    params, context, law = prepared if prepared is not None else prepare(scenario, controller=controller)
     plant = Plant(params)
-    plant.settle(scenario.settle_time)
+    settle_failed = plant.settle(scenario.settle_time)
     obs_cfg = dict(scenario.observer)
     delay = obs_cfg.pop("delay_ticks", 0)
     noise = NoiseSpec(**obs_cfg) if obs_cfg else None
-    observer = Observer(plant.view, model, noise=noise, delay_ticks=delay, seed=seed)
-    return plant, observer, law, context, scenario.trajectory()
+    observer = Observer(plant.view, context.model, noise=noise, delay_ticks=delay, seed=seed)
+    return plant, observer, law, context, scenario.trajectory(), settle_failed
 
 
 def _derived_signals(packed, times, ref_samples, ref_joint, length) -> dict[str, np.ndarray]:
@@ -232,6 +260,22 @@ def _divergence(plant: Plant, row: np.ndarray, viol: float, pose_err: float) -> 
     return ""
 
 
+def _settle_diverged(scenario, plant, model, law, context, t_fail: float) -> RunResult:
+    """The result of a run whose plant diverged while it settled: no tick, every signal empty."""
+    sig = _tick_signals(model.n_flex, plant.view, 0)
+    signals = _derived_signals(sig.trimmed(), np.zeros(0), [], [], scenario.params.beam.length)
+    return RunResult(
+        status="diverged",
+        reason=f"while settling, {t_fail:.4g} s after its start: {plant.divergence()}",
+        diverged_at_s=t_fail - scenario.settle_time,
+        signals=signals,
+        wall_time_s=0.0,
+        sim_time_s=0.0,
+        controller=law.name,
+        gains=context.gains,
+    )
+
+
 def run_closed_loop(
     scenario: Scenario,
     *,
@@ -241,16 +285,33 @@ def run_closed_loop(
     on_start: Callable[[Plant, ClosedChainModel], None] | None = None,
     progress: bool | None = None,
     plant_hook=None,
+    stop: Any = None,
+    prepared: Prepared | None = None,
 ) -> RunResult:
     """Run ``scenario`` to its end (or to divergence). ``on_start(plant, model)`` is called once, with
     the settled plant and the controller's own model, before the first tick; ``on_tick(t, plant,
-    meas, ref, out, q_r_d)`` after each control tick (both for logging)."""
-    plant, observer, law, context, reference = build_loop(
-        scenario, controller=controller, seed=seed, plant_hook=plant_hook
+    meas, ref, out, q_r_d)`` after each control tick (both for logging). ``stop``: an object whose
+    ``reason`` (a string) becomes non-empty to end the run at the next tick with status
+    ``"interrupted"`` (:func:`cooparm_mj.closedloop.interrupt.stop_on_signals`).
+
+    MuJoCo's warnings are counted, not printed (:mod:`cooparm_mj.plant.mj_warnings`): the result's
+    ``mujoco_warnings``. A plant that diverges while it settles gives a ``"diverged"`` result with no
+    tick, at a negative ``diverged_at_s`` (before t = 0)."""
+    with mj_warnings.counting() as warned:
+        result = _run(scenario, controller, seed, on_tick, on_start, progress, plant_hook, stop, prepared)
+    result.mujoco_warnings = warned.summary()
+    return result
+
+
+def _run(scenario, controller, seed, on_tick, on_start, progress, plant_hook, stop, prepared) -> RunResult:
+    plant, observer, law, context, reference, settle_failed = build_loop(
+        scenario, controller=controller, seed=seed, plant_hook=plant_hook, prepared=prepared
     )
     model = context.model
     if on_start is not None:
         on_start(plant, model)
+    if settle_failed is not None:
+        return _settle_diverged(scenario, plant, model, law, context, settle_failed)
     on_step = plant_hook.on_step if plant_hook is not None and plant_hook.active else None
     nsub = scenario.substeps
     dt = scenario.control_dt
@@ -266,47 +327,55 @@ def run_closed_loop(
     status, reason, t_div = "ok", "", None
     rod_vertices = view.rod_vertices
     t0 = time.perf_counter()
-    for k in range(nticks):
-        t = times[k]
-        snap = view.beam_snapshot()
-        meas = observer.measure(snap)
-        ref = ref_joint[k]
-        out = as_output(law.compute(t, meas, ref), meas, ref, lam)
-        tau = np.minimum(np.maximum(out.tau, -limits), limits)  # the motors' limits
-        frame = snap.frame
-        viol, _ = view.grasp_violation(snap.grasp_poses)
-        row = np.concatenate(
-            (
-                frame.pose,
-                frame.velocity,
-                meas.phi,
-                out.r,
-                out.tau_unsat,
-                tau,
-                meas.q_f,
-                meas.dq_f,
-                meas.f2,
-                snap.w,
-                rod_vertices().ravel(),
-                (viol,),
+    k = 0
+    try:
+        for k in range(nticks):
+            t = times[k]
+            snap = view.beam_snapshot()
+            meas = observer.measure(snap)
+            ref = ref_joint[k]
+            out = as_output(law.compute(t, meas, ref), meas, ref, lam)
+            tau = np.minimum(np.maximum(out.tau, -limits), limits)  # the motors' limits
+            frame = snap.frame
+            viol, _ = view.grasp_violation(snap.grasp_poses)
+            row = np.concatenate(
+                (
+                    frame.pose,
+                    frame.velocity,
+                    meas.phi,
+                    out.r,
+                    out.tau_unsat,
+                    tau,
+                    meas.q_f,
+                    meas.dq_f,
+                    meas.f2,
+                    snap.w,
+                    rod_vertices().ravel(),
+                    (viol,),
+                )
             )
-        )
-        sig.append(row)
-        if on_tick is not None:
-            on_tick(t, plant, meas, ref, out._replace(tau=tau), ref_samples[k].q)
-        px, py, th = frame.pose.tolist()
-        qx, qy, qth = ref_pose[k]
-        pose_err = max(abs(px - qx), abs(py - qy), abs(th - qth))
-        reason = _divergence(plant, row, viol, pose_err)
-        if reason:
-            status, t_div = "diverged", t
-            break
-        if k < nticks - 1:
-            if on_step is not None:
-                on_step(plant, t)
-            plant.step(tau, nsub)
-        if bar is not None:
-            bar.update(1)
+            sig.append(row)
+            if on_tick is not None:
+                on_tick(t, plant, meas, ref, out._replace(tau=tau), ref_samples[k].q)
+            px, py, th = frame.pose.tolist()
+            qx, qy, qth = ref_pose[k]
+            pose_err = max(abs(px - qx), abs(py - qy), abs(th - qth))
+            reason = _divergence(plant, row, viol, pose_err)
+            if reason:
+                status, t_div = "diverged", t
+                break
+            if stop is not None and stop.reason:
+                status, reason = "interrupted", f"{stop.reason} at t = {t:.4g} s"
+                break
+            if k < nticks - 1:
+                if on_step is not None:
+                    on_step(plant, t)
+                plant.step(tau, nsub)
+            if bar is not None:
+                bar.update(1)
+    except Exception as exc:  # the law, the observer or a hook raised: the run ends here, what ran is kept
+        status, t_div = "error", float(times[k])
+        reason = f"{type(exc).__name__}: {exc} (at t = {times[k]:.4g} s)"
     wall = time.perf_counter() - t0
     if bar is not None:
         bar.close()

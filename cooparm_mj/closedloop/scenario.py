@@ -32,6 +32,7 @@ Unknown keys are errors naming the key and what was expected.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import tomllib
 from dataclasses import dataclass, field
@@ -132,6 +133,7 @@ class Scenario:
                 f"unknown key trajectory.{sorted(unknown)[0]} for kind {kind!r}; expected {sorted(_TRAJ_KEYS[kind])}"
             )
         spec.pop("kind")
+        _check_trajectory(kind, spec)
         try:
             base = self._base_trajectory(kind, spec)
         except KeyError as exc:
@@ -186,11 +188,20 @@ class Scenario:
         return self.params.replace(arms={"initial_beam_pose": tuple(float(v) for v in q0)})
 
     def check_reachable(self, dt: float = 0.01) -> None:
-        """Raise ConfigError if the reference leaves the workspace or nears a singularity."""
+        """Raise ConfigError if the reference leaves the workspace or nears a singularity over the
+        run, or if the plant's start pose (reference start - ``initial_error``) does."""
         grid = np.arange(0.0, self.duration + 0.5 * dt, dt)
         res = traj_mod.check_reachable(self.trajectory(), self.params, grid)
         if not res.ok:
             raise ConfigError(f"scenario {self.name!r}: trajectory out of reach: {res.message}")
+        q0 = self.trajectory()(0.0).q - np.asarray(self.initial_error, dtype=float)
+        start = traj_mod.Sample(q0, np.zeros(3), np.zeros(3))
+        res = traj_mod.check_reachable(lambda t: start, self.params, [0.0])
+        if not res.ok:
+            raise ConfigError(
+                f"scenario {self.name!r}: initial_error = {list(self.initial_error)} puts the start pose "
+                f"{[round(float(v), 6) for v in q0]} out of reach: {res.message}; expected a reachable start"
+            )
 
     def to_dict(self) -> dict[str, Any]:
         """The resolved configuration (TOML-serialisable), saved beside each run's results."""
@@ -211,6 +222,64 @@ class Scenario:
         }
 
 
+# each key of a trajectory table: (what it is, required); a pose is (m, m, rad)
+_TRAJ_FIELDS = {
+    "carry": {"waypoints": ("poses", True), "durations": ("times", True), "dwell": ("time", False)},
+    "quintic": {"start": ("pose", True), "goal": ("pose", True), "duration": ("time", True), "t0": ("time", False)},
+    "sinusoid": {
+        "centre": ("pose", True),
+        "amplitude": ("pose", True),
+        "frequency": ("per-axis", True),
+        "phase": ("per-axis", False),
+        "ramp": ("time", False),
+    },
+}
+
+
+def _check_trajectory(kind: str, spec: dict[str, Any]) -> None:
+    """Each value of a trajectory table by what it is (booleans and strings are not numbers): a pose
+    is 3 finite numbers (m, m, rad), a time a finite number of s (``duration`` and each of
+    ``durations`` positive, ``t0``, ``dwell``, ``ramp`` non-negative), ``frequency`` / ``phase``
+    a number or 3 (Hz / rad)."""
+    for key, (what, required) in _TRAJ_FIELDS[kind].items():
+        name = f"trajectory.{key}"
+        if key not in spec:
+            if required:
+                raise ConfigError(f"trajectory ({kind}) is missing the key {key!r}")
+            continue
+        value = spec[key]
+        if what == "pose":
+            check_vector(name, value, 3, "(m, m, rad)")
+        elif what == "poses":
+            if not isinstance(value, list) or len(value) < 2:
+                raise ConfigError(f"{name} = {value!r}: expected a list of at least 2 poses (m, m, rad)")
+            for k, pose in enumerate(value):
+                check_vector(f"{name}[{k}]", pose, 3, "(m, m, rad)")
+        elif what == "times":
+            if not isinstance(value, list) or not value:
+                raise ConfigError(f"{name} = {value!r}: expected a list of positive times in s")
+            for k, v in enumerate(value):
+                check_number(f"{name}[{k}]", v, "s", positive=True)
+        elif what == "time":
+            check_number(name, value, "s", positive=key == "duration", nonnegative=key != "duration")
+        else:  # per-axis
+            unit = "Hz" if key == "frequency" else "rad"
+            if isinstance(value, list):
+                check_vector(name, value, 3, unit)
+            else:
+                check_number(name, value, unit)
+
+
+@contextlib.contextmanager
+def _as_table(where: str, cls: str, table: str):
+    """A ConfigError of ``cls`` (``"Gains.lam = ..."``) re-raised as the file's field
+    (``"scenario 'x': gains.lam = ..."``)."""
+    try:
+        yield
+    except ConfigError as exc:
+        raise ConfigError(f"{where}: {str(exc).replace(f'{cls}.', f'{table}.', 1)}") from None
+
+
 def _check_tables(s: Scenario) -> None:
     """The typed tables of a scenario, checked when it is made (before any plant is built):
     ``[gains]`` as :class:`~controllers.laws.Gains` (``gamma`` may be ``"design"``, plus
@@ -225,12 +294,14 @@ def _check_tables(s: Scenario) -> None:
         if trial["gamma"] != "design":
             raise ConfigError(f'{where}: gains.gamma = {trial["gamma"]!r}: expected numbers or "design"')
         trial["gamma"] = 0.0  # designed when the run starts
-    Gains(**trial)
+    with _as_table(where, "Gains", "gains"):
+        Gains(**trial)
     if "layer_bandwidth" in s.gains:
         check_number("gains.layer_bandwidth", s.gains["layer_bandwidth"], "1/s", positive=True)
     noise_keys = {f.name for f in dataclasses.fields(NoiseSpec)}
     check_keys(s.observer, noise_keys | {"delay_ticks"}, where=where, prefix="observer.")
-    NoiseSpec(**{k: v for k, v in s.observer.items() if k != "delay_ticks"})
+    with _as_table(where, "NoiseSpec", "observer"):
+        NoiseSpec(**{k: v for k, v in s.observer.items() if k != "delay_ticks"})
     if "delay_ticks" in s.observer:
         check_integer("observer.delay_ticks", s.observer["delay_ticks"], minimum=0)
     check_keys(s.task, _TASK_KEYS, where=where, prefix="task.")
@@ -242,7 +313,8 @@ def _check_tables(s: Scenario) -> None:
     if "waypoints" in s.task:
         check_integer("task.waypoints", s.task["waypoints"], minimum=2)
     check_keys(s.model, {f.name for f in dataclasses.fields(ModelScaling)}, where=where, prefix="model.")
-    ModelScaling(**s.model)
+    with _as_table(where, "ModelScaling", "model"):
+        ModelScaling(**s.model)
     check_options(s.controller_options, where=where)
 
 
@@ -268,7 +340,7 @@ def scenario_from_mapping(data: dict[str, Any], *, name: str, source: str | None
         duration=data.get("duration", 5.0),
         control_rate=data.get("control_rate", 1000.0),
         controller=data.get("controller", "smc-sat"),
-        initial_error=tuple(data.get("initial_error", (0.0, 0.0, 0.0))),
+        initial_error=data.get("initial_error", (0.0, 0.0, 0.0)),  # checked as 3 numbers, text refused
         gains=dict(data.get("gains", {})),
         observer=dict(data.get("observer", {})),
         model=dict(data.get("model", {})),

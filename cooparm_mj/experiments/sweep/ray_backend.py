@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import ipaddress
+import os
 import socket
+import subprocess
+import sys
 import time
 from collections import deque
 from typing import Any
@@ -11,7 +15,13 @@ from controllers.params import ConfigError
 from cooparm_mj.experiments.sweep.local import Emit
 from cooparm_mj.experiments.sweep.tasks import _exc_line, failed_row, run_task
 
-__all__ = ["check_ray_address", "run_ray"]
+__all__ = ["check_ray_address", "LOOPBACK_ENV", "run_ray"]
+
+# Ray's own switch (ray._private.ray_constants.ENABLE_RAY_CLUSTER, read when ray is imported): "0"
+# keeps every process of a cluster it starts on 127.0.0.1, as Ray does by default on macOS and
+# Windows. On Linux Ray otherwise replaces 127.0.0.1 (even ray.init(_node_ip_address="127.0.0.1"))
+# with the machine's address, and its GCS and raylet listen on every interface.
+LOOPBACK_ENV = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
 
 
 def check_ray_address(address: str) -> None:
@@ -36,12 +46,16 @@ def _start_ray(address: str | None, workers: int) -> str | None:
 
     Without ``address`` a new local cluster is started with ``workers`` CPUs, explicitly
     (``address="local"``), never one that ``RAY_ADDRESS`` or ``/tmp/ray/ray_current_cluster`` point
-    at, with the dashboard off and Ray's usage statistics off unless the user turned them on. Only
+    at, on loopback only (:data:`LOOPBACK_ENV`, set while it starts unless the user set it; when
+    ``ray`` was imported before, Ray has read it already, and a warning says where the cluster
+    listens), with the dashboard off and Ray's usage statistics off unless the user turned them on. Only
     ``ray.init``'s public arguments are used, so the start takes as long as Ray's own (about 1-2 s):
     for short sweeps, start a cluster once (``ray start --head``) and join it with ``--address``."""
-    import os
-
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+    loopback = address is None and "ray" not in sys.modules
+    if loopback:  # Ray reads this once, when it is imported (module docstring)
+        previous = os.environ.get(LOOPBACK_ENV)
+        os.environ.setdefault(LOOPBACK_ENV, "0")
     import ray
 
     if ray.is_initialized():
@@ -54,7 +68,18 @@ def _start_ray(address: str | None, workers: int) -> str | None:
                 f"--address {address!r}: could not join the Ray cluster there ({_join_reason(exc)})"
             ) from None
         return "joined"
-    ray.init(address="local", num_cpus=workers, include_dashboard=False, log_to_driver=False)
+    try:
+        ray.init(address="local", num_cpus=workers, include_dashboard=False, log_to_driver=False)
+    finally:
+        if loopback and previous is None:
+            os.environ.pop(LOOPBACK_ENV, None)
+    node = ray.util.get_node_ip_address()
+    if not ipaddress.ip_address(node).is_loopback:
+        print(
+            f"cooparm: warning: the sweep's own Ray cluster listens on {node}, not on loopback only: Ray was "
+            f"imported before the sweep started it; set {LOOPBACK_ENV}=0 before importing ray",
+            file=sys.stderr,
+        )
     return "started"
 
 
@@ -67,6 +92,23 @@ def _join_reason(exc: BaseException) -> str:
             "~/.ray/auth_token or RAY_AUTH_TOKEN"
         )
     return _exc_line(exc)
+
+
+def _start_guard(work_dir: str | None) -> subprocess.Popen:
+    """The :mod:`~cooparm_mj.experiments.sweep.reaper` of the cluster this process started."""
+    args = [sys.executable, "-m", "cooparm_mj.experiments.sweep.reaper", str(os.getpid()), work_dir or ""]
+    return subprocess.Popen(args, stdin=subprocess.PIPE, text=True)
+
+
+def _stop_guard(guard: subprocess.Popen | None) -> None:
+    if guard is None:
+        return
+    try:
+        guard.stdin.write("stop\n")
+        guard.stdin.close()
+    except OSError:
+        pass
+    guard.wait(timeout=30)
 
 
 def _stop_ray(how: str | None) -> None:
@@ -91,9 +133,11 @@ def _ray_reason(exc: Exception) -> str:
 def run_ray(tasks, *, workers: int, timeout: float, emit: Emit, task_fn=run_task, address: str | None = None) -> None:
     """The same tasks as Ray tasks (``num_cpus=1``, no retries), at most ``workers`` in flight, on the
     cluster at ``address`` or on a local one started (and stopped) here."""
+    how = _start_ray(address, workers)  # before anything else imports ray (LOOPBACK_ENV)
     import ray
 
-    how = _start_ray(address, workers)
+    # a cluster started here is also stopped if this process is killed (SIGKILL)
+    guard = _start_guard(tasks[0].get("work_dir") if tasks else None) if how == "started" else None
     try:
         remote = ray.remote(num_cpus=1, max_retries=0)(task_fn)
         pending = deque(tasks)
@@ -117,3 +161,4 @@ def run_ray(tasks, *, workers: int, timeout: float, emit: Emit, task_fn=run_task
                     emit(failed_row(t, f"timeout: no result after {timeout:g} s"))
     finally:
         _stop_ray(how)
+        _stop_guard(guard)
