@@ -47,7 +47,7 @@ from cooparm_mj.experiments.sweep import table as sweep_table
 from cooparm_mj.experiments.sweep.config import DEFAULT_RANGES, SweepConfig, load_sweep_config
 from cooparm_mj.experiments.sweep.local import run_local
 from cooparm_mj.experiments.sweep.ray_backend import check_ray_address, run_ray
-from cooparm_mj.experiments.sweep.tasks import failed_row, make_tasks, run_task
+from cooparm_mj.experiments.sweep.tasks import _scenario, failed_row, make_tasks, run_task
 
 WORK_DIR = ".runs-in-progress"  # under the sweep's folder: each run's own folder while it runs
 
