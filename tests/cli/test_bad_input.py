@@ -82,6 +82,8 @@ SCENARIO_CASES = {
     # the design cannot evaluate a model this heavy (its mass matrix is singular in floating point)
     "density 1e30 with a designed gain": (_edit(tables="[beam]\ndensity = 1e30\n"), "gains.gamma = 'design' failed"),
     "unknown beam key": (_edit(tables="[beam]\nlenght = 0.5\n"), "beam.lenght"),
+    # the rod's edge rows cannot hold this E*A at the plant's step (docs/physics.md, section 4)
+    "young 1e30": (_edit(tables="[beam]\nyoung = 1e30\n"), "plant.timestep = 0.0001 s: expected at most"),
 }
 # fmt: on
 

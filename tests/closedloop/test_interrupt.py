@@ -104,11 +104,14 @@ def test_out_holds_one_whole_run(tmp_path, monkeypatch):
 
 
 def test_a_plant_that_diverges_while_settling_is_a_diverged_run_with_its_outputs(tmp_path, capfd):
-    """E = 1e30 Pa: the rod's stiffness blows the plant up in its first step. The run is "diverged"
-    before t = 0, with every output, and MuJoCo's warnings are counted in the metrics, not printed
-    (0.1.0 printed 612,132 lines, then a traceback)."""
+    """E = 1e30 Pa on release 0.1.0's axially rigid rod (with the physical one the configuration is
+    refused: its edge rows cannot hold that E*A at any usable step): the rod's bending stiffness
+    blows the plant up in its first step. The run is "diverged" before t = 0, with every output,
+    and MuJoCo's warnings are counted in the metrics, not printed (0.1.0 printed 612,132 lines,
+    then a traceback)."""
     base = load_scenario("point-to-point")
-    scenario = with_overrides(base, duration=0.2, params=base.params.replace(beam={"young": 1e30}))
+    params = base.params.replace(beam={"young": 1e30}, plant={"axial": "rigid"})
+    scenario = with_overrides(base, duration=0.2, params=params)
     out = tmp_path / "run"
     handler = mujoco.get_mju_user_warning()  # MuJoCo's (None) or dm_control's, if it was imported
     m = run_scenario(scenario, out, progress=False)
