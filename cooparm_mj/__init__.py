@@ -17,12 +17,30 @@ The model side is the package ``controllers`` (no MuJoCo); controllers follow th
 The models here are small (6x6 solves, a few hundred degrees of freedom): BLAS threads only add
 contention, and in a sweep with one process per core they oversubscribe it. Unless the user set
 them, the thread counts are pinned to one before numpy is first imported.
+
+Rendering (cameras, videos, ``physics.render()``) needs an OpenGL backend, which MuJoCo chooses from
+``MUJOCO_GL`` when it is first imported. When ``MUJOCO_GL`` is unset and there is no display, a
+headless one (``egl``, else ``osmesa``) is selected here if its library is installed; set
+``MUJOCO_GL`` yourself to choose another.
 """
 
+import ctypes.util as _ctypes_util
 import os as _os
 
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     _os.environ.setdefault(_var, "1")
+
+
+def _select_headless_gl() -> None:
+    if "MUJOCO_GL" in _os.environ or _os.environ.get("DISPLAY") or _os.environ.get("WAYLAND_DISPLAY"):
+        return
+    for backend, library in (("egl", "EGL"), ("osmesa", "OSMesa")):
+        if _ctypes_util.find_library(library):
+            _os.environ["MUJOCO_GL"] = backend
+            return
+
+
+_select_headless_gl()
 
 from controllers.errors import ConfigError, CooparmError  # noqa: E402
 from controllers.laws import ControlContext, Controller, ControlOutput, Gains, Measurement, register  # noqa: E402

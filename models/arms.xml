@@ -23,6 +23,23 @@
     <flag contact="disable" island="disable"/>
   </option>
 
+  <!-- what a viewer or the offscreen renderer shows (no effect on the physics): a light sky behind
+       the vertical working plane, a headlight for the head-on cameras, an offscreen buffer for
+       1280 x 720 video frames (cooparm run --video), and a scaled-down frame/joint decor. -->
+  <visual>
+    <global offwidth="1280" offheight="720" elevation="-10" azimuth="90"/>
+    <headlight ambient="0.35 0.35 0.35" diffuse="0.5 0.5 0.5" specular="0.1 0.1 0.1"/>
+    <map znear="0.01"/>
+    <quality shadowsize="2048"/>
+  </visual>
+  <asset>
+    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.93 0.95 0.98" rgb2="0.62 0.7 0.8"
+             width="256" height="256"/>
+    <texture name="grid" type="2d" builtin="checker" rgb1="0.86 0.86 0.86" rgb2="0.78 0.78 0.78"
+             width="256" height="256"/>
+    <material name="floor" texture="grid" texrepeat="6 2" reflectance="0"/>
+  </asset>
+
   <default>
     <default class="link">
       <joint type="hinge" axis="0 -1 0"/>
@@ -36,7 +53,15 @@
 
   <worldbody>
     <light pos="0 -4 4" dir="0 1 -1"/>
-    <geom name="floor" type="plane" size="3 1 0.1" rgba="0.9 0.9 0.9 1" contype="0" conaffinity="0"/>
+    <geom name="floor" type="plane" size="3 1 0.1" material="floor" contype="0" conaffinity="0"/>
+    <!-- named cameras (world-fixed; the paper's plane is MuJoCo's x-z plane, seen from -y):
+         "workspace": perspective, from the front and a little above and to the side, both arms and
+         the beam's whole +-0.3 m travel in view; "planar": head-on orthographic (fovy = the frame's
+         height, 2.6 m, centred at z = 1.1 m), the paper's plane without perspective; "beam": head-on orthographic close-up
+         of the beam's region (1.2 m high around the initial beam pose (0, 2.0 m)). -->
+    <camera name="workspace" mode="fixed" pos="1.5 -4.3 2.3" xyaxes="0.944 0.329 0 -0.077 0.222 0.972" fovy="40"/>
+    <camera name="planar" mode="fixed" pos="0 -6 1.1" xyaxes="1 0 0 0 0 1" projection="orthographic" fovy="2.6"/>
+    <camera name="beam" mode="fixed" pos="0 -3 2.0" xyaxes="1 0 0 0 0 1" projection="orthographic" fovy="1.2"/>
 
     <!-- arm 1; base at (-0.75, 0) (choice: keeps |sin phi2| >= 0.66 over beam moves of
          +-0.3 m and +-30 deg, README) -->

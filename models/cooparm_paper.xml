@@ -6,6 +6,14 @@
     <flag contact="disable" island="disable"/>
   </option>
 
+  <size nkey="1"/>
+
+  <visual>
+    <global elevation="-10" offwidth="1280" offheight="720"/>
+    <quality shadowsize="2048"/>
+    <headlight ambient="0.35 0.35 0.35" diffuse="0.5 0.5 0.5" specular="0.1 0.1 0.1"/>
+  </visual>
+
   <default>
     <default class="link">
       <joint axis="0 -1 0"/>
@@ -22,8 +30,17 @@
     </default>
   </default>
 
+  <asset>
+    <texture type="skybox" colorspace="auto" name="sky" builtin="gradient" rgb1="0.93 0.95 0.98" rgb2="0.62 0.7 0.8" width="256" height="1536"/>
+    <texture type="2d" colorspace="auto" name="grid" builtin="checker" rgb1="0.86 0.86 0.86" rgb2="0.78 0.78 0.78" width="256" height="256"/>
+    <material name="floor" texture="grid" texrepeat="6 2"/>
+  </asset>
+
   <worldbody>
-    <geom name="floor" size="3 1 0.1" type="plane" contype="0" conaffinity="0" rgba="0.9 0.9 0.9 1"/>
+    <geom name="floor" size="3 1 0.1" type="plane" contype="0" conaffinity="0" material="floor"/>
+    <camera name="workspace" quat="0.774783 0.609802 0.103219 0.131144" pos="1.5 -4.3 2.3" fovy="40"/>
+    <camera name="planar" quat="0.707107 0.707107 0 0" projection="orthographic" pos="0 -6 1.1" fovy="2.6"/>
+    <camera name="beam" quat="0.707107 0.707107 0 0" projection="orthographic" pos="0 -3 2" fovy="1.2"/>
     <light pos="0 -4 4" dir="0 0.707107 -0.707107"/>
     <body name="arm1/base" pos="-0.75 0 0">
       <geom size="0.08 0.05" quat="0.707107 -0.707107 0 0" type="cylinder" contype="0" conaffinity="0"/>
@@ -202,4 +219,8 @@
     <framepos objtype="body" objname="beam/v14" name="beam/v14_pos"/>
     <framelinvel objtype="body" objname="beam/v14" name="beam/v14_vel"/>
   </sensor>
+
+  <keyframe>
+    <key name="grasp" ctrl="8.10518 44.7666 0.00221706 -8.10518 -44.7666 -0.00221706"/>
+  </keyframe>
 </mujoco>

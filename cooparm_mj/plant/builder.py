@@ -27,6 +27,10 @@ edge holds its length. ``"physical"`` (the default) gives those rows the stiffne
 E A in MuJoCo's direct ``solref`` format (:func:`edge_constraint`; docs/physics.md, Axial
 stiffness): a pull F stretches the free span by F l / (E A). ``"rigid"`` is release 0.1.0's setting,
 which holds the edges nearly inextensible and so stiffens a sagging beam by membrane tension.
+
+Viewing (no effect on the physics): ``models/arms.xml`` names the cameras :data:`CAMERAS`, and
+``build_spec`` adds the keyframe :data:`GRASP_KEY`: ``qpos0`` (the initial grasp pose, beam straight),
+at rest, with the static holding torques of :func:`holding_torques` as ``ctrl``.
 """
 
 from __future__ import annotations
@@ -50,12 +54,15 @@ __all__ = [
     "build_model",
     "build_spec",
     "AxialRows",
+    "CAMERAS",
     "centre_vertices",
     "Clamp",
     "edge_constraint",
     "export_mjcf",
     "fixed_beam_spec",
     "FLEX_NAME",
+    "GRASP_KEY",
+    "holding_torques",
     "MODELS",
     "rod_vertex_coordinates",
 ]
@@ -353,7 +360,40 @@ def build_spec(params: PlantConfig) -> mujoco.MjSpec:
         clamp1=Clamp("arm1/gripper", tuple(poses[0])),
         clamp2=Clamp("arm2/gripper", tuple(poses[1])),
     )
+    _add_grasp_key(spec)
     return spec
+
+
+CAMERAS = ("workspace", "planar", "beam")  # named cameras of models/arms.xml (see its comment)
+GRASP_KEY = "grasp"  # the keyframe build_spec adds
+
+
+def holding_torques(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    """Motor torques (N m, one per actuator) that hold the plant statically in the state of ``data``
+    (at rest): MuJoCo's own bias forces at the arms' joints (their links and the grippers' beam
+    stubs under gravity) plus, through each grasp site's Jacobian, half the weight of the rod's free
+    vertices lifted at each jaw face (the symmetric share the ``pd`` law also uses; the end moments of
+    the clamped span cancel and are left out). Exact for the arms; the beam then settles into its sag
+    (29 um at the paper preset) without pulling the arms away."""
+    mujoco.mj_forward(model, data)
+    joints = model.actuator_trnid[:, 0]
+    dofs = model.jnt_dofadr[joints]
+    tau = data.qfrc_bias[dofs].copy()
+    free = [b for b in range(model.nbody) if (model.body(b).name or "").startswith("beam/v")]
+    weight = float(sum(model.body_mass[b] for b in free)) * float(-model.opt.gravity[2])
+    jac = np.zeros((3, model.nv))
+    for arm in ARMS:
+        mujoco.mj_jacSite(model, data, jac, None, model.site(f"{arm}/grasp").id)
+        tau -= jac[:, dofs].T @ np.array([0.0, 0.0, -0.5 * weight])
+    return tau
+
+
+def _add_grasp_key(spec: mujoco.MjSpec) -> None:
+    """The keyframe :data:`GRASP_KEY`: qpos0, at rest, holding torques as ctrl (module docstring)."""
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    spec.add_key(name=GRASP_KEY, time=0.0, qpos=model.qpos0.tolist(), qvel=[0.0] * model.nv,
+                 ctrl=holding_torques(model, data).tolist())  # fmt: skip
 
 
 def build_model(params: PlantConfig) -> mujoco.MjModel:
