@@ -32,6 +32,8 @@
     <map znear="0.01"/>
     <quality shadowsize="2048"/>
   </visual>
+  <!-- the free camera's default target and distance (viewers), framing both arms and the beam -->
+  <statistic center="0 0 1.15" extent="2.0"/>
   <asset>
     <texture name="sky" type="skybox" builtin="gradient" rgb1="0.93 0.95 0.98" rgb2="0.62 0.7 0.8"
              width="256" height="256"/>

@@ -8,6 +8,8 @@
 
   <size nkey="1"/>
 
+  <statistic extent="2" center="0 0 1.15"/>
+
   <visual>
     <global elevation="-10" offwidth="1280" offheight="720"/>
     <quality shadowsize="2048"/>

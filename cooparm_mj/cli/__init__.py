@@ -1,4 +1,4 @@
-"""The ``cooparm`` command line: ``run``, ``sweep``, ``verify``, ``bench``, ``export-mjcf``.
+"""The ``cooparm`` command line: ``run``, ``view``, ``sweep``, ``verify``, ``bench``, ``export-mjcf``.
 
 One module per subcommand (``add_parser(sub)`` and its ``cmd_*``), the top layer of the package:
 each calls the library (``cooparm_mj.closedloop``, ``cooparm_mj.experiments``, ``cooparm_mj.bench``).
@@ -12,7 +12,7 @@ import argparse
 import sys
 
 from controllers.params import ConfigError
-from cooparm_mj.cli import bench, export, run, sweep, verify
+from cooparm_mj.cli import bench, export, run, sweep, verify, view
 from cooparm_mj.provenance import package_version
 
 __all__ = ["build_parser", "main"]
@@ -22,7 +22,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="cooparm", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"cooparm {package_version()}")
     sub = parser.add_subparsers(dest="command", required=True)
-    for module in (verify, bench, export, run, sweep):
+    for module in (verify, bench, export, run, view, sweep):
         module.add_parser(sub)
     return parser
 
