@@ -30,7 +30,7 @@ from pathlib import Path
 
 from quickstart import LOCK, ROOT, make_venv, pip_install
 
-EXTRAS = "dev,ray"
+EXTRAS = "dev,ray,rl,video"
 
 
 def lower_bounds(pyproject: Path = ROOT / "pyproject.toml") -> list[str]:

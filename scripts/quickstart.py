@@ -58,7 +58,7 @@ def main(argv: list[str]) -> int:
     if not argv or argv[0] not in ("run", "test"):
         print(__doc__)
         return 2
-    bindir = setup("dev,ray" if argv[0] == "test" else "")
+    bindir = setup("dev,ray,rl,video" if argv[0] == "test" else "")
     env = {**os.environ, "MPLBACKEND": "Agg"}
     if argv[0] == "test":
         return subprocess.call([str(bindir / "python"), "-m", "pytest", *argv[1:]], cwd=ROOT, env=env)

@@ -33,6 +33,14 @@ def cmd_run(args: argparse.Namespace) -> int:
     check_integer("--seed", args.seed, minimum=0)
     check_integer("--log-decimation", args.log_decimation, minimum=1)
     scenario = scenario_from_args(args)
+    watchers = ()
+    if args.video:
+        from cooparm_mj.closedloop.video import VideoRecorder
+
+        video = VideoRecorder(
+            Path(args.out) / "run.mp4", length=scenario.params.beam.length, camera=args.camera, magnify=args.magnify
+        )
+        watchers = (video,)
     m = run_scenario(
         scenario,
         Path(args.out),
@@ -40,6 +48,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         seed=args.seed,
         log=not args.no_log,
         log_decimation=args.log_decimation,
+        watchers=watchers,
     )
     keys = (
         "status",
@@ -60,6 +69,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         f"wrote {args.out}/: metrics.json, timeseries.npz, config.toml"
         + (", run.rrd" if not args.no_log else "")
         + ", tracking.png, flex_rates.png"
+        + (", run.mp4" if args.video else "")
     )
     return 0 if m["status"] in ("ok", "torque_saturated") else 1
 
@@ -77,4 +87,7 @@ def add_parser(sub) -> None:
     p.add_argument("--out", type=Path, default=Path("runs/paper"))
     p.add_argument("--no-log", action="store_true", help="no Rerun recording")
     p.add_argument("--log-decimation", type=int, default=20, help="log the 3D scene every K control ticks")
+    p.add_argument("--video", action="store_true", help="also write run.mp4 (needs the extra cooparm[video])")
+    p.add_argument("--camera", default="planar", help="the video's named camera: planar, workspace, beam")
+    p.add_argument("--magnify", type=float, default=1.0, help="draw the beam's deflection magnified in the video")
     p.set_defaults(func=cmd_run)

@@ -85,30 +85,42 @@ def simulate(
     log_decimation: int = 20,
     progress: bool | None = False,
     plant_hook=None,
+    watchers: tuple = (),
 ) -> Run:
     """Run ``scenario`` with ``controller`` (a name, ``"package.module:factory"`` reference or factory:
     :mod:`controllers.laws.registry`; default the scenario's) and the observer noise of ``seed``.
     ``recording``: a Rerun ``.rrd`` path to log to while running (the 3D scene every
-    ``log_decimation`` control ticks). Writes nothing else."""
+    ``log_decimation`` control ticks). ``watchers``: more objects with the recorder's hooks
+    ``start(plant, model)``, ``tick(t, plant, meas, ref, out, q_r_d)`` and ``close()`` (e.g. a
+    :class:`cooparm_mj.closedloop.video.VideoRecorder`). Writes nothing else."""
     name, _ = resolve(controller if controller is not None else scenario.controller)
-    recorder = None
+    hooks = list(watchers)
     if recording is not None:
         from cooparm_mj.closedloop.recording import Recorder
 
-        recorder = Recorder(recording, params=scenario.params, decimation=log_decimation)
+        hooks.insert(0, Recorder(recording, params=scenario.params, decimation=log_decimation))
+
+    def on_start(plant, model) -> None:
+        for h in hooks:
+            h.start(plant, model)
+
+    def on_tick(*args) -> None:
+        for h in hooks:
+            h.tick(*args)
+
     try:
         result = run_closed_loop(
             scenario,
             controller=controller,
             seed=seed,
-            on_tick=recorder.tick if recorder else None,
-            on_start=recorder.start if recorder else None,
+            on_tick=on_tick if hooks else None,
+            on_start=on_start if hooks else None,
             progress=progress,
             plant_hook=plant_hook,
         )
     finally:
-        if recorder is not None:
-            recorder.close()
+        for h in hooks:
+            h.close()
     # the scenario's boundary layer is the yardstick of the reaching phase for every law
     metrics = compute_metrics(result, scenario=scenario.name, seed=seed, phi_layer=result.gains.vector("layer_width"))
     metrics["gains"] = {k: list(v) for k, v in dataclasses.asdict(result.gains).items()}
@@ -126,6 +138,7 @@ def run_scenario(
     figures: bool = True,
     progress: bool | None = None,
     plant_hook=None,
+    watchers: tuple = (),
 ) -> dict[str, Any]:
     """Run ``scenario`` and write its results in ``out_dir`` (``run.rrd`` when ``log``); returns the
     metrics. A run that raises still leaves ``metrics.json`` with ``status = "error"`` and why."""
@@ -141,6 +154,7 @@ def run_scenario(
             log_decimation=log_decimation,
             progress=progress,
             plant_hook=plant_hook,
+            watchers=watchers,
         )
     except ConfigError:
         raise

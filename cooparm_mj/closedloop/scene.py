@@ -47,10 +47,14 @@ def _add_segment(scn: mujoco.MjvScene, a: np.ndarray, b: np.ndarray, rgba: np.nd
     scn.ngeom += 1
 
 
-def draw_overlay(scn: mujoco.MjvScene, snap, ref_pose, length: float, magnify: float = 1.0) -> None:
-    """Replace the user geoms of ``scn`` by the reference chord (``ref_pose``: p_ox, p_oy, theta in
-    m, m, rad) and, when ``magnify > 1``, the magnified beam of ``snap`` (module docstring)."""
-    scn.ngeom = 0
+def draw_overlay(
+    scn: mujoco.MjvScene, snap, ref_pose, length: float, magnify: float = 1.0, *, append: bool = False
+) -> None:
+    """Replace the user geoms of ``scn`` (a viewer's ``user_scn``), or add to its geoms (``append``: a
+    renderer's scene after ``update_scene``), by the reference chord (``ref_pose``: p_ox, p_oy, theta
+    in m, m, rad) and, when ``magnify > 1``, the magnified beam of ``snap`` (module docstring)."""
+    if not append:
+        scn.ngeom = 0
     px, py, th = (float(v) for v in ref_pose)
     half = 0.5 * length * np.array([math.cos(th), math.sin(th)])
     _add_segment(scn, np.array([px, py]) - half, np.array([px, py]) + half, REFERENCE_RGBA)
