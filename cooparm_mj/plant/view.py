@@ -317,6 +317,33 @@ class PlantView:
         lay = self.layout
         return self.data.flexvert_xpos[lay.vert0 : lay.vert0 + lay.nvert]
 
+    def place_beam(self, beam_pose) -> None:
+        """Put the plant at rest with a straight beam at ``beam_pose`` (p_ox, p_oy, theta; m, m, rad):
+        the arms at its closed-chain inverse kinematics, the free vertices moved rigidly with it from
+        their ``qpos0`` places (a rigid motion leaves the rod unstressed), all velocities zero; then
+        ``mj_forward``. ``ConfigError`` when the pose is out of reach (as the builder's)."""
+        from cooparm_mj.plant.geometry import closed_chain_ik
+
+        m, d, params = self.model, self.data, self.params
+        pose = np.asarray(beam_pose, dtype=float)
+        p0 = np.asarray(params.arms.initial_beam_pose, dtype=float)
+        phi = closed_chain_ik(params, pose, what="beam pose")
+        d.qpos[:] = m.qpos0
+        d.qvel[:] = 0.0
+        d.qpos[self.layout.qpos_arm] = phi
+        c0, s0, c1, s1 = math.cos(p0[2]), math.sin(p0[2]), math.cos(pose[2]), math.sin(pose[2])
+        for i in self.layout.free_vertices:
+            body = m.body(f"beam/v{int(i)}")
+            ref = m.body_pos[body.id]  # a world body at rest in qpos0: its place on the straight beam
+            dx, dz = ref[0] - p0[0], ref[2] - p0[1]
+            u, v = c0 * dx + s0 * dz, -s0 * dx + c0 * dz  # in the initial chord frame
+            new = np.array([pose[0] + c1 * u - s1 * v, ref[1], pose[1] + s1 * u + c1 * v])
+            delta = new - ref
+            for j in range(int(m.body_jntadr[body.id]), int(m.body_jntadr[body.id] + m.body_jntnum[body.id])):
+                if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE:
+                    d.qpos[m.jnt_qposadr[j]] = float(m.jnt_axis[j] @ delta)
+        mujoco.mj_forward(m, d)
+
 
 def rod_arc_length(vertices: np.ndarray) -> np.ndarray:
     """Arc length (m) between the middles of the first and last edges of a rod's vertex chain

@@ -115,7 +115,9 @@ class EpisodeStats(dict):
 
 
 def run_episode(env: Any, policy: Policy) -> EpisodeStats:
-    """Run one episode of ``env`` under ``policy``; statistics of rewards and tracking error."""
+    """Run one episode of ``env`` under ``policy``; statistics of rewards and tracking error.
+    ``mean_reward`` is the return per step of the full episode (``task.n_steps``): an episode that
+    ended early because the beam was lost (``terminated``) earns 0 for the steps it did not reach."""
     ts = env.reset()
     total, n, errors = 0.0, 0, []
     while not ts.last():
@@ -127,7 +129,8 @@ def run_episode(env: Any, policy: Policy) -> EpisodeStats:
     return EpisodeStats(
         {
             "return": total,
-            "mean_reward": total / max(n, 1),
+            "mean_reward": total / max(env.task.n_steps, 1),
+            "terminated": bool(ts.discount == 0.0),
             "rms_error": float(np.sqrt(np.mean(err**2))),
             "max_error": float(err.max()),
             "steps": n,

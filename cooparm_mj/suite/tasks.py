@@ -15,12 +15,20 @@ Shared by every task (:class:`CoopArmTask`):
   otherwise), and
   ``time_remaining`` (1,) s. Plant quantities describe the state at the start of the last physics
   step (``mj_step`` semantics, as in the project loop): ``physics.sensed_time()``.
-* Episode: the plant starts in its ``qpos0`` (the closed-chain pose of ``arms.initial_beam_pose``, at
-  rest) and ends after ``ceil(time_limit / control_timestep)`` control steps (discount 1). The arms
-  need torque to hold against gravity: a zero-torque policy lets the beam fall.
-* Rewards are in [0, 1] per step (``dm_control.utils.rewards.tolerance``); the pose error used by all
-  three is the jaw-face error ``e = max_j |x_j - x_j,target|`` (m), where ``x_{1,2} = p_o -+ R(theta)
-  (l/2, 0)`` are the beam ends: it turns the angle error into the distance the ends are off.
+* Episode: the plant starts at rest with a straight beam at ``arms.initial_beam_pose`` plus an offset
+  drawn from the episode's seed, U(-1, 1) x ``initial_offset`` (default :data:`INITIAL_OFFSET`: 5 mm,
+  5 mm, 0.01 rad; the arms at its closed-chain pose, ``PlantView.place_beam``), so that two seeds
+  differ from the first observation on; the task's reference or goal is drawn around the nominal
+  pose. The episode ends after ``ceil(time_limit / control_timestep)`` control steps (discount 1), or
+  earlier with discount 0 when the beam is lost (:meth:`CoopArmTask.lost`, ``task.termination_reason``
+  says why): a grasp violation above :data:`LOST_GRASP` (0.1 mm, the project loop's bound), a jaw-face
+  error above :data:`LOST_ERROR` (0.15 m: the track reward is below 1e-4 there) from the task's
+  reference (the plan for ``carry``, the initial pose for ``hold``), or an action component at its
+  bound (|a| = 1, saturated torque) for :data:`SATURATION_TIME` (0.2 s) in a row. The arms need
+  torque to hold against gravity: a zero-torque or random policy loses the beam within a second.
+* Rewards are in [0, 1] per step (``dm_control.utils.rewards.tolerance``, as :func:`tolerance`); the
+  pose error used by all three is the jaw-face error ``e = max_j |x_j - x_j,target|`` (m), where
+  ``x_{1,2} = p_o -+ R(theta) (l/2, 0)`` are the beam ends: it turns the angle error into the distance the ends are off.
 """
 
 from __future__ import annotations
@@ -33,7 +41,6 @@ from typing import Any
 import numpy as np
 from dm_control.rl import control
 from dm_control.suite import base
-from dm_control.utils import rewards
 from dm_env import specs
 
 from controllers.model.closed_chain import ClosedChainModel, ModelScaling
@@ -49,9 +56,14 @@ __all__ = [
     "end_speed",
     "Hold",
     "HOLD_ERROR",
+    "INITIAL_OFFSET",
     "jaw_error",
+    "tolerance",
+    "LOST_ERROR",
+    "LOST_GRASP",
     "Push",
     "REST_SPEED",
+    "SATURATION_TIME",
     "Track",
     "TRACK_ERROR",
     "VIBRATION",
@@ -66,6 +78,27 @@ VIBRATION = (0.005, 0.05)  # m/s RMS deflection rate of the free vertices; gauss
 # Episode distributions: the reachable box around the initial pose (README: +-0.3 m, +-30 deg all
 # reachable with |sin phi2| >= 0.67).
 BOX = (0.2, 0.2, math.radians(20.0))  # m, m, rad
+INITIAL_OFFSET = (0.005, 0.005, 0.01)  # m, m, rad: half-widths of the seeded start offset
+# The beam is lost (the episode ends, discount 0):
+LOST_GRASP = 1e-4  # m grasp violation (cooparm_mj.closedloop.loop.GRASP_BOUND)
+LOST_ERROR = 0.15  # m jaw-face error from the task's reference
+SATURATION_TIME = 0.2  # s an action component may stay at its bound in a row
+
+
+def tolerance(x: float, bound: float, margin: float, sigmoid: str = "gaussian", value_at_margin: float = 0.1) -> float:
+    """``dm_control.utils.rewards.tolerance(x, bounds=(0, bound), margin, sigmoid, value_at_margin)``
+    for a scalar ``x >= 0`` and the two sigmoids the tasks use, in closed form (the same formulas;
+    tested equal to it): 1 for ``x <= bound``, else ``exp(-(d s)^2 / 2)`` with ``s^2 = -2 ln v``
+    (gaussian) or ``1 / ((d s)^2 + 1)`` with ``s^2 = 1/v - 1`` (long_tail), ``d = (x - bound) /
+    margin``. dm_control's general version costs 10 us a call, a tenth of an environment step's budget."""
+    if x <= bound:
+        return 1.0
+    d = (x - bound) / margin
+    if sigmoid == "gaussian":
+        return math.exp(d * d * math.log(value_at_margin))
+    if sigmoid == "long_tail":
+        return 1.0 / (d * d * (1.0 / value_at_margin - 1.0) + 1.0)
+    raise ValueError(f"sigmoid {sigmoid!r}: expected 'gaussian' or 'long_tail'")
 
 
 def jaw_error(pose: np.ndarray, target: np.ndarray, length: float) -> float:
@@ -109,7 +142,9 @@ class CoopArmTask(base.Task):
     or ``numpy.random.RandomState`` (episodes, observer noise); ``noise`` a
     :class:`~cooparm_mj.plant.observer.NoiseSpec` (or its fields as a dict) and ``delay_ticks`` of the
     observer; ``model_scaling`` the controller model's :class:`ModelScaling` (default:
-    :func:`default_model_scaling`).
+    :func:`default_model_scaling`); ``initial_offset`` (m, m, rad) the half-widths of the seeded start
+    offset (zeros: every episode starts at the nominal pose); ``terminate`` (default True) whether a
+    lost beam ends the episode.
     """
 
     target_keys: tuple[str, ...] = ("goal",)
@@ -123,13 +158,21 @@ class CoopArmTask(base.Task):
         noise: NoiseSpec | dict[str, float] | None = None,
         delay_ticks: int = 0,
         model_scaling: ModelScaling | dict[str, Any] | None = None,
+        initial_offset: Any = INITIAL_OFFSET,
+        terminate: bool = True,
     ) -> None:
         super().__init__(random=random)
+        self.initial_offset = _box(initial_offset)
+        self.terminate = bool(terminate)
+        self.termination_reason: str | None = None
+        self._saturated = 0
+        self._sat_steps = 1
         if not (isinstance(time_limit, (int, float)) and math.isfinite(time_limit) and time_limit > 0):
             raise ValueError(f"time_limit = {time_limit!r}: expected a positive time in s")
         self.control_timestep = float(control_timestep)
         self.time_limit = float(time_limit)
         self.n_steps = max(1, math.ceil(time_limit / control_timestep - 1e-9))
+        self._sat_steps = max(1, math.ceil(SATURATION_TIME / control_timestep - 1e-9))
         self.noise = NoiseSpec(**noise) if isinstance(noise, dict) else noise
         self.delay_ticks = delay_ticks
         if isinstance(model_scaling, dict):
@@ -142,6 +185,7 @@ class CoopArmTask(base.Task):
         self._limits = np.ones(6)
         self._steps = 0
         self._meas: tuple[int, Measurement] | None = None
+        self._err: tuple[int, float] | None = None
 
     # -- what a subclass provides ---------------------------------------------------------------
     def draw_episode(self, physics) -> None:
@@ -176,6 +220,13 @@ class CoopArmTask(base.Task):
         physics.clear_pushes()
         self._steps = 0
         self._meas = None
+        self._err = None
+        self._saturated = 0
+        self.termination_reason = None
+        self.start_pose = self.initial_pose + self.random.uniform(-1.0, 1.0, 3) * self.initial_offset
+        if np.any(self.initial_offset > 0):
+            physics.view.place_beam(self.start_pose)
+            physics.forward()
         self.draw_episode(physics)
         self.observer.reset(seed=int(self.random.randint(2**31 - 1)))
         super().initialize_episode(physics)
@@ -220,9 +271,29 @@ class CoopArmTask(base.Task):
             )
         physics.set_torques(a * self._limits)
         self._steps += 1
+        self._saturated = self._saturated + 1 if (a.max() >= 1.0 or a.min() <= -1.0) else 0
+
+    def lost(self, physics) -> str:
+        """Why the beam is lost in this state (module docstring), or ''."""
+        if self._saturated >= self._sat_steps:
+            return f"an action component at its bound for {self._saturated * self.control_timestep:.3g} s"
+        snap = physics.beam_snapshot()
+        e = self.tracking_error(physics)
+        if not e <= LOST_ERROR:  # NaN included
+            return f"jaw-face error {e:.3g} m > {LOST_ERROR:g} m"
+        viol, _ = physics.view.grasp_violation(snap.grasp_poses)
+        if viol > LOST_GRASP:
+            return f"grasp violation {viol:.3g} m > {LOST_GRASP:g} m"
+        return ""
 
     def get_termination(self, physics) -> float | None:
-        """1.0 (end, not a failure) after ``n_steps`` control steps; otherwise None."""
+        """0.0 (a failure: discount 0) when the beam is lost (``termination_reason`` says why), 1.0
+        (end, not a failure) after ``n_steps`` control steps; otherwise None."""
+        if self.terminate:
+            why = self.lost(physics)
+            if why:
+                self.termination_reason = why
+                return 0.0
         return 1.0 if self._steps >= self.n_steps else None
 
     # -- observation ----------------------------------------------------------------------------
@@ -256,8 +327,12 @@ class CoopArmTask(base.Task):
         return obs
 
     def tracking_error(self, physics) -> float:
-        """Jaw-face error (m) of the beam to ``reference`` at the sensed time."""
-        return jaw_error(physics.chord_frame().pose, self.reference(physics.sensed_time()).q, self.length)
+        """Jaw-face error (m) of the beam to ``reference`` at the sensed time (once per state)."""
+        stamp = physics.view.stamp
+        if self._err is None or self._err[0] != stamp:
+            e = jaw_error(physics.chord_frame().pose, self.reference(physics.sensed_time()).q, self.length)
+            self._err = (stamp, e)
+        return self._err[1]
 
 
 class Track(CoopArmTask):
@@ -322,8 +397,7 @@ class Track(CoopArmTask):
 
     def get_reward(self, physics) -> float:
         """In [0, 1]: 1 while the jaw-face error is within 5 mm (class docstring)."""
-        e = self.tracking_error(physics)
-        return rewards.tolerance(e, bounds=(0.0, TRACK_ERROR[0]), margin=TRACK_ERROR[1], value_at_margin=0.1)
+        return tolerance(self.tracking_error(physics), TRACK_ERROR[0], TRACK_ERROR[1], "gaussian", 0.1)
 
 
 def _calm(physics, length: float) -> float:
@@ -333,8 +407,8 @@ def _calm(physics, length: float) -> float:
     snap = physics.beam_snapshot()
     v = end_speed(snap.frame.pose, snap.frame.velocity, length)
     w = math.sqrt(float(np.mean(snap.dw**2)))
-    rest = rewards.tolerance(v, bounds=(0.0, REST_SPEED[0]), margin=REST_SPEED[1], value_at_margin=0.5)
-    vib = rewards.tolerance(w, bounds=(0.0, VIBRATION[0]), margin=VIBRATION[1], value_at_margin=0.5)
+    rest = tolerance(v, REST_SPEED[0], REST_SPEED[1], "gaussian", 0.5)
+    vib = tolerance(w, VIBRATION[0], VIBRATION[1], "gaussian", 0.5)
     return rest * vib
 
 
@@ -377,9 +451,7 @@ class Carry(CoopArmTask):
     def get_reward(self, physics) -> float:
         """In [0, 1]: 1 at rest within 5 mm of the goal, without vibration (class docstring)."""
         e = jaw_error(physics.chord_frame().pose, self.goal, self.length)
-        r = rewards.tolerance(
-            e, bounds=(0.0, CARRY_ERROR[0]), margin=CARRY_ERROR[1], sigmoid="long_tail", value_at_margin=0.1
-        )
+        r = tolerance(e, CARRY_ERROR[0], CARRY_ERROR[1], "long_tail", 0.1)
         return r * _calm(physics, self.length)
 
 
@@ -464,6 +536,5 @@ class Hold(CoopArmTask):
 
     def get_reward(self, physics) -> float:
         """In [0, 1]: 1 at rest within 2 mm of the initial pose, without vibration (class docstring)."""
-        e = jaw_error(physics.chord_frame().pose, self.goal, self.length)
-        r = rewards.tolerance(e, bounds=(0.0, HOLD_ERROR[0]), margin=HOLD_ERROR[1], value_at_margin=0.1)
+        r = tolerance(self.tracking_error(physics), HOLD_ERROR[0], HOLD_ERROR[1], "gaussian", 0.1)  # to the goal
         return r * _calm(physics, self.length)

@@ -74,9 +74,13 @@ def test_spec_and_observation(task):
     assert list(obs) == [*common, *target, "time_remaining"]
     assert obs["wrist_wrenches"].shape == (2, 3)
     assert obs["time_remaining"][0] == pytest.approx(SHORT)
-    # the plant starts in its closed-chain qpos0: the beam at the preset's initial pose, at rest
-    np.testing.assert_allclose(obs["beam_pose"], env.physics.params.arms.initial_beam_pose, atol=1e-9)
+    # the plant starts at rest with a straight beam at the seeded start pose, within the offset box
+    # around the preset's initial pose
+    np.testing.assert_allclose(obs["beam_pose"], env.task.start_pose, atol=1e-9)
+    offset = np.abs(env.task.start_pose - env.physics.params.arms.initial_beam_pose)
+    assert np.all(offset <= np.array(suite.cooparm._tasks.INITIAL_OFFSET)) and np.all(offset > 0)
     np.testing.assert_allclose(obs["joint_velocities"], 0.0, atol=1e-12)
+    np.testing.assert_allclose(obs["q_f"], 0.0, atol=1e-9)  # a rigidly moved straight beam
     # the flexible coordinates are the observer's, the one a controller would use
     np.testing.assert_array_equal(obs["q_f"], env.task.measurement.q_f)
     assert obs["q_f"].shape == (env.task.model.n_flex,)
@@ -142,6 +146,63 @@ def test_same_seed_same_episode_different_seed_different(task):
     c_obs, c_rew = _episode(_env(task, random=8, **kw), actions)
     key = {"track": "reference", "carry": "goal", "hold": "beam_pose"}[task]
     assert any(not np.array_equal(x[key], y[key]) for x, y in zip(a_obs, c_obs, strict=True))
+
+
+@pytest.mark.parametrize("task", suite.TASKS)
+def test_seeds_differ_from_the_first_step(task):
+    first = [_env(task, random=seed).reset().observation for seed in (7, 8)]
+    for key in ("joint_angles", "beam_pose"):
+        assert np.abs(first[0][key] - first[1][key]).max() > 1e-4, key
+    nominal = _env(task, random=7, initial_offset=(0, 0, 0)).reset().observation
+    np.testing.assert_allclose(nominal["beam_pose"], (0.0, 2.0, 0.0), atol=1e-9)
+
+
+@pytest.mark.parametrize("task", suite.TASKS)
+def test_random_actions_lose_the_beam_and_end_early_with_discount_zero(task):
+    # the fast preset at its own 20 ms step: 100 steps in a 2 s episode
+    env = suite.load(task, preset="fast", task_kwargs={"random": 0})
+    rng = np.random.default_rng(0)
+    ts, steps = env.reset(), 0
+    while not ts.last():
+        ts = env.step(rng.uniform(-1.0, 1.0, 6))
+        steps += 1
+    assert ts.discount == 0.0 and steps < env.task.n_steps == 100
+    assert env.task.termination_reason
+    # the same seed under a controller that holds the beam runs to the time limit with discount 1 (at
+    # the 1 ms step the project's controllers are designed for; at 20 ms pd's gains saturate it)
+    env = suite.load(task, preset="fast", task_kwargs={"random": 0, "control_timestep": 1e-3, "time_limit": 0.5})
+    policy = policies.make_policy("pd", env)
+    ts = env.reset()
+    while not ts.last():
+        ts = env.step(policy(ts))
+    assert ts.discount == 1.0 and env.task.termination_reason is None
+
+
+def test_termination_limits():
+    from cooparm_mj.suite.tasks import LOST_ERROR, SATURATION_TIME
+
+    env = _env("hold", random=0, time_limit=1.0, control_timestep=1e-2, initial_offset=(0, 0, 0))
+    env.reset()
+    # an action held at its bound is a lost beam after SATURATION_TIME, not before (the task's rule
+    # alone, on a plant at rest: with physics steps in between a wrist at full torque loses it sooner)
+    held = np.array([0.0, 0.0, 1.0, 0.0, 0.0, -0.2])
+    n = int(round(SATURATION_TIME / 1e-2))
+    for _ in range(n - 1):
+        env.task.before_step(held, env.physics)
+        assert env.task.lost(env.physics) == ""
+    env.task.before_step(held, env.physics)
+    assert "bound for 0.2 s" in env.task.lost(env.physics)
+    env.task.before_step(np.zeros(6), env.physics)  # a step off the bound resets the count
+    assert env.task.lost(env.physics) == ""
+    # a beam placed beyond LOST_ERROR from the goal is lost at once
+    env.reset()
+    env.physics.view.place_beam(env.task.goal + [0.0, 1.2 * LOST_ERROR, 0.0])
+    env.physics.forward()
+    assert env.task.lost(env.physics).startswith("jaw-face error")
+    # terminate=False never ends early
+    env = _env("hold", random=0, time_limit=0.3, control_timestep=1e-2, terminate=False)
+    _, rewards = _episode(env, [held])
+    assert len(rewards) == 30
 
 
 def test_successive_episodes_differ():
@@ -313,6 +374,18 @@ def test_render():
     img = env.physics.render(height=60, width=80)
     assert img.shape == (60, 80, 3) and img.dtype == np.uint8
     assert img.std() > 0  # not a blank frame
+
+
+@pytest.mark.parametrize("sigmoid", ["gaussian", "long_tail"])
+@pytest.mark.parametrize("value", [0.1, 0.5])
+def test_tolerance_is_dm_controls(sigmoid, value):
+    from dm_control.utils import rewards
+
+    from cooparm_mj.suite.tasks import tolerance
+
+    for x in np.concatenate([np.linspace(0.0, 0.3, 301), [1.0, 10.0]]):
+        ref = rewards.tolerance(x, bounds=(0.0, 0.005), margin=0.05, sigmoid=sigmoid, value_at_margin=value)
+        assert tolerance(float(x), 0.005, 0.05, sigmoid, value) == pytest.approx(float(ref), rel=1e-12, abs=1e-300)
 
 
 def test_jaw_error_units():
