@@ -42,3 +42,18 @@ def test_user_controller_drives_a_dm_control_episode():
     res = _run(sys.executable, "examples/episode.py", "--time-limit", "0.05")
     assert res.returncode == 0, res.stderr
     assert res.stdout.startswith("track, model-gravity-pd: return") and "mean reward" in res.stdout
+
+
+def test_learning_example_smoke_run(tmp_path):
+    """examples/train_ppo.py --quick: 2048 PPO steps, a curve and the controllers' scores (skipped
+    where the extras rl and learn are not installed; CI does not install learn)."""
+    pytest.importorskip("stable_baselines3", reason="the extra cooparm[learn] (stable-baselines3) is not installed")
+    pytest.importorskip("shimmy", reason="the extra cooparm[rl] (gymnasium, shimmy) is not installed")
+    res = _run(sys.executable, "examples/train_ppo.py", "--quick", "--out", str(tmp_path))
+    assert res.returncode == 0, res.stderr[-2000:]
+    out = json.loads((tmp_path / "learning_curve.json").read_text())
+    assert [p["steps"] for p in out["curve"]] == [0, 1024, 2048]
+    assert all(0.0 <= p["return_per_step"] <= 1.0 for p in out["curve"])
+    # the yardsticks: zero torque loses the beam at once, smc-sat at 1 ms tracks within 5 mm throughout
+    assert out["controllers"]["zero"] < 0.1 and out["controllers"]["smc-sat"] > 0.9
+    assert (tmp_path / "learning_curve.png").stat().st_size > 10_000

@@ -1,21 +1,31 @@
 """Rerun recording of a closed-loop run, on a ``sim_time`` timeline, with a default blueprint.
 
-Entities (the paper's plane (x, y) is drawn as Rerun's (x, z), y = 0):
+Entities (the paper's plane (x, y) is drawn as Rerun's (x, z); units SI unless the path says):
 
-* ``world/arms/arm{1,2}``: the links (plant truth); ``world/beam/plant``: the rod's vertices;
-  ``world/beam/model``: the beam shape the model reconstructs from the observer's q_f;
-  ``world/beam/reference``: the reference chord;
-* ``magnified/plant``, ``magnified/model``: deflection relative to the chord, magnified by
-  ``magnify`` (default chosen so that the static sag of the beam spans 3 cm on screen);
-* ``series/pose/{p_ox,p_oy,theta}`` and ``.../{...}_ref``, ``series/error/...``, ``series/q_f/k``,
-  ``series/dq_f/k``, ``series/tau/j``, ``series/r/j``, ``series/f2/{fx,fy,m}``.
+* ``world/arms/arm1``, ``world/arms/arm2``: each arm's links, shoulder to jaw face (plant truth);
+  ``world/beam/plant``: the rod's vertices (orange, thick); ``world/beam/model``: the beam shape the
+  controller's model reconstructs from the observer's q_f (blue, drawn 5 cm in front of the plant's);
+  ``world/beam/reference``: the reference chord (green, 10 cm in front), so that the three never
+  overlap on screen; ``legend``: what each colour is (a text view);
+* ``magnified/plant``, ``magnified/model``: the deflection relative to the chord, magnified by
+  ``magnify`` (default: the static sag spans 3 cm), as 2D strips (chord coordinate in m, magnified
+  deflection in m) shown head-on in a 2D (orthographic) view whose name states the factor;
+* ``series/position/{p_ox,p_oy}`` [m] and ``..._ref``, ``series/angle/{theta,theta_ref}`` [rad],
+  ``series/error/position/{p_ox,p_oy}`` [mm], ``series/error/angle/theta`` [mrad] (shown twice: the
+  whole run, and from ``steady_from`` s on, where the steady-state error is readable),
+  ``series/q_f/{1..n}`` [m] and ``series/dq_f/{1..n}`` [m/s] (every flexible coordinate),
+  ``series/tau/{shoulder,elbow,wrist}/{arm1,arm2}`` [N m] with ``.../upper_limit`` and ``.../lower_limit``
+  (the motor limits), ``series/r/{arm1,arm2}/{shoulder,elbow,wrist}`` [rad/s], and
+  ``series/f2/force/{fx,fy}`` [N], ``series/f2/moment/m`` [N m].
 
-3D entities are logged every ``decimation`` ticks (default 20: 50 Hz at 1 kHz control), the time
-series every ``series_decimation`` ticks (default 5: 200 Hz; ``timeseries.npz`` keeps every tick).
-Both are buffered and sent as columns (``send_columns``) every ``flush_every`` samples and at
-:meth:`Recorder.close`: one ``rr.log`` per entity and tick costs about 0.1 ms, a buffered tick a few
-microseconds. The file is written as the run goes (``RecordingStream.save``); a run that stops early
-leaves its partial recording, flushed by ``close`` (which the run calls whatever happens).
+Each measured series and its reference share a hue (the reference lighter and thinner); no two
+quantities of a view share a colour. 3D entities are logged every ``decimation`` ticks (default 20:
+50 Hz at 1 kHz control), the time series every ``series_decimation`` ticks (default 5: 200 Hz;
+``timeseries.npz`` keeps every tick). Both are buffered and sent as columns (``send_columns``) every
+``flush_every`` samples and at :meth:`Recorder.close`: one ``rr.log`` per entity and tick costs about
+0.1 ms, a buffered tick a few microseconds. The file is written as the run goes
+(``RecordingStream.save``); a run that stops early leaves its partial recording, flushed by
+``close`` (which the run calls whatever happens). Reading it back: the README, *Rerun recording*.
 """
 
 from __future__ import annotations
@@ -28,35 +38,90 @@ import rerun.blueprint as rrb
 
 from controllers.config import check_integer
 
-__all__ = ["blueprint", "POSE_NAMES", "Recorder"]
+__all__ = ["blueprint", "JOINTS", "POSE_NAMES", "Recorder", "series_paths"]
 
 POSE_NAMES = ("p_ox", "p_oy", "theta")
+JOINTS = ("shoulder", "elbow", "wrist")
+ARM_NAMES = ("arm1", "arm2")
+_FRONT = {"world/beam/model": -0.05, "world/beam/reference": -0.10}  # m toward the viewer (Rerun -y)
+# qualitative colours (matplotlib's tab10): one per quantity in a view
+_TAB = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75),
+        (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207), (0, 0, 0)]  # fmt: skip
+LEGEND = """**Colours.** Arms: grey-blue. Beam: **orange** = the plant (MuJoCo rod vertices);
+**blue** = the controller's model (the beam shape it reconstructs from the observer's q_f), drawn
+5 cm in front; **green** = the reference chord, 10 cm in front. In the magnified view, orange and
+blue are the plant's and the model's deflection relative to the chord.
+
+**Series.** Each quantity and its reference share a colour, the reference lighter and thinner.
+Torques: one view per joint, both arms, with the motor limits (grey)."""
 
 
-def _xz(points: np.ndarray) -> np.ndarray:
-    """Plane points (..., 2) to Rerun 3D (..., 3) with y = 0."""
+def _xz(points: np.ndarray, y: float = 0.0) -> np.ndarray:
+    """Plane points (..., 2) to Rerun 3D (..., 3) at depth ``y``."""
     p = np.asarray(points, dtype=float)
-    return np.stack([p[..., 0], np.zeros(p.shape[:-1]), p[..., 1]], axis=-1)
+    return np.stack([p[..., 0], np.full(p.shape[:-1], y), p[..., 1]], axis=-1)
 
 
-def blueprint(n_flex_shown: int) -> rrb.Blueprint:
+def series_paths(n_flex: int) -> list[str]:
+    """The time-series entities, in the order of a recorded row."""
+    return (
+        [f"series/position/{nm}" for nm in POSE_NAMES[:2]]
+        + ["series/angle/theta"]
+        + [f"series/position/{nm}_ref" for nm in POSE_NAMES[:2]]
+        + ["series/angle/theta_ref"]
+        + [f"series/error/position/{nm}" for nm in POSE_NAMES[:2]]
+        + ["series/error/angle/theta"]
+        + [f"series/q_f/{k + 1}" for k in range(n_flex)]
+        + [f"series/dq_f/{k + 1}" for k in range(n_flex)]
+        + [f"series/tau/{jn}/{arm}" for arm in ARM_NAMES for jn in JOINTS]
+        + [f"series/r/{arm}/{jn}" for arm in ARM_NAMES for jn in JOINTS]
+        + ["series/f2/force/fx", "series/f2/force/fy", "series/f2/moment/m"]
+    )
+
+
+def blueprint(
+    n_flex_shown: int, *, magnify: float = 1.0, length: float = 0.5, steady_from: float = 0.5
+) -> rrb.Blueprint:
+    del n_flex_shown  # every flexible coordinate is in its view
+    legend = rrb.PlotLegend(corner=rrb.Corner2D.RightBottom)
+    steady = rrb.VisibleTimeRange(
+        "sim_time", start=rrb.TimeRangeBoundary.absolute(seconds=steady_from), end=rrb.TimeRangeBoundary.infinite()
+    )
+
+    def ts(origin: str, name: str, **kw) -> rrb.TimeSeriesView:
+        return rrb.TimeSeriesView(origin=origin, name=name, plot_legend=legend, **kw)
+
+    half = 0.6 * length
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(
-                rrb.Spatial3DView(origin="/world", name="arms and beam (plant truth, model shape)"),
-                rrb.Spatial3DView(origin="/magnified", name="deflection relative to the chord, magnified"),
+                rrb.Spatial3DView(
+                    origin="/world", name="arms and beam: plant (orange), model (blue), reference (green)"
+                ),
+                rrb.Spatial2DView(
+                    origin="/magnified",
+                    name=f"deflection relative to the chord, x {magnify:.3g} across [m]",
+                    visual_bounds=rrb.VisualBounds2D(x_range=[-half, half], y_range=[-0.5 * half, 0.5 * half]),
+                ),
+                rrb.TextDocumentView(origin="/legend", name="legend"),
+                row_shares=[3, 2, 1],
             ),
             rrb.Vertical(
-                rrb.TimeSeriesView(origin="/series/pose", name="beam pose and reference"),
-                rrb.TimeSeriesView(origin="/series/error", name="tracking errors"),
-                rrb.TimeSeriesView(origin="/series/q_f", name="flexible coordinates q_f"),
-                rrb.TimeSeriesView(origin="/series/dq_f", name="flexible rates dq_f"),
+                ts("/series/position", "beam position and reference [m]"),
+                ts("/series/angle", "beam angle and reference [rad]"),
+                ts("/series/error/position", "position error, whole run [mm]"),
+                ts("/series/error/position", f"position error from t = {steady_from:g} s [mm]", time_ranges=steady),
+                ts("/series/error/angle", "angle error, whole run [mrad]"),
+                ts("/series/error/angle", f"angle error from t = {steady_from:g} s [mrad]", time_ranges=steady),
             ),
             rrb.Vertical(
-                rrb.TimeSeriesView(origin="/series/tau", name="joint torques"),
-                rrb.TimeSeriesView(origin="/series/r", name="sliding variables r"),
-                rrb.TimeSeriesView(origin="/series/f2", name="wrist wrench f2"),
+                ts("/series/q_f", "flexible coordinates q_f [m]"),
+                ts("/series/dq_f", "flexible rates dq_f [m/s]"),
+                ts("/series/r", "sliding variables r [rad/s]"),
+                ts("/series/f2/force", "wrist force f2 [N]"),
+                ts("/series/f2/moment", "wrist moment f2 [N m]"),
             ),
+            rrb.Vertical(*(ts(f"/series/tau/{jn}", f"{jn} torques, both arms, and limits [N m]") for jn in JOINTS)),
         ),
         collapse_panels=True,
     )
@@ -76,7 +141,8 @@ class Recorder:
         series_decimation: int = 5,
         flush_every: int = 500,
         magnify: float | None = None,
-        n_flex_shown: int = 3,
+        n_flex_shown: int | None = None,
+        steady_from: float = 0.5,
     ) -> None:
         for name, value in (("decimation", decimation), ("series_decimation", series_decimation)):
             check_integer(f"recording {name}", value, minimum=1)
@@ -86,7 +152,9 @@ class Recorder:
         sag = params.beam.rho_A * max(params.gravity, 1.0) * length**4 / (384 * params.beam.EI)
         self.magnify = magnify if magnify is not None else 0.03 / sag
         self.v_draw = np.linspace(-0.5 * length, 0.5 * length, 41)
-        self._n_flex_asked = n_flex_shown
+        self._n_flex_asked = n_flex_shown  # None: every flexible coordinate
+        self.steady_from = steady_from
+        self.limits = np.asarray(params.arms.torque_limits, dtype=float)
         self.rec = None
 
     def start(self, plant, model) -> None:
@@ -95,27 +163,24 @@ class Recorder:
         del plant  # the scene is read from the plant's view at each tick
         self.model = model
         self.basis_draw = model.beam.basis(self.v_draw)  # (41, n)
-        self.n_flex_shown = n = min(self._n_flex_asked, model.n_flex)
+        self.n_flex_shown = n = model.n_flex if self._n_flex_asked is None else min(self._n_flex_asked, model.n_flex)
         self.rec = rr.RecordingStream("cooparm", recording_id=None)
-        self.rec.save(str(self.path), default_blueprint=blueprint(n))
+        bp = blueprint(n, magnify=self.magnify, length=self.params.beam.length, steady_from=self.steady_from)
+        self.rec.save(str(self.path), default_blueprint=bp)
         self._k = 0
-        self._series = (
-            [f"series/pose/{nm}" for nm in POSE_NAMES]
-            + [f"series/pose/{nm}_ref" for nm in POSE_NAMES]
-            + [f"series/error/{nm}" for nm in POSE_NAMES]
-            + [f"series/q_f/{k + 1}" for k in range(n)]
-            + [f"series/dq_f/{k + 1}" for k in range(n)]
-            + [f"series/tau/{j + 1}" for j in range(6)]
-            + [f"series/r/{j + 1}" for j in range(6)]
-            + [f"series/f2/{nm}" for nm in ("fx", "fy", "m")]
-        )
+        self._series = series_paths(n)
+        # per-row scale to the units in the paths: errors in mm and mrad
+        self._scale = np.ones(len(self._series))
+        self._scale[6:9] = 1e3
+        self._t_last = 0.0
         self._rows: list[np.ndarray] = []
         self._times: list[float] = []
         self._scene: dict[str, list[np.ndarray]] = {path: [] for path in self.STYLE}
         self._scene_times: list[float] = []
         self.rec.set_time("sim_time", duration=0.0)
-        self.rec.log("magnified", rr.TextDocument(f"deflection x {self.magnify:.3g}"), static=True)
+        self.rec.log("legend", rr.TextDocument(LEGEND, media_type=rr.MediaType.MARKDOWN), static=True)
         self._log_style()
+        self._log_limits(0.0)
 
     def tick(self, t: float, plant, meas, ref, out, q_r_d) -> None:
         view = plant.view
@@ -125,11 +190,13 @@ class Recorder:
         if k % self.series_decimation and not scene:
             return
         frame = view.chord_frame()
+        self._t_last = t
         if k % self.series_decimation == 0:
             n = self.n_flex_shown
             self._times.append(t)
             self._rows.append(
-                np.concatenate(
+                self._scale
+                * np.concatenate(
                     [frame.pose, q_r_d, q_r_d - frame.pose, meas.q_f[:n], meas.dq_f[:n], out.tau, out.r, meas.f2]
                 )
             )
@@ -142,37 +209,82 @@ class Recorder:
 
     # entity: (radius m, colour); logged once as static, so that each tick sends only the strips
     STYLE = {
-        "world/arms": (0.02, [140, 150, 180]),
-        "world/beam/plant": (0.004, [220, 140, 50]),
-        "world/beam/model": (0.002, [60, 160, 230]),
-        "world/beam/reference": (0.001, [90, 200, 90]),
-        "magnified/plant": (0.003, [220, 140, 50]),
-        "magnified/model": (0.002, [60, 160, 230]),
+        "world/arms/arm1": (0.02, [140, 150, 180]),
+        "world/arms/arm2": (0.02, [140, 150, 180]),
+        "world/beam/plant": (0.012, [230, 130, 30]),
+        "world/beam/model": (0.006, [40, 120, 230]),
+        "world/beam/reference": (0.004, [40, 170, 60]),
+        "magnified/plant": (0.003, [230, 130, 30]),
+        "magnified/model": (0.0015, [40, 120, 230]),
     }
+
+    def _series_styles(self) -> dict[str, tuple[tuple[int, int, int], float, str]]:
+        """Each series' (colour, width, legend name): a quantity and its reference share a hue."""
+        out = {}
+
+        def light(c):
+            return tuple(int(255 - 0.45 * (255 - v)) for v in c)
+
+        for i, nm in enumerate(("p_ox", "p_oy")):
+            out[f"series/position/{nm}"] = (_TAB[i], 2.0, nm)
+            out[f"series/position/{nm}_ref"] = (light(_TAB[i]), 1.0, f"{nm} reference")
+            out[f"series/error/position/{nm}"] = (_TAB[i], 1.5, f"{nm} error")
+        out["series/angle/theta"] = (_TAB[2], 2.0, "theta")
+        out["series/angle/theta_ref"] = (light(_TAB[2]), 1.0, "theta reference")
+        out["series/error/angle/theta"] = (_TAB[2], 1.5, "theta error")
+        for k in range(self.n_flex_shown):
+            out[f"series/q_f/{k + 1}"] = (_TAB[k % len(_TAB)], 1.5, f"q_f{k + 1}")
+            out[f"series/dq_f/{k + 1}"] = (_TAB[k % len(_TAB)], 1.5, f"dq_f{k + 1}")
+        for a, arm in enumerate(ARM_NAMES):
+            for jn in JOINTS:
+                out[f"series/tau/{jn}/{arm}"] = (_TAB[a], 1.5, f"{arm} {jn}")
+            for j, jn in enumerate(JOINTS):
+                out[f"series/r/{arm}/{jn}"] = (_TAB[3 * a + j], 1.5, f"{arm} {jn}")
+        for jn in JOINTS:
+            out[f"series/tau/{jn}/upper_limit"] = ((120, 120, 120), 1.0, "+ limit")
+            out[f"series/tau/{jn}/lower_limit"] = ((120, 120, 120), 1.0, "- limit")
+        for i, nm in enumerate(("fx", "fy")):
+            out[f"series/f2/force/{nm}"] = (_TAB[i], 1.5, nm)
+        out["series/f2/moment/m"] = (_TAB[2], 1.5, "m")
+        return out
 
     def _log_style(self) -> None:
         for path, (radius, colour) in self.STYLE.items():
-            self.rec.log(path, rr.LineStrips3D.from_fields(radii=radius, colors=colour), static=True)
+            kind = rr.LineStrips2D if path.startswith("magnified") else rr.LineStrips3D
+            self.rec.log(path, kind.from_fields(radii=radius, colors=colour), static=True)
+        for path, (colour, width, name) in self._series_styles().items():
+            self.rec.log(path, rr.SeriesLines(colors=[colour], widths=[width], names=[name]), static=True)
+
+    def _log_limits(self, t: float) -> None:
+        """The motor limits as horizontal lines: one point at the start and one at the end."""
+        self.rec.set_time("sim_time", duration=t)
+        for jn, limit in zip(JOINTS, self.limits, strict=True):
+            self.rec.log(f"series/tau/{jn}/upper_limit", rr.Scalars(limit))
+            self.rec.log(f"series/tau/{jn}/lower_limit", rr.Scalars(-limit))
 
     def _log_scene(self, t, view, frame, meas, q_r_d) -> None:
         """Buffer one scene sample: each entity's line strips, points in Rerun 3D."""
         buf = self._scene
         self._scene_times.append(t)
-        buf["world/arms"].append(_xz(view.arm_points()))
+        arms = view.arm_points()
+        buf["world/arms/arm1"].append(_xz(arms[0]))
+        buf["world/arms/arm2"].append(_xz(arms[1]))
         buf["world/beam/plant"].append(_xz(view.vertex_positions()))
         th = frame.pose[2]
         t_hat, n_hat = np.array([np.cos(th), np.sin(th)]), np.array([-np.sin(th), np.cos(th)])
         eps = self.basis_draw @ meas.q_f
         model_pts = frame.pose[:2] + np.outer(self.v_draw, t_hat) + np.outer(eps, n_hat)
-        buf["world/beam/model"].append(_xz(model_pts))
+        buf["world/beam/model"].append(_xz(model_pts, _FRONT["world/beam/model"]))
         thd = q_r_d[2]
         td = np.array([np.cos(thd), np.sin(thd)])
         half = 0.5 * self.params.beam.length
-        buf["world/beam/reference"].append(_xz(np.array([q_r_d[:2] - half * td, q_r_d[:2] + half * td])))
-        # magnified deflection in the chord frame, drawn about the origin
+        ref = np.array([q_r_d[:2] - half * td, q_r_d[:2] + half * td])
+        buf["world/beam/reference"].append(_xz(ref, _FRONT["world/beam/reference"]))
+        # magnified deflection in the chord frame, drawn about the origin (2D: y up in Rerun's 2D is
+        # down on screen, so the deflection is drawn negated to keep "up" up)
         s, w = view.deflections(frame)
-        buf["magnified/plant"].append(_xz(np.stack([s, self.magnify * w], axis=-1)))
-        buf["magnified/model"].append(_xz(np.stack([self.v_draw, self.magnify * eps], axis=-1)))
+        buf["magnified/plant"].append(np.stack([s, -self.magnify * w], axis=-1))
+        buf["magnified/model"].append(np.stack([self.v_draw, -self.magnify * eps], axis=-1))
 
     def flush(self) -> None:
         """Send the buffered samples as columns."""
@@ -189,7 +301,8 @@ class Recorder:
                 # one sample is an array of strips (n_strips, n_points, 3) or a single strip (n_points, 3)
                 strips = [x for smp in samples for x in (smp if smp.ndim == 3 else [smp])]
                 lengths = [len(smp) if smp.ndim == 3 else 1 for smp in samples]
-                cols = rr.LineStrips3D.columns(strips=strips).partition(lengths)
+                kind = rr.LineStrips2D if path.startswith("magnified") else rr.LineStrips3D
+                cols = kind.columns(strips=strips).partition(lengths)
                 self.rec.send_columns(path, indexes=[times], columns=cols)
                 samples.clear()
             self._scene_times.clear()
@@ -198,5 +311,6 @@ class Recorder:
         if self.rec is None:  # never started: nothing was written
             return
         self.flush()
+        self._log_limits(self._t_last)
         self.rec.flush()
         self.rec.disconnect()

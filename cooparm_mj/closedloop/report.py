@@ -87,8 +87,12 @@ def save_timeseries(result: RunResult, path: Path) -> None:
     np.savez_compressed(path, **result.signals)
 
 
+STEADY_FROM = 0.5  # s: the steady-state error panels of tracking.png start here (reaching is over)
+
+
 def make_figures(result: RunResult, out_dir: Path, *, title: str) -> list[Path]:
-    """The paper's Fig. 2 (``tracking.png``: p_ox, p_oy, theta against their references) and Fig. 3
+    """The paper's Fig. 2 (``tracking.png``: p_ox, p_oy, theta against their references, each
+    error over the whole run and, on its own scale, from :data:`STEADY_FROM` s on) and Fig. 3
     (``flex_rates.png``: dq_f1..3 over time)."""
     import matplotlib
 
@@ -98,26 +102,38 @@ def make_figures(result: RunResult, out_dir: Path, *, title: str) -> list[Path]:
     s = result.signals
     t = s["t"]
     paths = []
-    fig, axes = plt.subplots(4, 1, figsize=(7, 8.5), sharex=True)
-    for i, (ax, name, unit) in enumerate(zip(axes[:3], ("p_ox", "p_oy", "theta"), ("m", "m", "rad"), strict=True)):
-        ax.plot(t, s["q_r_d"][:, i], "k--", lw=1.2, label="reference")
-        ax.plot(t, s["q_r"][:, i], lw=1.0, label="plant")
-        ax.set_ylabel(f"{name} [{unit}]")
-        ax.grid(alpha=0.3)
+    # one quantity per axis: each pose coordinate against its reference, its error over the whole run
+    # (the reaching transient), and its error from STEADY_FROM on, on its own scale (steady state)
     err = s["q_r_d"] - s["q_r"]
-    ax = axes[3]
-    ax.plot(t, 1e3 * err[:, 0], lw=0.8, label="p_ox error [mm]")
-    ax.plot(t, 1e3 * err[:, 1], lw=0.8, label="p_oy error [mm]")
-    ax.plot(t, 1e3 * err[:, 2], lw=0.8, label="theta error [mrad]")
-    ax.set_ylabel("error [mm, mrad]")
-    ax.grid(alpha=0.3)
-    ax.legend(loc="best", fontsize=8)
-    axes[0].legend(loc="best")
-    axes[0].set_title(f"Position tracking of p_ox, p_oy and theta ({title})")
-    axes[-1].set_xlabel("time [s]")
+    steady = t >= STEADY_FROM
+    fig, axes = plt.subplots(3, 3, figsize=(13, 7.5), sharex="col", squeeze=False)
+    for i, (name, unit, eunit, k) in enumerate((("p_ox", "m", "mm", 1e3), ("p_oy", "m", "mm", 1e3),
+                                                 ("theta", "rad", "mrad", 1e3))):  # fmt: skip
+        ax = axes[i, 0]
+        ax.plot(t, s["q_r_d"][:, i], "k--", lw=1.2, label="reference")
+        ax.plot(t, s["q_r"][:, i], color="C0", lw=1.0, label="plant")
+        ax.set_ylabel(f"{name} [{unit}]")
+        ax = axes[i, 1]
+        ax.plot(t, k * err[:, i], color="C3", lw=0.8)
+        ax.set_ylabel(f"{name} error [{eunit}]")
+        ax = axes[i, 2]
+        if steady.any():
+            ax.plot(t[steady], k * err[steady, i], color="C3", lw=0.8)
+            rms = float(np.sqrt(np.mean(err[steady, i] ** 2)))
+            ax.set_title(f"RMS {k * rms:.3g} {eunit}", fontsize=9, loc="right")
+        ax.set_ylabel(f"{name} error [{eunit}]")
+    for ax in axes.ravel():
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(loc="best", fontsize=8)
+    axes[0, 0].set_title("pose and reference", fontsize=10)
+    axes[0, 1].set_title("error, whole run", fontsize=10)
+    axes[0, 2].set_title(f"error from t = {STEADY_FROM:g} s (steady state)", fontsize=10, loc="left")
+    for ax in axes[-1]:
+        ax.set_xlabel("time [s]")
+    fig.suptitle(f"Position tracking of p_ox, p_oy and theta ({title})")
     fig.tight_layout()
     p = out_dir / "tracking.png"
-    fig.savefig(p, dpi=120)
+    fig.savefig(p, dpi=110)
     plt.close(fig)
     paths.append(p)
 

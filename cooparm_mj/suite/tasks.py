@@ -377,7 +377,9 @@ class Track(CoopArmTask):
             points = [q0] + [q0 + rnd.uniform(-0.75, 0.75, 3) * box for _ in range(self.n_waypoints)]
             self.trajectory = carry(points, rnd.uniform(0.6, 1.0, self.n_waypoints).tolist())
         self._last = None
-        grid = np.arange(0.0, self.time_limit + 1e-9, 0.01)
+        # every 50 ms: the references are smooth (<= 0.75 Hz, moves >= 0.6 s) and the box keeps |sin phi2|
+        # >= 0.67 against the 0.2 refused; a finer grid made a reset cost 50 ms
+        grid = np.arange(0.0, self.time_limit + 1e-9, 0.05)
         reach = check_reachable(self.trajectory, physics.params, grid)
         if not reach.ok:
             raise ValueError(

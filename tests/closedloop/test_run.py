@@ -12,20 +12,27 @@ from cooparm_mj.closedloop.run import run_scenario
 from cooparm_mj.closedloop.scenario import load_scenario, with_overrides
 
 EXPECTED_ENTITIES = {
-    "/world/arms",
+    "/world/arms/arm1",
+    "/world/arms/arm2",
     "/world/beam/plant",
     "/world/beam/model",
+    "/world/beam/reference",
+    "/legend",
     "/magnified/plant",
     "/magnified/model",
-    "/series/pose/p_ox",
-    "/series/pose/p_ox_ref",
-    "/series/pose/theta",
-    "/series/error/p_oy",
-    "/series/q_f/1",
-    "/series/dq_f/3",
-    "/series/tau/6",
-    "/series/r/1",
-    "/series/f2/m",
+    "/series/position/p_ox",
+    "/series/position/p_ox_ref",
+    "/series/angle/theta",
+    "/series/angle/theta_ref",
+    "/series/error/position/p_oy",
+    "/series/error/angle/theta",
+    *(f"/series/q_f/{k}" for k in range(1, 12)),  # every flexible coordinate (n = 11)
+    *(f"/series/dq_f/{k}" for k in range(1, 12)),
+    *(f"/series/tau/{j}/{a}" for j in ("shoulder", "elbow", "wrist") for a in ("arm1", "arm2", "upper_limit")),
+    "/series/r/arm1/shoulder",
+    "/series/r/arm2/wrist",
+    "/series/f2/force/fx",
+    "/series/f2/moment/m",
 }
 
 
@@ -62,8 +69,11 @@ def test_recording_holds_one_row_per_decimated_tick(short_run):
         if not c.is_static:
             rows[c.entity_path] = rows.get(c.entity_path, 0) + c.num_rows
     n = metrics["n_ticks"]
-    for path in EXPECTED_ENTITIES:
-        want = -(-n // 5) if path.startswith("/series") else -(-n // 20)
+    for path in EXPECTED_ENTITIES - {"/legend"}:
+        if path.endswith("_limit"):
+            want = 2  # a horizontal line: the limit at the first and the last tick
+        else:
+            want = -(-n // 5) if path.startswith("/series") else -(-n // 20)
         assert rows.get(path) == want, (path, rows.get(path), want)
 
 
@@ -113,7 +123,7 @@ def test_a_diverging_run_stops_and_keeps_its_recording(tmp_path):
     import rerun.chunk as chunk
 
     paths = set(chunk.RrdReader(str(tmp_path / "run.rrd")).store().schema().entity_paths())
-    assert {"/world/beam/plant", "/series/pose/p_ox"} <= paths
+    assert {"/world/beam/plant", "/series/position/p_ox"} <= paths
 
 
 def cooparm(*args):
