@@ -120,14 +120,15 @@ def make_figures(result: RunResult, out_dir: Path, *, title: str) -> list[Path]:
         if steady.any():
             ax.plot(t[steady], k * err[steady, i], color="C3", lw=0.8)
             rms = float(np.sqrt(np.mean(err[steady, i] ** 2)))
-            ax.set_title(f"RMS {k * rms:.3g} {eunit}", fontsize=9, loc="right")
+            ax.text(0.98, 0.95, f"RMS {k * rms:.3g} {eunit}", transform=ax.transAxes, ha="right", va="top",
+                    fontsize=8, bbox={"facecolor": "white", "alpha": 0.8, "lw": 0})  # fmt: skip
         ax.set_ylabel(f"{name} error [{eunit}]")
     for ax in axes.ravel():
         ax.grid(alpha=0.3)
     axes[0, 0].legend(loc="best", fontsize=8)
     axes[0, 0].set_title("pose and reference", fontsize=10)
     axes[0, 1].set_title("error, whole run", fontsize=10)
-    axes[0, 2].set_title(f"error from t = {STEADY_FROM:g} s (steady state)", fontsize=10, loc="left")
+    axes[0, 2].set_title(f"error from t = {STEADY_FROM:g} s (steady state)", fontsize=10)
     for ax in axes[-1]:
         ax.set_xlabel("time [s]")
     fig.suptitle(f"Position tracking of p_ox, p_oy and theta ({title})")
