@@ -6,8 +6,9 @@
 
 Set-up is idempotent: the virtual environment is created once, and the project is installed into it
 (editable) with the exact versions of ``requirements.lock`` each time, which is quick when nothing
-changed. ``run`` installs what running needs; ``test`` adds the extras ``dev`` (pytest, ruff) and
-``ray`` (the tests exercise the Ray backend of ``cooparm sweep``). The lock also pins the build
+changed. ``run`` installs what running needs; ``test`` adds the extras ``dev`` (pytest, ruff),
+``ray`` (the tests exercise the Ray backend of ``cooparm sweep``), ``rl`` (the Gymnasium adapter's
+``check_env`` test) and ``video`` (the MP4 test). The lock also pins the build
 backend (setuptools), through ``PIP_CONSTRAINT``. ``scripts/lock.py`` regenerates the lock.
 """
 
