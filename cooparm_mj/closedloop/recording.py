@@ -19,7 +19,8 @@ Entities (the paper's plane (x, y) is drawn as Rerun's (x, z); units SI unless t
   ``series/f2/force/{fx,fy}`` [N], ``series/f2/moment/m`` [N m].
 
 Each measured series and its reference share a hue (the reference lighter and thinner); no two
-quantities of a view share a colour. 3D entities are logged every ``decimation`` ticks (default 20:
+quantities of a view share a colour. The whole-run time-series views share one linked time axis.
+3D entities are logged every ``decimation`` ticks (default 20:
 50 Hz at 1 kHz control), the time series every ``series_decimation`` ticks (default 5: 200 Hz;
 ``timeseries.npz`` keeps every tick). Both are buffered and sent as columns (``send_columns``) every
 ``flush_every`` samples and at :meth:`Recorder.close`: one ``rr.log`` per entity and tick costs about
@@ -88,7 +89,11 @@ def blueprint(
         "sim_time", start=rrb.TimeRangeBoundary.absolute(seconds=steady_from), end=rrb.TimeRangeBoundary.infinite()
     )
 
+    linked = rrb.TimeAxis(link=rrb.components.LinkAxis.LinkToGlobal)  # whole-run views share their x axis
+
     def ts(origin: str, name: str, **kw) -> rrb.TimeSeriesView:
+        if "time_ranges" not in kw:
+            kw["axis_x"] = linked
         return rrb.TimeSeriesView(origin=origin, name=name, plot_legend=legend, **kw)
 
     half = 0.6 * length
