@@ -1,4 +1,4 @@
-"""``cooparm run --video`` writes a playable MP4: decoded back with imageio's ffmpeg reader, it has one
+"""``cooparm run --video`` writes a playable MP4: decoded back by ffmpeg (imageio-ffmpeg), it has one
 frame per 1/30 s of simulated time at the offscreen buffer's size, showing the beam, the reference
 and the magnified deflection in their colours. Skipped with the reason when the extra ``video`` or an
 OpenGL backend is missing."""
@@ -21,30 +21,19 @@ def _near(frame: np.ndarray, rgba, tol: float = 40.0) -> int:
 
 @pytest.mark.skipif(bool(REASON), reason=REASON or "video works")
 def test_run_video_is_a_playable_mp4(tmp_path, capsys):
-    import imageio.v2 as imageio
+    import imageio_ffmpeg
 
     out = tmp_path / "run"
-    argv = [
-        "run",
-        "--duration",
-        "0.2",
-        "--no-log",
-        "--out",
-        str(out),
-        "--video",
-        "--camera",
-        "beam",
-        "--magnify",
-        "500",
-    ]
+    argv = ["run", "--duration", "0.2", "--no-log", "--out", str(out)]
+    argv += ["--video", "--camera", "beam", "--magnify", "500"]
     assert main(argv) == 0
     assert "run.mp4" in capsys.readouterr().out
     assert json.loads((out / "metrics.json").read_text())["status"] == "ok"
-    reader = imageio.get_reader(out / "run.mp4")
-    meta = reader.get_meta_data()
-    assert meta["codec"] == "h264" and meta["fps"] == 30 and meta["size"] == (1280, 720)
-    frames = [f for f in reader]
-    reader.close()
+    # decoded by ffmpeg itself (imageio-ffmpeg's reader, run to its end so that it closes its pipe)
+    reader = imageio_ffmpeg.read_frames(str(out / "run.mp4"))
+    meta = next(reader)
+    assert meta["codec"] == "h264" and meta["fps"] == 30 and tuple(meta["size"]) == (1280, 720)
+    frames = [np.frombuffer(b, dtype=np.uint8).reshape(720, 1280, 3) for b in reader]
     assert len(frames) == 7  # t = 0, 1/30, ..., 0.2 s
     last = frames[-1]
     assert last.shape == (720, 1280, 3) and last.dtype == np.uint8
