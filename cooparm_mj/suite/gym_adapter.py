@@ -6,9 +6,9 @@ stable-baselines3's MLP policies take; ``flatten=False`` keeps the ``Dict`` spac
 maps: a dm_env ``LAST`` step with discount 0 (the beam was lost, :mod:`cooparm_mj.suite.tasks`) is
 ``terminated``, one with discount 1 (the time limit) is ``truncated``; ``reset(seed=s)`` seeds the
 task's ``numpy.random.RandomState`` (start offset, reference or goal, pushes), and reset without a
-seed continues its stream. ``render_mode="rgb_array"`` renders ``physics.render`` (MuJoCo offscreen,
-EGL or OSMesa headless). The observation is float64, the action the six torques over their limits
-in [-1, 1].
+seed continues its stream. ``render_mode="rgb_array"`` renders ``physics.render`` from the named camera
+``camera`` (default ``planar``; MuJoCo offscreen, EGL or OSMesa headless). The observation is
+float64, the action the six torques over their limits in [-1, 1].
 
 Shimmy's module imports ``imageio`` (for its viewer) without declaring it, so the extra ``rl``
 installs it too. Registered Gymnasium ids (on importing this module): ``cooparm/{task}-{preset}-v0``
@@ -36,10 +36,16 @@ def make(
     task_kwargs: dict[str, Any] | None = None,
     flatten: bool = True,
     render_mode: str | None = None,
+    camera: str = "planar",
+    height: int = 360,
+    width: int = 640,
 ) -> gymnasium.Env:
     """The Gymnasium environment of ``task`` on ``preset`` (module docstring); ``task_kwargs`` as
-    :func:`cooparm_mj.suite.load`'s."""
-    env = DmControlCompatibilityV0(load(task, preset=preset, task_kwargs=task_kwargs), render_mode=render_mode)
+    :func:`cooparm_mj.suite.load`'s; ``render()`` frames (``render_mode="rgb_array"``) are
+    ``height`` x ``width`` from the named ``camera`` of ``models/arms.xml``."""
+    dm_env = load(task, preset=preset, task_kwargs=task_kwargs)
+    render_kwargs = {"camera_id": camera, "height": height, "width": width}
+    env = DmControlCompatibilityV0(dm_env, render_mode=render_mode, render_kwargs=render_kwargs)
     return FlattenObservation(env) if flatten else env
 
 

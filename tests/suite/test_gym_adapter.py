@@ -61,3 +61,21 @@ def test_terminated_and_truncated():
         steps += 1
     assert truncated and not terminated and steps == 5  # 0.1 s is too short to lose it
     env.close()
+
+
+def test_render_from_a_named_camera():
+    from cooparm_mj.plant.render import gl_unavailable
+
+    reason = gl_unavailable()
+    if reason:
+        pytest.skip(reason)
+    env = make("hold", preset="fast", task_kwargs=SHORT, render_mode="rgb_array", camera="beam")
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (360, 640, 3) and frame.dtype == np.uint8  # the default size
+    # the beam camera's close-up shows the 0.5 m beam: its orange (hue 0.08, saturated) over ~370 pixels
+    from matplotlib.colors import rgb_to_hsv
+
+    hsv = rgb_to_hsv(frame / 255.0)
+    assert ((np.abs(hsv[..., 0] - 0.08) < 0.04) & (hsv[..., 1] > 0.4)).sum() > 100
+    env.close()
