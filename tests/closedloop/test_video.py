@@ -1,9 +1,11 @@
-"""``cooparm run --video`` writes a playable MP4: decoded back by ffmpeg (imageio-ffmpeg), it has one
+"""``cooparm run --video`` writes a playable MP4: decoded back by ffmpeg, it has one
 frame per 1/30 s of simulated time at the offscreen buffer's size, showing the beam, the reference
 and the magnified deflection in their colours. Skipped with the reason when the extra ``video`` or an
 OpenGL backend is missing."""
 
 import json
+import re
+import subprocess
 
 import numpy as np
 import pytest
@@ -29,11 +31,15 @@ def test_run_video_is_a_playable_mp4(tmp_path, capsys):
     assert main(argv) == 0
     assert "run.mp4" in capsys.readouterr().out
     assert json.loads((out / "metrics.json").read_text())["status"] == "ok"
-    # decoded by ffmpeg itself (imageio-ffmpeg's reader, run to its end so that it closes its pipe)
-    reader = imageio_ffmpeg.read_frames(str(out / "run.mp4"))
-    meta = next(reader)
-    assert meta["codec"] == "h264" and meta["fps"] == 30 and tuple(meta["size"]) == (1280, 720)
-    frames = [np.frombuffer(b, dtype=np.uint8).reshape(720, 1280, 3) for b in reader]
+    # decoded by the ffmpeg binary imageio-ffmpeg ships, through subprocess.run (imageio-ffmpeg 0.8.2's
+    # own frame reader leaves two pipe objects to the garbage collector: an unraisable ResourceWarning)
+    ffmpeg, mp4 = imageio_ffmpeg.get_ffmpeg_exe(), str(out / "run.mp4")
+    probe = subprocess.run([ffmpeg, "-hide_banner", "-i", mp4], capture_output=True, text=True).stderr
+    assert re.search(r"Video: h264 .*yuv420p.*1280x720.* 30 fps", probe), probe
+    raw = subprocess.run([ffmpeg, "-v", "error", "-i", mp4, "-f", "rawvideo", "-pix_fmt", "rgb24", "-"],
+                         capture_output=True, check=True).stdout  # fmt: skip
+    assert len(raw) % (720 * 1280 * 3) == 0
+    frames = list(np.frombuffer(raw, dtype=np.uint8).reshape(-1, 720, 1280, 3))
     assert len(frames) == 7  # t = 0, 1/30, ..., 0.2 s
     last = frames[-1]
     assert last.shape == (720, 1280, 3) and last.dtype == np.uint8
