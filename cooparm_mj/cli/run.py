@@ -34,6 +34,15 @@ def cmd_run(args: argparse.Namespace) -> int:
     check_integer("--seed", args.seed, minimum=0)
     check_integer("--log-decimation", args.log_decimation, minimum=1)
     scenario = scenario_from_args(args)
+    watchers = ()
+    if args.video:
+        from cooparm_mj.closedloop.video import VideoRecorder
+
+        def video(folder: Path) -> VideoRecorder:
+            length = scenario.params.beam.length
+            return VideoRecorder(folder / "run.mp4", length=length, camera=args.camera, magnify=args.magnify)
+
+        watchers = (video,)
     with stop_on_signals() as stop:  # Ctrl-C or SIGTERM: the run ends at the next tick, saved whole
         m = run_scenario(
             scenario,
@@ -43,6 +52,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             log=not args.no_log,
             log_decimation=args.log_decimation,
             stop=stop,
+            watchers=watchers,
         )
     keys = (
         "status",
@@ -72,6 +82,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         f"wrote {args.out}/: metrics.json, timeseries.npz, config.toml"
         + (", run.rrd" if not args.no_log else "")
         + ", tracking.png, flex_rates.png"
+        + (", run.mp4" if args.video else "")
     )
     if m["status"] == "interrupted" and stop.signum is not None:
         return 128 + stop.signum  # the shell's convention for a process ended by a signal
@@ -91,4 +102,7 @@ def add_parser(sub) -> None:
     p.add_argument("--out", type=Path, default=Path("runs/paper"))
     p.add_argument("--no-log", action="store_true", help="no Rerun recording")
     p.add_argument("--log-decimation", type=int, default=20, help="log the 3D scene every K control ticks")
+    p.add_argument("--video", action="store_true", help="also write run.mp4 (needs the extra cooparm[video])")
+    p.add_argument("--camera", default="planar", help="the video's named camera: planar, workspace, beam")
+    p.add_argument("--magnify", type=float, default=1.0, help="draw the beam's deflection magnified in the video")
     p.set_defaults(func=cmd_run)

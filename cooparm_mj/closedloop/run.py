@@ -139,34 +139,46 @@ def simulate(
     plant_hook=None,
     stop: Any = None,
     prepared: Prepared | None = None,
+    watchers: tuple = (),
 ) -> Run:
     """Run ``scenario`` with ``controller`` (a name, ``"package.module:factory"`` reference or factory:
     :mod:`controllers.laws.registry`; default the scenario's) and the observer noise of ``seed``.
     ``recording``: a Rerun ``.rrd`` path to log to while running (the 3D scene every
-    ``log_decimation`` control ticks; its folder is made when the loop starts). Writes nothing else.
-    ``stop``: see :func:`~cooparm_mj.closedloop.loop.run_closed_loop`; ``prepared``:
+    ``log_decimation`` control ticks; its folder is made when the loop starts). ``watchers``: more
+    objects with the recorder's hooks ``start(plant, model)``, ``tick(t, plant, meas, ref, out,
+    q_r_d)`` and ``close()`` (e.g. a :class:`cooparm_mj.closedloop.video.VideoRecorder`). Writes
+    nothing else. ``stop``: see :func:`~cooparm_mj.closedloop.loop.run_closed_loop`; ``prepared``:
     :func:`~cooparm_mj.closedloop.loop.prepare`'s result, if already made."""
     name, _ = resolve(controller if controller is not None else scenario.controller)
-    recorder = None
+    hooks = list(watchers)
     if recording is not None:
         from cooparm_mj.closedloop.recording import Recorder
 
-        recorder = Recorder(recording, params=scenario.params, decimation=log_decimation)
+        hooks.insert(0, Recorder(recording, params=scenario.params, decimation=log_decimation))
+
+    def on_start(plant, model) -> None:
+        for h in hooks:
+            h.start(plant, model)
+
+    def on_tick(*args) -> None:
+        for h in hooks:
+            h.tick(*args)
+
     try:
         result = run_closed_loop(
             scenario,
             controller=controller,
             seed=seed,
-            on_tick=recorder.tick if recorder else None,
-            on_start=recorder.start if recorder else None,
+            on_tick=on_tick if hooks else None,
+            on_start=on_start if hooks else None,
             progress=progress,
             plant_hook=plant_hook,
             stop=stop,
             prepared=prepared,
         )
     finally:
-        if recorder is not None:
-            recorder.close()
+        for h in hooks:
+            h.close()
     # the scenario's boundary layer is the yardstick of the reaching phase for every law
     metrics = compute_metrics(result, scenario=scenario.name, seed=seed, phi_layer=result.gains.vector("layer_width"))
     metrics["gains"] = {k: list(v) for k, v in dataclasses.asdict(result.gains).items()}
@@ -187,6 +199,7 @@ def run_scenario(
     progress: bool | None = None,
     plant_hook=None,
     stop: Any = None,
+    watchers: tuple = (),
 ) -> dict[str, Any]:
     """Run ``scenario`` and write its results in ``out_dir`` (``run.rrd`` when ``log``); returns the
     metrics.
@@ -197,7 +210,9 @@ def run_scenario(
     only ever holds one whole run: the new one or, until then, the earlier one. That holds for a
     run that diverges, is interrupted (``stop``: status ``"interrupted"``, what ran is saved) or
     raises (``metrics.json`` with ``status = "error"`` and why, then the exception goes on); a
-    ``KeyboardInterrupt`` or ``SystemExit`` (a second Ctrl-C) discards the unfinished folder."""
+    ``KeyboardInterrupt`` or ``SystemExit`` (a second Ctrl-C) discards the unfinished folder.
+    ``watchers``: callables that take the run's (staging) folder and return a watcher for
+    :func:`simulate`, so that what they write (e.g. ``run.mp4``) is part of the one whole run."""
     out_dir = Path(out_dir)
     check_out(out_dir)
     name, _ = resolve(controller if controller is not None else scenario.controller)
@@ -214,6 +229,7 @@ def run_scenario(
             plant_hook=plant_hook,
             stop=stop,
             prepared=prepared,
+            watchers=tuple(make(staged) for make in watchers),
         )
         run.save(staged, figures=figures)
     except ConfigError:
