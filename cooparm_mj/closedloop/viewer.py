@@ -25,6 +25,7 @@ from typing import Any, NamedTuple
 import mujoco
 
 from controllers.errors import ConfigError
+from cooparm_mj.closedloop.interrupt import StopRequest
 from cooparm_mj.closedloop.loop import run_closed_loop
 from cooparm_mj.closedloop.scenario import Scenario
 from cooparm_mj.closedloop.scene import draw_overlay
@@ -44,10 +45,6 @@ class Watched(NamedTuple):
     sim_time_s: float
     frames: int
     wall_time_s: float
-
-
-class _ClosedError(Exception):
-    """The viewer window was closed: end the run."""
 
 
 def display_unavailable() -> str:
@@ -119,7 +116,8 @@ def watch(
         handle, now = state["handle"], clock()
         state["t"] = float(t)
         if not handle.is_running():
-            raise _ClosedError
+            stop.reason = "the viewer window was closed"  # the loop ends the run at the next tick
+            return
         due = state["wall0"] + t / speed
         if now < due:
             sleep(due - now)
@@ -131,11 +129,12 @@ def watch(
             state["last"] = now
             state["frames"] += 1
 
+    stop = StopRequest()
     try:
-        result = run_closed_loop(scenario, controller=controller, seed=seed, on_start=on_start, on_tick=on_tick)
-        status, reason = result.status, result.reason
-    except _ClosedError:
-        status, reason = "closed", "the viewer window was closed"
+        result = run_closed_loop(
+            scenario, controller=controller, seed=seed, on_start=on_start, on_tick=on_tick, stop=stop
+        )
+        status, reason = ("closed", stop.reason) if stop.reason else (result.status, result.reason)
     finally:
         handle = state.get("handle")
         if handle is not None:
