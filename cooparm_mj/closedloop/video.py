@@ -71,6 +71,7 @@ class VideoRecorder:
 
         self._renderer = mujoco.Renderer(plant.model, self.height, self.width)
         self._cam = plant.model.camera(self.camera).id
+        self.path.parent.mkdir(parents=True, exist_ok=True)  # the run's folder is made when it starts
         self._writer = imageio.get_writer(
             self.path, format="FFMPEG", mode="I", fps=self.fps, codec="libx264", pixelformat="yuv420p",
             macro_block_size=8, ffmpeg_log_level="error",

@@ -30,7 +30,8 @@ def test_run_video_is_a_playable_mp4(tmp_path, capsys):
     argv += ["--video", "--camera", "beam", "--magnify", "500"]
     assert main(argv) == 0
     assert "run.mp4" in capsys.readouterr().out
-    assert json.loads((out / "metrics.json").read_text())["status"] == "ok"
+    # the paper scenario's designed gain clips the shoulders on its first ticks (README)
+    assert json.loads((out / "metrics.json").read_text())["status"] in ("ok", "torque_saturated")
     # decoded by the ffmpeg binary imageio-ffmpeg ships, through subprocess.run (imageio-ffmpeg 0.8.2's
     # own frame reader leaves two pipe objects to the garbage collector: an unraisable ResourceWarning)
     ffmpeg, mp4 = imageio_ffmpeg.get_ffmpeg_exe(), str(out / "run.mp4")
