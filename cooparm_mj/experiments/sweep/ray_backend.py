@@ -17,9 +17,9 @@ from cooparm_mj.experiments.sweep.tasks import _exc_line, failed_row, run_task
 
 __all__ = ["check_ray_address", "LOOPBACK_ENV", "run_ray"]
 
-# Ray's own switch (ray._private.ray_constants.ENABLE_RAY_CLUSTER, read when ray is imported): "0"
-# keeps every process of a cluster it starts on 127.0.0.1, as Ray does by default on macOS and
-# Windows. On Linux Ray otherwise replaces 127.0.0.1 (even ray.init(_node_ip_address="127.0.0.1"))
+# Ray's own environment switch, read when ray is imported (the one its error messages tell macOS and
+# Windows users to set): "0" keeps every process of a cluster it starts on 127.0.0.1, as Ray does by
+# default on macOS and Windows. On Linux Ray otherwise replaces 127.0.0.1 (even ray.init(_node_ip_address="127.0.0.1"))
 # with the machine's address, and its GCS and raylet listen on every interface.
 LOOPBACK_ENV = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
 
