@@ -7,7 +7,9 @@ Checks, each a failure with a one-line reason: the wheel carries the MJCF source
 the presets and the scenarios; installed at the locked versions into a new venv, ``cooparm`` imports
 from that venv (not from this checkout) and, run from an empty directory, ``cooparm --version``
 names the wheel's version, ``cooparm verify`` exits 0 and a 0.5 s ``cooparm run`` of the paper
-scenario writes every artefact with status "ok". CI runs this after the tests.
+scenario writes every artefact with a status of a run that went to its end ("ok", or
+"torque_saturated": the paper scenario's designed gain clips the shoulders on its first ticks).
+CI runs this after the tests.
 """
 
 from __future__ import annotations
@@ -82,7 +84,7 @@ def main() -> int:
         made = [a for a in ARTEFACTS if not (elsewhere / "run" / a).exists()]
         check(not made, f"the run wrote {', '.join(ARTEFACTS)} {made or ''}")
         metrics = json.loads((elsewhere / "run" / "metrics.json").read_text())
-        check(metrics["status"] == "ok", f"the run's status is {metrics['status']!r}")
+        check(metrics["status"] in ("ok", "torque_saturated"), f"the run's status is {metrics['status']!r}")
         check(metrics["provenance"]["cooparm"] == version, "metrics.json records the wheel's version")
     print("wheel check passed")
     return 0
