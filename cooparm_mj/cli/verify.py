@@ -167,14 +167,10 @@ def cmd_verify(args: argparse.Namespace) -> int:
             _print_verification(params, res)
 
     if args.json:
-        print(json.dumps(result, indent=1, allow_nan=False, default=_json_default))
+        print(json.dumps(result, indent=1, allow_nan=False))
     else:
         show(result)
     return 0 if result["passed"] else 1
-
-
-def _json_default(x):
-    raise TypeError(f"not JSON serialisable: {x!r}")
 
 
 def _cell(row: dict, key: str) -> str:
