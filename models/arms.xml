@@ -152,5 +152,25 @@
     <torque name="arm1/wrist_torque" site="arm1/grasp"/>
     <force name="arm2/wrist_force" site="arm2/grasp"/>
     <torque name="arm2/wrist_torque" site="arm2/grasp"/>
+    <!-- jaw-face twists (linear and angular velocity of the grasp sites, world frame): one
+         contiguous block that PlantView reads as one slice instead of calling mj_objectVelocity
+         per arm -->
+    <framelinvel name="arm1/grasp_linvel" objtype="site" objname="arm1/grasp"/>
+    <frameangvel name="arm1/grasp_angvel" objtype="site" objname="arm1/grasp"/>
+    <framelinvel name="arm2/grasp_linvel" objtype="site" objname="arm2/grasp"/>
+    <frameangvel name="arm2/grasp_angvel" objtype="site" objname="arm2/grasp"/>
+    <!-- jaw-face pose and the hinge anchors (the link frames' origins), world frame, per arm: with
+         the groups above, one contiguous block of sensordata that PlantView.beam_snapshot reads
+         with one call (no effect on the physics) -->
+    <framepos name="arm1/grasp_pos" objtype="site" objname="arm1/grasp"/>
+    <framequat name="arm1/grasp_quat" objtype="site" objname="arm1/grasp"/>
+    <framepos name="arm1/anchor1" objtype="xbody" objname="arm1/link1"/>
+    <framepos name="arm1/anchor2" objtype="xbody" objname="arm1/link2"/>
+    <framepos name="arm1/anchor3" objtype="xbody" objname="arm1/link3"/>
+    <framepos name="arm2/grasp_pos" objtype="site" objname="arm2/grasp"/>
+    <framequat name="arm2/grasp_quat" objtype="site" objname="arm2/grasp"/>
+    <framepos name="arm2/anchor1" objtype="xbody" objname="arm2/link1"/>
+    <framepos name="arm2/anchor2" objtype="xbody" objname="arm2/link2"/>
+    <framepos name="arm2/anchor3" objtype="xbody" objname="arm2/link3"/>
   </sensor>
 </mujoco>

@@ -194,6 +194,20 @@
     <torque site="arm1/grasp" name="arm1/wrist_torque"/>
     <force site="arm2/grasp" name="arm2/wrist_force"/>
     <torque site="arm2/grasp" name="arm2/wrist_torque"/>
+    <framelinvel objtype="site" objname="arm1/grasp" name="arm1/grasp_linvel"/>
+    <frameangvel objtype="site" objname="arm1/grasp" name="arm1/grasp_angvel"/>
+    <framelinvel objtype="site" objname="arm2/grasp" name="arm2/grasp_linvel"/>
+    <frameangvel objtype="site" objname="arm2/grasp" name="arm2/grasp_angvel"/>
+    <framepos objtype="site" objname="arm1/grasp" name="arm1/grasp_pos"/>
+    <framequat objtype="site" objname="arm1/grasp" name="arm1/grasp_quat"/>
+    <framepos objtype="xbody" objname="arm1/link1" name="arm1/anchor1"/>
+    <framepos objtype="xbody" objname="arm1/link2" name="arm1/anchor2"/>
+    <framepos objtype="xbody" objname="arm1/link3" name="arm1/anchor3"/>
+    <framepos objtype="site" objname="arm2/grasp" name="arm2/grasp_pos"/>
+    <framequat objtype="site" objname="arm2/grasp" name="arm2/grasp_quat"/>
+    <framepos objtype="xbody" objname="arm2/link1" name="arm2/anchor1"/>
+    <framepos objtype="xbody" objname="arm2/link2" name="arm2/anchor2"/>
+    <framepos objtype="xbody" objname="arm2/link3" name="arm2/anchor3"/>
     <framepos objtype="body" objname="beam/v2" name="beam/v2_pos"/>
     <framelinvel objtype="body" objname="beam/v2" name="beam/v2_vel"/>
     <framepos objtype="body" objname="beam/v3" name="beam/v3_pos"/>

@@ -337,7 +337,7 @@ def _run(scenario, controller, seed, on_tick, on_start, progress, plant_hook, st
             out = as_output(law.compute(t, meas, ref), meas, ref, lam)
             tau = np.minimum(np.maximum(out.tau, -limits), limits)  # the motors' limits
             frame = snap.frame
-            viol, _ = view.grasp_violation(snap.grasp_poses)
+            viol = snap.grasp_violation[0]
             row = np.concatenate(
                 (
                     frame.pose,

@@ -14,7 +14,6 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
-from controllers.model.closed_chain import solve3
 from cooparm_mj.plant.builder import ARMS, FLEX_NAME, build_model, centre_vertices, rod_vertex_coordinates
 from cooparm_mj.plant.params import PlantConfig
 
@@ -82,11 +81,60 @@ class Layout(NamedTuple):
         )
 
 
+def _planar_arms(model: mujoco.MjModel, joints: slice, sites: slice) -> tuple[float, ...]:
+    """The y component (+1 or -1) of each arm hinge's world axis; ``RuntimeError`` unless the arms
+    are planar in every pose: each hinge has a local axis ``(0, +-1, 0)``, and every body from it
+    (or from a grasp site) to the world is turned about y only (its ``body_quat`` has no x or z
+    part) and moves by these hinges only, as does each grasp site (``site_quat``). Rotations about
+    one axis compose exactly, so the hinges' world axes stay exactly their local ones and the jaw
+    faces' quaternions have no x or z part, which the one-pass readout uses."""
+
+    def chain(body: int) -> list[int]:
+        out = []
+        while body > 0:
+            out.append(body)
+            body = int(model.body_parentid[body])
+        return out
+
+    def about_y(quat) -> bool:
+        return quat[1] == 0.0 and quat[3] == 0.0
+
+    hinges = set(range(joints.start, joints.stop))
+    signs = []
+    for j in sorted(hinges):
+        axis = model.jnt_axis[j]
+        planar = model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE and axis[0] == 0.0 and axis[2] == 0.0
+        planar = (
+            planar and abs(axis[1]) == 1.0 and all(about_y(model.body_quat[b]) for b in chain(int(model.jnt_bodyid[j])))
+        )
+        if not planar:
+            raise RuntimeError(f"arm joint {model.joint(j).name!r} is not a hinge about the plane's normal (y)")
+        signs.append(float(axis[1]))
+    for site in range(sites.start, sites.stop):
+        bodies = chain(int(model.site_bodyid[site]))
+        moved = {
+            int(j) for b in bodies for j in range(model.body_jntadr[b], model.body_jntadr[b] + model.body_jntnum[b])
+        }
+        if not (
+            about_y(model.site_quat[site]) and all(about_y(model.body_quat[b]) for b in bodies) and moved <= hinges
+        ):
+            raise RuntimeError(f"grasp site {model.site(site).name!r} does not stay in the plane (turned about y only)")
+    return tuple(signs)
+
+
+def _sensor_rows(model: mujoco.MjModel, name: str) -> np.ndarray:
+    """The ``sensordata`` addresses of sensor ``name``."""
+    s = model.sensor(name)
+    return np.arange(s.adr[0], s.adr[0] + s.dim[0])
+
+
 def _as_slice(what: str, addresses: np.ndarray) -> slice:
-    """``addresses`` as a slice of ``sensordata``; the hot paths read sensor groups as views."""
+    """Consecutive ``addresses`` (of sensordata rows, sites, joints or dofs) as a slice; the hot
+    paths read each group as a view."""
+    addresses = np.asarray(addresses, dtype=int)
     start = int(addresses[0])
     if not np.array_equal(addresses, np.arange(start, start + len(addresses))):
-        raise RuntimeError(f"the {what} are not contiguous in sensordata (addresses {addresses.tolist()})")
+        raise RuntimeError(f"the {what} are not consecutive in the model (addresses {addresses.tolist()})")
     return slice(start, start + len(addresses))
 
 
@@ -100,7 +148,11 @@ class ChordFrame(NamedTuple):
 
 class BeamSnapshot(NamedTuple):
     """See :meth:`PlantView.beam_snapshot`. Shapes (2, 3), (2, 3), -, (nfree,) x 3; ``s``, ``w``,
-    ``dw`` are the rows of one (3, nfree) array, ``s_w_dw``."""
+    ``dw`` are the rows of one (3, nfree) array, ``s_w_dw``; ``wrenches`` (2, 3) as
+    :meth:`PlantView.wrist_wrenches`; ``grasp_violation`` (m, rad) as :meth:`PlantView.grasp_violation`;
+    ``encoders`` the 12 encoder readings (angles, then rates) and ``angles`` the jaw-face and chord
+    angles and rates ``(psi_1, psi_2, omega_1, omega_2, theta, theta_dot)`` as floats (rad, rad/s),
+    for the observer."""
 
     grasp_poses: np.ndarray
     grasp_velocities: np.ndarray
@@ -109,6 +161,10 @@ class BeamSnapshot(NamedTuple):
     w: np.ndarray
     dw: np.ndarray
     s_w_dw: np.ndarray
+    wrenches: np.ndarray
+    grasp_violation: tuple[float, float]
+    encoders: np.ndarray
+    angles: tuple[float, float, float, float, float, float]
 
 
 class PlantView:
@@ -116,30 +172,48 @@ class PlantView:
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, params: PlantConfig):
         self.model, self.data, self.params = model, data, params
-        self.layout = Layout.of(model, params)
-        self._jacp, self._jacr = np.empty((3, model.nv)), np.empty((3, model.nv))
-        self._site_ids = [int(i) for i in self.layout.sites]
-        lay = self.layout
-        self._ft_rows = [
-            _as_slice("wrist force and torque sensors", np.concatenate([lay.sens_force[j], lay.sens_torque[j]]))
-            for j in range(2)
-        ]
-        dof = self.layout.dof_arm
-        self._arm_dofs = [
-            slice(int(dof[3 * j]), int(dof[3 * j]) + 3)
-            if np.array_equal(np.diff(dof[3 * j : 3 * j + 3]), [1, 1])
-            else dof[3 * j : 3 * j + 3]
-            for j in range(2)
-        ]
+        self.layout = lay = Layout.of(model, params)
+        self._site_ids = [int(i) for i in lay.sites]
+        # Persistent views of mjData's arrays, made once: MjData never reallocates them, and every
+        # attribute access or fancy index of the bindings builds a new array (the hot path,
+        # beam_snapshot, reads them every tick). The builder makes every group consecutive.
+        sd = self._sensordata = data.sensordata
+        sites = _as_slice("grasp sites", lay.sites)
+        joints = _as_slice("arm joints", joints_ids(model))
+        dofs = _as_slice("arm dofs", lay.dof_arm)
+        # The head of sensordata, one contiguous block (models/arms.xml declares it in this order):
+        # encoders (12), wrist force/torque (12), jaw-face twists (12), then per arm the jaw-face
+        # position (3) and quaternion (4) and the three hinge anchors (9).
+        names = [f"{a}/q{k}" for a in ARMS for k in (1, 2, 3)] + [f"{a}/dq{k}" for a in ARMS for k in (1, 2, 3)]
+        names += [f"{a}/wrist_{k}" for a in ARMS for k in ("force", "torque")]
+        names += [f"{a}/grasp_{k}" for a in ARMS for k in ("linvel", "angvel")]
+        names += [f"{a}/{k}" for a in ARMS for k in ("grasp_pos", "grasp_quat", "anchor1", "anchor2", "anchor3")]
+        self._v_head = sd[_as_slice("head sensors", np.concatenate([_sensor_rows(model, n) for n in names]))]
+        self._v_enc = self._v_head[:12]
+        self._v_twist = self._v_head[24:36]
+        for j in joints_ids(model):
+            if np.any(model.jnt_pos[j] != 0.0):
+                raise RuntimeError(
+                    f"arm joint {model.joint(j).name!r} is not at its body's origin (the anchor sensors)"
+                )
+        self._v_vertices = sd[lay.vertex_rows].reshape(-1, 6).T  # (6, nfree): x, y, z, vx, vy, vz
+        self._homog = np.ones((7, self._v_vertices.shape[1]))  # the vertex block and a row of ones
+        self._homog6 = self._homog[:6]
+        self._v_xpos, self._v_xmat = data.site_xpos[sites], data.site_xmat[sites]
+        self._hinge_sign = _planar_arms(model, joints, sites)
+        self._v_spring, self._v_constraint = data.qfrc_spring[dofs], data.qfrc_constraint[dofs]
+        self._v_rod_flat = data.flexvert_xpos[lay.vert0 : lay.vert0 + lay.nvert].reshape(-1)
+        self.ctrl = data.ctrl  # the motor torques (6,), N m: a view to write into
+        self._grip = (params.arms.grasp_angle, math.pi - params.arms.grasp_angle)
 
     # -- arms --------------------------------------------------------------------------------
     def joint_angles(self) -> np.ndarray:
         """Encoder readings phi = (phi_1, phi_2), rad, shape (6,)."""
-        return self.data.sensordata[self.layout.q_rows].copy()
+        return self._v_enc[:6].copy()
 
     def joint_velocities(self) -> np.ndarray:
         """Encoder rates, rad/s, shape (6,)."""
-        return self.data.sensordata[self.layout.dq_rows].copy()
+        return self._v_enc[6:].copy()
 
     def set_joint_state(self, phi, dphi=None) -> None:
         """Write arm joint angles (and rates) into qpos/qvel (no forward pass)."""
@@ -148,7 +222,8 @@ class PlantView:
             self.data.qvel[self.layout.dof_arm] = dphi
 
     def set_torques(self, tau) -> None:
-        self.data.ctrl[:] = tau
+        """Motor torques (6,), N m."""
+        self.ctrl[:] = tau
 
     def arm_points(self) -> np.ndarray:
         """Joint and jaw positions of both arms for drawing: (2, 4, 2) = arm, (shoulder, elbow,
@@ -168,22 +243,23 @@ class PlantView:
 
     # -- grasps -----------------------------------------------------------------------------
     def grasp_poses(self) -> np.ndarray:
-        """Jaw-face poses (x, y, psi) of both grippers, shape (2, 3)."""
-        out = np.empty((2, 3))
-        for j, sid in enumerate(self._site_ids):
-            p = self.data.site_xpos[sid]
-            xm = self.data.site_xmat[sid]  # row-major 3x3; column 0 is the site x axis
-            out[j] = (p[0], p[2], math.atan2(xm[6], xm[0]))
-        return out
+        """Jaw-face poses (x, y, psi) of both grippers, shape (2, 3) (from the sites' kinematics:
+        valid after ``mj_kinematics``)."""
+        return np.array(self._grasp_poses())
+
+    def _grasp_poses(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        (p0, p1), (m0, m1) = self._v_xpos.tolist(), self._v_xmat.tolist()
+        # site_xmat is row-major 3x3; its column 0 is the site's x axis
+        return (p0[0], p0[2], math.atan2(m0[6], m0[0])), (p1[0], p1[2], math.atan2(m1[6], m1[0]))
 
     def grasp_velocities(self) -> np.ndarray:
-        """Jaw-face twists (v_x, v_y, omega), shape (2, 3)."""
-        out = np.empty((2, 3))
-        vel = np.empty(6)
-        for j, sid in enumerate(self.layout.sites):
-            mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_SITE, sid, vel, 0)
-            out[j] = (vel[3], vel[5], -vel[1])
-        return out
+        """Jaw-face twists (v_x, v_y, omega), shape (2, 3), from the grasp sites' ``framelinvel`` and
+        ``frameangvel`` sensors (valid after ``mj_forward`` or ``mj_step``, like every sensor)."""
+        return np.array(self._grasp_velocities())
+
+    def _grasp_velocities(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        v = self._v_twist.tolist()  # per arm: linvel (3), angvel (3)
+        return (v[0], v[2], -v[4]), (v[6], v[8], -v[10])
 
     def wrist_wrenches(self) -> np.ndarray:
         """Wrench (f_x, f_y, m) that each arm applies to the beam at its jaw face, world frame,
@@ -196,27 +272,11 @@ class PlantView:
         so they are recovered exactly from their joint-space images ``qfrc_spring`` and
         ``qfrc_constraint`` at that arm's dofs, through the jaw-face Jacobian: W = J^{-T} Q.
         """
-        return np.array([self.wrist_wrench(0), self.wrist_wrench(1)])
+        return self.beam_snapshot().wrenches
 
     def wrist_wrench(self, arm: int) -> np.ndarray:
         """Row ``arm`` (0 or 1) of :meth:`wrist_wrenches`, shape (3,)."""
-        m, d = self.model, self.data
-        sid = self._site_ids[arm]
-        R = d.site_xmat[sid].tolist()  # row-major 3x3: world = R local
-        f0, f1, f2, t0, t1, t2 = d.sensordata[self._ft_rows[arm]].tolist()
-        f, t = (f0, f1, f2), (t0, t1, t2)
-        fx = R[0] * f[0] + R[1] * f[1] + R[2] * f[2]
-        fz = R[6] * f[0] + R[7] * f[1] + R[8] * f[2]
-        ty = R[3] * t[0] + R[4] * t[1] + R[5] * t[2]
-        dofs = self._arm_dofs[arm]
-        mujoco.mj_jacSite(m, d, self._jacp, self._jacr, sid)
-        # J^T (rows: the arm's dofs; columns: x, y of the jaw face and its plane angle)
-        (jx0, jx1, jx2), (jz0, jz1, jz2) = self._jacp[::2, dofs].tolist()
-        jr0, jr1, jr2 = self._jacr[1, dofs].tolist()
-        JT = ((jx0, jz0, -jr0), (jx1, jz1, -jr1), (jx2, jz2, -jr2))
-        Q = (d.qfrc_spring[dofs] + d.qfrc_constraint[dofs]).tolist()
-        r0, r1, r2 = solve3(JT, Q)  # the rod's wrench on the gripper
-        return np.array([fx - r0, fz - r1, -ty - r2])
+        return self.beam_snapshot().wrenches[arm].copy()
 
     # -- beam -------------------------------------------------------------------------------
     def vertex_positions(self) -> np.ndarray:
@@ -244,29 +304,52 @@ class PlantView:
         return ChordFrame(pose, vel)
 
     def beam_snapshot(self) -> BeamSnapshot:
-        """Grasp poses and twists, chord frame, and the free vertices' deflections and their rates
-        in that frame, computed once for the current state (the same quantities as
-        :meth:`chord_frame`, :meth:`deflections` and :meth:`deflection_rates`, in one pass: the
-        sensor block ``(x, y, z, vx, vy, vz)`` per free vertex times one 6x3 matrix)."""
-        g, gd = self.grasp_poses(), self.grasp_velocities()
-        (x0, y0, _), (x1, y1, _) = g.tolist()
-        (u0, v0, _), (u1, v1, _) = gd.tolist()
+        """Everything a control tick reads off the plant, computed in one pass for the current
+        state: grasp poses and twists, chord frame, the free vertices' deflections and their rates
+        in that frame (the quantities of :meth:`chord_frame`, :meth:`deflections` and
+        :meth:`deflection_rates`: the sensor block ``(x, y, z, vx, vy, vz, 1)`` per free vertex
+        times one affine 3x7 map), both wrist wrenches (:meth:`wrist_wrenches`), the grasp
+        violation (:meth:`grasp_violation`) and the encoders.
+
+        Written for speed: the sensors it needs are one contiguous block of ``sensordata`` (read
+        with one call), the rest is Python floats and a dozen numpy calls (inside a stepping loop
+        each numpy call costs about a microsecond of cold caches). The results are checked against
+        MuJoCo's own ``mj_objectVelocity`` and ``mj_jacSite`` in ``tests/plant/test_plant.py``."""
+        h = self._v_head.tolist()
+        Q, sign = np.add(self._v_spring, self._v_constraint).tolist(), self._hinge_sign
+        x0, y0, psi0, fx0, fy0, m0 = _jaw(h[36:52], h[12:18], Q[0:3], sign[0:3])
+        x1, y1, psi1, fx1, fy1, m1 = _jaw(h[52:68], h[18:24], Q[3:6], sign[3:6])
+        u0, v0, om0, u1, v1, om1 = h[24], h[26], -h[28], h[30], h[32], -h[34]  # per arm: linvel, angvel
         dx, dy, ddx, ddy = x1 - x0, y1 - y0, u1 - u0, v1 - v0
         px, py, th = 0.5 * (x0 + x1), 0.5 * (y0 + y1), math.atan2(dy, dx)
         vx, vy, thd = 0.5 * (u0 + u1), 0.5 * (v0 + v1), (dx * ddy - dy * ddx) / (dx * dx + dy * dy)
-        frame = ChordFrame(np.array([px, py, th]), np.array([vx, vy, thd]))
         c, sn = math.cos(th), math.sin(th)
-        # plane point (x, z) of MuJoCo; s = t.(x - p), w = n.(x - p), dw = n.(xd - pd) - thd s
-        A = (
-            (c, 0.0, sn, 0.0, 0.0, 0.0),
-            (-sn, 0.0, c, 0.0, 0.0, 0.0),
-            (-thd * c, 0.0, -thd * sn, -sn, 0.0, c),
-        )
         sp = c * px + sn * py
-        swd = A @ self.data.sensordata[self.layout.vertex_rows].reshape(-1, 6).T  # (3, nfree)
-        swd += ((-sp,), (sn * px - c * py,), (thd * sp + sn * vx - c * vy,))
-        s, w, dw = swd
-        return BeamSnapshot(g, gd, frame, s, w, dw, swd)
+        # plane point (x, z) of MuJoCo; s = t.(x - p), w = n.(x - p), dw = n.(xd - pd) - thd s
+        A = np.array(
+            (c, 0.0, sn, 0.0, 0.0, 0.0, -sp,
+             -sn, 0.0, c, 0.0, 0.0, 0.0, sn * px - c * py,
+             -thd * c, 0.0, -thd * sn, -sn, 0.0, c, thd * sp + sn * vx - c * vy)
+        ).reshape(3, 7)  # fmt: skip
+        np.copyto(self._homog6, self._v_vertices)
+        swd = np.dot(A, self._homog)  # (3, nfree)
+        packed = np.array(
+            (x0, y0, psi0, x1, y1, psi1, u0, v0, om0, u1, v1, om1, fx0, fy0, m0, fx1, fy1, m1, px, py, th, vx, vy, thd)
+        )
+        rows = packed[:24].reshape(4, 2, 3)
+        return BeamSnapshot(
+            rows[0],
+            rows[1],
+            ChordFrame(packed[18:21], packed[21:24]),
+            swd[0],
+            swd[1],
+            swd[2],
+            swd,
+            rows[2],
+            self._violation_from(((x0, y0, psi0), (x1, y1, psi1))),
+            self._v_enc.copy(),
+            (psi0, psi1, om0, om1, th, thd),
+        )
 
     def rod_length(self) -> float:
         """Arc length of the rod between the two jaw faces (the middles of the clamped edges), m:
@@ -299,17 +382,22 @@ class PlantView:
         """How far each clamp is from rigid: the largest distance (m) between a jaw face and the
         midpoint of the rod edge it clamps, and the largest angle (rad) between that edge and the
         gripper's beam axis."""
-        lay = self.layout
-        xv = self.data.flexvert_xpos
-        ends = (xv[lay.vert0 : lay.vert0 + 2].tolist(), xv[lay.vert0 + lay.nvert - 2 : lay.vert0 + lay.nvert].tolist())
-        g = (self.grasp_poses() if poses is None else poses).tolist()
-        a = self.params.arms.grasp_angle
-        dist = ang = 0.0
-        for j, (p0, p1) in enumerate(ends):
-            x0, z0, x1, z1 = p0[0], p0[2], p1[0], p1[2]
-            dist = max(dist, math.hypot(0.5 * (x0 + x1) - g[j][0], 0.5 * (z0 + z1) - g[j][1]))
-            th_grip = g[j][2] - (a if j == 0 else math.pi - a)
-            ang = max(ang, abs(math.remainder(math.atan2(z1 - z0, x1 - x0) - th_grip, 2 * math.pi)))
+        g = self._grasp_poses() if poses is None else np.asarray(poses).tolist()
+        return self._violation_from(g)
+
+    def _violation_from(self, g) -> tuple[float, float]:
+        r = self._v_rod_flat.tolist()  # (x, y, z) per vertex: the two clamped edges are the first and last pairs
+        a0, a2, b0, b2, c0, c2, d0, d2 = r[0], r[2], r[3], r[5], r[-6], r[-4], r[-3], r[-1]
+        (gx0, gy0, psi0), (gx1, gy1, psi1) = g
+        dist = max(
+            math.hypot(0.5 * (a0 + b0) - gx0, 0.5 * (a2 + b2) - gy0),
+            math.hypot(0.5 * (c0 + d0) - gx1, 0.5 * (c2 + d2) - gy1),
+        )
+        tau = 2.0 * math.pi
+        ang = max(
+            abs(math.remainder(math.atan2(b2 - a2, b0 - a0) - psi0 + self._grip[0], tau)),
+            abs(math.remainder(math.atan2(d2 - c2, d0 - c0) - psi1 + self._grip[1], tau)),
+        )
         return dist, ang
 
     def rod_vertices(self) -> np.ndarray:
@@ -343,6 +431,42 @@ class PlantView:
                 if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE:
                     d.qpos[m.jnt_qposadr[j]] = float(m.jnt_axis[j] @ delta)
         mujoco.mj_forward(m, d)
+
+
+def _jaw(block, ft, Q, sign) -> tuple[float, float, float, float, float, float]:
+    """One arm's jaw-face pose ``(x, y, psi)`` and the wrench ``(f_x, f_y, m)`` it applies to the
+    beam there (see :meth:`PlantView.wrist_wrenches`), from its sensor ``block`` (jaw-face
+    position (3) and quaternion (4), then the three hinge anchors (9), world frame), its
+    force/torque reading ``ft`` (site frame), the rod's joint-space forces ``Q`` on its hinges and
+    the y components ``sign`` (+-1) of the hinges' axes (:func:`_planar_arms`).
+
+    The jaw face is turned about y only: its quaternion is ``(cos(a/2), 0, sin(a/2), 0)``, a turn
+    by ``a`` about +y, which maps the site's (x, z) to the world's by ``[[cos a, sin a], [-sin a,
+    cos a]]`` and leaves y; the plane angle is ``psi = -a`` (positive from +x toward +z).
+
+    The rod's wrench ``W = (r0, r1, r2)`` on the gripper maps to the joints through the jaw-face
+    Jacobian, ``J^T W = Q``. Hinge ``k`` through ``x_k`` with axis ``a_k e_y`` moves the jaw face
+    ``p`` at ``a_k e_y x (p - x_k)`` and turns it at ``a_k`` about y, so row ``k`` reads
+    ``(p_z - z_k) r0 - (p_x - x_k) r1 - r2 = q_k = Q_k / a_k``. Differences of rows eliminate
+    ``r2`` and ``p``: a 2x2 system in the anchors alone (Cramer), then ``r2`` from row 0. This is
+    what ``mj_jacSite`` and a 3x3 solve give (checked in ``tests/plant/test_plant.py``)."""
+    px, _, pz, qw, _, qy, _, x0, _, z0, x1, _, z1, x2, _, z2 = block
+    ca, sa = 1.0 - 2.0 * qy * qy, 2.0 * qw * qy  # cos a, sin a
+    f0, _, f2, _, t1, _ = ft
+    q0, q1, q2 = Q[0] * sign[0], Q[1] * sign[1], Q[2] * sign[2]
+    a1, b1, c1 = z0 - z1, x1 - x0, q1 - q0
+    a2, b2, c2 = z0 - z2, x2 - x0, q2 - q0
+    # rows k = 1, 2 minus row 0: (z_0 - z_k) r0 + (x_k - x_0) r1 = q_k - q_0
+    det = a1 * b2 - a2 * b1
+    w0 = (c1 * b2 - c2 * b1) / det
+    w1 = (a1 * c2 - a2 * c1) / det
+    w2 = (pz - z0) * w0 - (px - x0) * w1 - q0
+    return px, pz, math.atan2(-sa, ca), ca * f0 + sa * f2 - w0, ca * f2 - sa * f0 - w1, -t1 - w2
+
+
+def joints_ids(model: mujoco.MjModel) -> np.ndarray:
+    """Joint ids of the six arm hinges, arm 1 then arm 2, shoulder to wrist."""
+    return np.array([model.joint(f"{a}/j{k}").id for a in ARMS for k in (1, 2, 3)])
 
 
 def rod_arc_length(vertices: np.ndarray) -> np.ndarray:

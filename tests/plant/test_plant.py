@@ -1,5 +1,6 @@
 """The MuJoCo plant: models compile and step cleanly, accessors, IK closure, determinism."""
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -7,9 +8,10 @@ import mujoco
 import numpy as np
 import pytest
 
+from cooparm_mj.plant.builder import build_spec
 from cooparm_mj.plant.geometry import arm_fk, closed_chain_ik, grasp_poses
 from cooparm_mj.plant.params import PRESETS, load_preset
-from cooparm_mj.plant.view import Plant, hold_torque
+from cooparm_mj.plant.view import Plant, PlantView, hold_torque
 
 MODELS = sorted((Path(__file__).resolve().parents[2] / "models").glob("*.xml"))
 
@@ -152,3 +154,68 @@ def test_same_seed_gives_the_same_trajectory(paper):
     a, b, c = (_random_rollout(paper, s) for s in (7, 7, 8))
     np.testing.assert_array_equal(a, b)
     assert np.max(np.abs(a - c)) > 1e-6
+
+
+def _kicked(params, seed: int = 3) -> Plant:
+    """A plant in a generic moving state: random torque kicks over the holding torques for 50 ms
+    (the arms and the rod move, bend and stretch; every quantity of the snapshot is non-trivial)."""
+    plant = Plant(params)
+    rng = np.random.default_rng(seed)
+    dadr = plant.model.jnt_dofadr[plant.model.actuator_trnid[:, 0]]
+    for k in range(500):
+        if k % 100 == 0:
+            kick = rng.uniform(-30, 30, 6)
+        plant.step(kick + plant.data.qfrc_bias[dadr])
+    return plant
+
+
+@pytest.mark.parametrize("preset,planar", [("paper", True), ("fast", True), ("paper", False)])
+def test_one_pass_snapshot_equals_the_accessors_mujoco_computes(preset, planar):
+    """The one-pass ``beam_snapshot`` (analytic hinge Jacobian, twist sensors, persistent views)
+    gives what MuJoCo's own functions give, to round-off, in a moving, bending state: jaw-face
+    twists from ``mj_objectVelocity``, wrist wrenches from ``mj_jacSite`` and a LAPACK solve,
+    jaw-face poses by the arms' forward kinematics, and the same grasp violation and encoders as
+    the separate accessors."""
+    params = load_preset(preset)
+    params = dataclasses.replace(params, plant=dataclasses.replace(params.plant, planar=planar))
+    plant = _kicked(params)
+    m, d, view = plant.model, plant.data, plant.view
+    snap = view.beam_snapshot()
+    vel, twists = np.empty(6), []
+    for sid in view.layout.sites:
+        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_SITE, int(sid), vel, 0)
+        twists.append((vel[3], vel[5], -vel[1]))
+    np.testing.assert_allclose(snap.grasp_velocities, twists, rtol=0, atol=1e-12 * np.abs(twists).max())
+    jacp, jacr = np.empty((3, m.nv)), np.empty((3, m.nv))
+    for j, sid in enumerate(view.layout.sites):
+        mujoco.mj_jacSite(m, d, jacp, jacr, int(sid))
+        dofs = view.layout.dof_arm[3 * j : 3 * j + 3]
+        JT = np.stack([jacp[0, dofs], jacp[2, dofs], -jacr[1, dofs]], axis=1)
+        rod = np.linalg.solve(JT, d.qfrc_spring[dofs] + d.qfrc_constraint[dofs])
+        R = d.site_xmat[sid].reshape(3, 3)
+        f = R @ d.sensordata[view.layout.sens_force[j]]
+        t = R @ d.sensordata[view.layout.sens_torque[j]]
+        want = np.array([f[0], f[2], -t[1]]) - rod
+        np.testing.assert_allclose(snap.wrenches[j], want, rtol=1e-9, atol=1e-9 * np.abs(want).max())
+    fk = [arm_fk(params, j, view.joint_angles()[3 * j : 3 * j + 3]) for j in (0, 1)]
+    np.testing.assert_allclose(snap.grasp_poses, fk, atol=1e-12)
+    np.testing.assert_allclose(snap.grasp_violation, view.grasp_violation(), rtol=1e-9, atol=1e-15)
+    np.testing.assert_array_equal(snap.encoders, np.concatenate([view.joint_angles(), view.joint_velocities()]))
+
+
+@pytest.mark.parametrize(
+    "tilt, what",
+    [
+        (lambda spec: setattr(spec.joint("arm1/j2"), "axis", [0.1, -1.0, 0.0]), "arm joint 'arm1/j2'"),
+        (lambda spec: setattr(spec.body("arm2/gripper"), "quat", [0.99, 0.1, 0.0, 0.0]), "grasp site 'arm2/grasp'"),
+    ],
+)
+def test_readout_refuses_arms_that_leave_the_plane(paper, tilt, what):
+    """The one-pass readout's planar formulas (hinge Jacobian, jaw-face rotation) hold only for arms
+    that turn about the plane's normal; a model with a tilted hinge or gripper is refused by name
+    instead of read wrongly."""
+    spec = build_spec(paper)
+    tilt(spec)
+    model = spec.compile()
+    with pytest.raises(RuntimeError, match=what):
+        PlantView(model, mujoco.MjData(model), paper)
