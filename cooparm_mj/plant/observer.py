@@ -147,6 +147,10 @@ class Observer:
         # the projection of both channels at once: (q_f, qd_f) = (w, dw)^T P^T - (delta, ddelta)^T (P H^T)^T
         self._PT = np.ascontiguousarray(self.projector.pinv.T)  # (m, n)
         self._HPT = self._hermite @ self._PT  # (2, n)
+        self._m = len(self.v)
+        self._PH = np.concatenate([self._PT, -self._HPT])  # (m + 2, n)
+        self._X = np.zeros((2, self._m + 2))  # work row pair: (w, delta_1, delta_2), (dw, rates)
+        self._Xw, self._Xf = self._X[:, : self._m], self._X.reshape(-1)  # views: the samples, all flat
         grasp = plant_view.params.arms.grasp_angle
         self._gamma = (grasp, math.pi - grasp)
         self._buffer: deque[Measurement] = deque(maxlen=delay_ticks + 1)
@@ -161,8 +165,9 @@ class Observer:
         plant's :meth:`PlantView.beam_snapshot` for this state, when already computed."""
         view = self.view
         snap = snapshot if snapshot is not None else view.beam_snapshot()
-        phi, dphi = view.joint_angles(), view.joint_velocities()
-        f2 = view.wrist_wrench(1)
+        enc = snap.encoders  # angles, then rates: the Measurement's arrays are views of it
+        phi, dphi = enc[:6], enc[6:]
+        f2 = snap.wrenches[1]
         wdw = snap.s_w_dw[1:]  # (2, m): w and dw
         nz = self.noise
         if nz is not None:
@@ -172,14 +177,17 @@ class Observer:
             f2 = f2 + np.array([nz.force, nz.force, nz.torque]) * r.standard_normal(3)
             m = wdw.shape[1]
             wdw = wdw + [nz.vertex_position * r.standard_normal(m), nz.vertex_velocity * r.standard_normal(m)]
-        q = wdw @ self._PT  # (2, n): q_f, qd_f of the plain projection
+        # (q_f, qd_f) = (w, dw) P^T - (delta, ddelta) (P H^T)^T as one product: the samples and the
+        # end slopes (zero without end_slopes) side by side in X, times (P^T; -(P H^T)^T)
+        np.copyto(self._Xw, wdw)
         if self.end_slopes:
-            (_, _, psi1), (_, _, psi2) = snap.grasp_poses.tolist()
-            (_, _, om1), (_, _, om2) = snap.grasp_velocities.tolist()
-            th, thd = float(snap.frame.pose[2]), float(snap.frame.velocity[2])
-            d1 = math.remainder(psi1 - self._gamma[0] - th, 2.0 * math.pi)
-            d2 = math.remainder(psi2 - self._gamma[1] - th, 2.0 * math.pi)
-            q -= ((d1, d2), (om1 - thd, om2 - thd)) @ self._HPT
+            psi1, psi2, om1, om2, th, thd = snap.angles
+            Xf, m = self._Xf, self._m
+            Xf[m] = math.remainder(psi1 - self._gamma[0] - th, 2.0 * math.pi)
+            Xf[m + 1] = math.remainder(psi2 - self._gamma[1] - th, 2.0 * math.pi)
+            Xf[2 * m + 2] = om1 - thd
+            Xf[2 * m + 3] = om2 - thd
+        q = np.dot(self._X, self._PH)  # (2, n): q_f, qd_f
         return Measurement(float(view.data.time), phi, dphi, q[0], q[1], f2)
 
     def measure(self, snapshot: BeamSnapshot | None = None) -> Measurement:
