@@ -119,16 +119,16 @@ hold = _task_factory("hold", _tasks.Hold, "Keep the beam still against random pu
 
 # ----------------------------------------------------------------------------------- physics
 class _SnapshotView(PlantView):
-    """A :class:`PlantView` that computes the beam snapshot (grasps, chord frame, deflections) and the
-    wrist wrenches once per physics state, however many readers ask (the observer, the observation,
-    the reward). The owning :class:`Physics` bumps ``stamp`` whenever the state can have changed
-    (step, forward, reset). Cached arrays are returned as they are: callers must not modify them."""
+    """A :class:`PlantView` that computes the beam snapshot (grasps, chord frame, deflections, wrist
+    wrenches, grasp violation) once per physics state, however many readers ask (the observer, the
+    observation, the reward, the termination). The owning :class:`Physics` bumps ``stamp`` whenever
+    the state can have changed (step, forward, reset). The snapshot's arrays are shared: callers
+    must not modify them."""
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, params: PlantConfig) -> None:
         super().__init__(model, data, params)
         self.stamp = 0
         self._snap: tuple[int, BeamSnapshot] | None = None
-        self._wrench: list[tuple[int, np.ndarray] | None] = [None, None]
 
     def beam_snapshot(self) -> BeamSnapshot:
         hit = self._snap
@@ -136,11 +136,11 @@ class _SnapshotView(PlantView):
             hit = self._snap = (self.stamp, super().beam_snapshot())
         return hit[1]
 
+    def wrist_wrenches(self) -> np.ndarray:
+        return self.beam_snapshot().wrenches.copy()
+
     def wrist_wrench(self, arm: int) -> np.ndarray:
-        hit = self._wrench[arm]
-        if hit is None or hit[0] != self.stamp:
-            hit = self._wrench[arm] = (self.stamp, super().wrist_wrench(arm))
-        return hit[1]
+        return self.beam_snapshot().wrenches[arm].copy()
 
 
 class Physics(_MjPhysics):
@@ -164,6 +164,8 @@ class Physics(_MjPhysics):
         if not hasattr(self, "params"):
             raise ConfigError("cooparm Physics needs its PlantConfig: build it with Physics.from_params")
         self._view = _SnapshotView(data.model.ptr, data.ptr, self.params)
+        self._warning_counts = data.ptr.warning.number  # MuJoCo's per-kind warning counters (a view)
+        self._opt = data.model.ptr.opt  # the model's options (a view: a changed timestep shows)
         self._sensed_time = float(data.time)
         super()._reload_from_data(data)
 
@@ -185,16 +187,17 @@ class Physics(_MjPhysics):
     # -- state changes: invalidate the view's per-state cache ---------------------------------
     def step(self, nstep: int = 1) -> None:
         """``mj_step`` ``nstep`` times, then dm_control's invalid-state check (a new MuJoCo warning
-        raises ``PhysicsError``, or is logged inside ``suppress_physics_errors``), done with two
-        array operations instead of dm_control's context manager (which costs a third of a
+        raises ``PhysicsError``, or is logged inside ``suppress_physics_errors``), done with a
+        list comparison instead of dm_control's context manager (which costs a third of a
         fast-preset physics step)."""
         view = self._view
-        np.copyto(self._warnings_before, self._warnings)
+        counts = self._warning_counts
+        before = counts.tolist()
         mujoco.mj_step(view.model, view.data, nstep)
         view.stamp += 1
-        self._sensed_time = view.data.time - view.model.opt.timestep
-        if (self._warnings > self._warnings_before).any():
-            new = self._warnings > self._warnings_before
+        self._sensed_time = view.data.time - self._opt.timestep
+        if counts.tolist() != before:  # the counts only grow: a change is a new warning
+            new = counts > np.array(before)
             names = ", ".join(mujoco.mjtWarning(k).name for k in np.flatnonzero(new))
             message = f"Physics state is invalid. Warning(s) raised: {names}"
             if self._warnings_cause_exception:

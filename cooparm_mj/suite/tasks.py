@@ -102,7 +102,7 @@ def tolerance(x: float, bound: float, margin: float, sigmoid: str = "gaussian", 
     raise ValueError(f"sigmoid {sigmoid!r}: expected 'gaussian' or 'long_tail'")
 
 
-def jaw_error(pose: np.ndarray, target: np.ndarray, length: float) -> float:
+def jaw_error(pose, target, length: float) -> float:
     """``max_j |x_j(pose) - x_j(target)|`` over the two beam ends ``x = p_o -+ R(theta) (l/2, 0)``, m."""
     half = 0.5 * length
     dx = pose[0] - target[0]
@@ -191,6 +191,8 @@ class CoopArmTask(base.Task):
         self._steps = 0
         self._meas: tuple[int, Measurement] | None = None
         self._err: tuple[int, float] | None = None
+        self._ref_times: list[float] = []
+        self._ref_table: list[Sample] = []
 
     # -- what a subclass provides ---------------------------------------------------------------
     def draw_episode(self, physics) -> None:
@@ -233,8 +235,28 @@ class CoopArmTask(base.Task):
             physics.view.place_beam(self.start_pose)
             physics.forward()
         self.draw_episode(physics)
+        self._tabulate_references(physics)
         self.observer.reset(seed=int(self.random.randint(2**31 - 1)))
         super().initialize_episode(physics)
+
+    def _tabulate_references(self, physics) -> None:
+        """The reference at the sensed time of every control step of the episode, evaluated once
+        at its start: ``t_0`` now, ``t_k = t_0 + k * control_timestep - timestep`` after step ``k``
+        (``mj_step`` semantics, :meth:`Physics.sensed_time`). An evaluation inside the stepping loop
+        costs three times what it costs here (cold caches), so the whole table costs less than the
+        evaluations it saves; a step at another time (a physics stepped by hand) evaluates anew."""
+        t0, h, dt = physics.time(), physics.timestep(), self.control_timestep
+        times = [t0] + [t0 + k * dt - h for k in range(1, self.n_steps + 1)]
+        self._ref_times = times
+        self._ref_table = [self.reference(t) for t in times]
+
+    def current_reference(self, physics) -> Sample:
+        """:meth:`reference` at the sensed time of the current state (from the episode's table)."""
+        t, k = physics.sensed_time(), self._steps
+        times = self._ref_times
+        if k < len(times) and abs(times[k] - t) <= 1e-9:
+            return self._ref_table[k]
+        return self.reference(t)
 
     def observation_spec(self, physics) -> collections.OrderedDict:
         """Shapes of :meth:`get_observation` (float64), known before the first reset; a single
@@ -257,28 +279,37 @@ class CoopArmTask(base.Task):
 
     def before_step(self, action, physics) -> None:
         """Check ``action`` against the spec and set the torques ``action * limits`` (N m)."""
-        try:
-            raw = np.asarray(action)
-            # a complex, boolean or text action is refused: converting it would drop or invent a value
-            a = None if raw.dtype.kind not in "iuf" else raw.astype(np.float64)
-        except (TypeError, ValueError):
-            a = None
-        if a is None or a.shape != (6,) or not (a.min() >= -1.0 and a.max() <= 1.0):
-            if a is None:
-                what = f"action {action!r} is not real numbers"
-            elif a.shape != (6,):
-                what = f"action has shape {a.shape}"
-            elif not np.all(np.isfinite(a)):
-                what = f"action {a.tolist()} is not finite"
-            else:
-                what = f"action {a.tolist()} is outside the bounds"
-            raise ValueError(
-                f"{what}: expected shape (6,) with finite values in [-1.0, 1.0] (torque / limit, limits "
-                f"{self._limits.tolist()} N m)"
-            )
-        physics.set_torques(a * self._limits)
+        if type(action) is np.ndarray and action.dtype == np.float64 and action.shape == (6,):
+            a = action  # what a learner passes: checked as floats, without a conversion
+        else:
+            try:
+                raw = np.asarray(action)
+                # a complex, boolean or text action is refused: converting it would drop or invent a value
+                a = None if raw.dtype.kind not in "iuf" else raw.astype(np.float64)
+            except (TypeError, ValueError):
+                a = None
+            if a is None or a.shape != (6,):
+                what = f"action {action!r} is not real numbers" if a is None else f"action has shape {a.shape}"
+                raise ValueError(f"{what}: {self._expected}")
+        values = a.tolist()
+        a0, a1, a2, a3, a4, a5 = values
+        if not (  # NaN fails the comparison too
+            -1.0 <= a0 <= 1.0 and -1.0 <= a1 <= 1.0 and -1.0 <= a2 <= 1.0
+            and -1.0 <= a3 <= 1.0 and -1.0 <= a4 <= 1.0 and -1.0 <= a5 <= 1.0
+        ):  # fmt: skip
+            finite = all(math.isfinite(x) for x in values)
+            what = f"action {values} is {'outside the bounds' if finite else 'not finite'}"
+            raise ValueError(f"{what}: {self._expected}")
+        np.multiply(a, self._limits, out=physics.view.ctrl)
         self._steps += 1
-        self._saturated = self._saturated + 1 if (a.max() >= 1.0 or a.min() <= -1.0) else 0
+        self._saturated = self._saturated + 1 if (1.0 in values or -1.0 in values) else 0
+
+    @property
+    def _expected(self) -> str:
+        return (
+            f"expected shape (6,) with finite values in [-1.0, 1.0] (torque / limit, limits "
+            f"{self._limits.tolist()} N m)"
+        )
 
     def lost(self, physics) -> str:
         """Why the beam is lost in this state (module docstring), or ''."""
@@ -288,7 +319,7 @@ class CoopArmTask(base.Task):
         e = self.tracking_error(physics)
         if not e <= LOST_ERROR:  # NaN included
             return f"jaw-face error {e:.3g} m > {LOST_ERROR:g} m"
-        viol, _ = physics.view.grasp_violation(snap.grasp_poses)
+        viol = snap.grasp_violation[0]
         if viol > LOST_GRASP:
             return f"grasp violation {viol:.3g} m > {LOST_GRASP:g} m"
         return ""
@@ -319,15 +350,15 @@ class CoopArmTask(base.Task):
 
     def get_observation(self, physics) -> collections.OrderedDict:
         m = self.measure(physics)
-        frame = physics.chord_frame()
+        snap = physics.beam_snapshot()
         obs = collections.OrderedDict(
             joint_angles=m.phi,
             joint_velocities=m.dphi,
-            beam_pose=frame.pose.copy(),
-            beam_velocity=frame.velocity.copy(),
+            beam_pose=snap.frame.pose.copy(),
+            beam_velocity=snap.frame.velocity.copy(),
             q_f=m.q_f,
             dq_f=m.dq_f,
-            wrist_wrenches=physics.wrist_wrenches(),
+            wrist_wrenches=snap.wrenches.copy(),
         )
         obs.update(self.targets(physics))
         obs["time_remaining"] = np.array([(self.n_steps - self._steps) * self.control_timestep])
@@ -337,7 +368,8 @@ class CoopArmTask(base.Task):
         """Jaw-face error (m) of the beam to ``reference`` at the sensed time (once per state)."""
         stamp = physics.view.stamp
         if self._err is None or self._err[0] != stamp:
-            e = jaw_error(physics.chord_frame().pose, self.reference(physics.sensed_time()).q, self.length)
+            pose, target = physics.chord_frame().pose.tolist(), self.current_reference(physics).q.tolist()
+            e = jaw_error(pose, target, self.length)
             self._err = (stamp, e)
         return self._err[1]
 
@@ -401,7 +433,7 @@ class Track(CoopArmTask):
 
     def targets(self, physics) -> dict[str, np.ndarray]:
         """The reference at the sensed time, so that ``beam_pose - reference`` is the tracking error."""
-        s = self.reference(physics.sensed_time())
+        s = self.current_reference(physics)
         return {"reference": s.q.copy(), "reference_velocity": s.dq.copy()}
 
     def get_reward(self, physics) -> float:

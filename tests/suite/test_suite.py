@@ -10,6 +10,7 @@ from absl.testing import absltest
 from dm_env import test_utils
 
 from cooparm_mj import suite
+from cooparm_mj.plant.builder import holding_torques
 from cooparm_mj.plant.params import PRESETS
 from cooparm_mj.plant.view import PlantView
 from cooparm_mj.suite import policies
@@ -236,6 +237,33 @@ def test_track_references_stay_in_the_box():
         s0 = env.task.reference(0.0)
         np.testing.assert_allclose(s0.q, q0, atol=1e-12)
         np.testing.assert_allclose(s0.dq, 0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize("task", ["track", "carry", "hold"])
+def test_observed_reference_is_the_reference_at_the_sensed_time(task):
+    """The episode's tabulated references are the task's ``reference(t)`` at the time the
+    observation describes (``physics.sensed_time()``), step after step; a physics stepped by hand
+    between control steps falls back to evaluating the reference anew."""
+    env = _env(task, random=3, time_limit=0.2)
+    ts = env.reset()
+    physics = env.physics
+    action = np.clip(holding_torques(physics.model.ptr, physics.data.ptr) / physics.torque_limits(), -1, 1)
+    moved = 0.0
+    for k in range(120):  # into the move: the reference changes by far more than 1e-12 per physics step
+        t = env.physics.sensed_time()
+        got, want = env.task.current_reference(env.physics), env.task.reference(t)
+        np.testing.assert_allclose(got.q, want.q, rtol=0, atol=1e-12, err_msg=f"step {k}")
+        np.testing.assert_allclose(got.dq, want.dq, rtol=0, atol=1e-12, err_msg=f"step {k}")
+        if task == "track":
+            np.testing.assert_array_equal(ts.observation["reference"], got.q)
+        moved = max(moved, float(np.abs(env.task.reference(t + physics.timestep()).q - want.q).max()))
+        ts = env.step(action)
+        assert not ts.last(), env.task.termination_reason
+    if task != "hold":
+        assert moved > 1e-9  # so the comparisons above tell the sensed time from its neighbours
+    env.physics.step(3)  # off the control grid
+    t = env.physics.sensed_time()
+    np.testing.assert_allclose(env.task.current_reference(env.physics).q, env.task.reference(t).q, atol=1e-12)
 
 
 # -------------------------------------------------------------------------------- bad input
