@@ -5,8 +5,9 @@ evaluation (``evaluation.json``), same task, same mismatch, same seed.
     python scripts/compare_laws.py RESULTS [--a smc-torque] [--b smc-sat]
 
 Over the pairs where both laws ran (neither ``no_gain`` nor failed): how many, the medians of
-position RMS error and torque total variation of each, and in how many pairs ``a`` is at least as
-good as ``b`` on each.
+position RMS error and torque total variation of each, in how many pairs ``a`` is at least as
+good as ``b`` on each, and the median and range of the ratio ``a / b``; for an evaluation, the
+same per case.
 """
 
 from __future__ import annotations
@@ -40,15 +41,23 @@ def main() -> None:
     ran = ("ok", "torque_saturated")
     keys = sorted(k for k in ra.keys() & rb.keys() if ra[k]["status"] in ran and rb[k]["status"] in ran)
     print(f"{len(keys)} pairs where both ran ({len(ra)} runs of {args.a}, {len(rb)} of {args.b})")
+    _compare(keys, ra, rb, args.a, args.b)
+    if args.results.suffix == ".json":  # an evaluation: the same per case
+        for case in sorted({k[1] for k in keys}):
+            print(f"case {case}:")
+            _compare([k for k in keys if k[1] == case], ra, rb, args.a, args.b, indent="  ")
+
+
+def _compare(keys: list, ra: dict, rb: dict, name_a: str, name_b: str, indent: str = "") -> None:
     for metric, unit, scale in (("rms_position_error_m", "mm", 1e3), ("chattering_Nm_per_s", "N m/s", 1.0)):
-        a = np.array([ra[k][metric] for k in keys], dtype=float) * scale
-        b = np.array([rb[k][metric] for k in keys], dtype=float) * scale
         if not len(keys):
             continue
+        a = np.array([ra[k][metric] for k in keys], dtype=float) * scale
+        b = np.array([rb[k][metric] for k in keys], dtype=float) * scale
         print(
-            f"{metric}: median {args.a} {np.median(a):.4g} {unit}, {args.b} {np.median(b):.4g} {unit}; "
-            f"{args.a} <= {args.b} in {int(np.sum(a <= b))} of {len(keys)} pairs; "
-            f"median ratio {np.median(a / b):.3g}"
+            f"{indent}{metric}: median {name_a} {np.median(a):.4g} {unit}, {name_b} {np.median(b):.4g} {unit}; "
+            f"{name_a} <= {name_b} in {int(np.sum(a <= b))} of {len(keys)} pairs; "
+            f"median ratio {np.median(a / b):.3g}, range {np.min(a / b):.3g} to {np.max(a / b):.3g}"
         )
 
 

@@ -335,8 +335,10 @@ class TorqueDesign(NamedTuple):
     max (M^-1)_ii (1/(kg m^2)); ``M_eig_min`` min lambda_min(M) (kg m^2); ``ratio_min`` the least
     generalised eigenvalue of ``(M_hat, M)`` (``r^T M_hat r >= ratio_min r^T M r``), all over the
     true models; ``inertia_scale`` (6,) kg m^2, max of the nominal ``1 / (M_hat^-1)_ii`` (the
-    inertia joint i meets with the others free; it turns a layer bandwidth into a layer width,
-    :meth:`layer_width`)."""
+    inertia joint i meets with the others free); ``layer_ratio`` the least generalised eigenvalue
+    of ``(M_hat, diag(inertia_scale))`` over the sampled states of the nominal model (in (0, 1]:
+    ``layer_ratio diag(inertia_scale) <= M_hat`` in the Loewner order at every state). The last two
+    turn a layer bandwidth into a layer width (:meth:`layer_width`)."""
 
     gamma: np.ndarray
     delta_plus: np.ndarray
@@ -347,12 +349,26 @@ class TorqueDesign(NamedTuple):
     M_eig_min: float
     ratio_min: float
     inertia_scale: np.ndarray
+    layer_ratio: float = 1.0
 
-    def layer_width(self, bandwidth: float) -> np.ndarray:
-        """``Phi_i = K_i / (bandwidth m_i)`` (rad/s), ``m_i`` = ``inertia_scale``: inside the layer the
-        feedback ``K_i r_i / Phi_i`` is ``bandwidth m_i r_i``, whose own acceleration on joint i
-        (``(M^-1)_ii bandwidth m_i``) is about ``bandwidth`` (1/s)."""
-        return self.gamma / (float(bandwidth) * self.inertia_scale)
+    def layer_width(self, bandwidth: float, kd) -> np.ndarray:
+        """The boundary layer (rad/s) whose loop is no faster than ``bandwidth`` (1/s), the paper
+        law's layer pole (``docs/sliding_mode.md`` § 2, "The layer"): inside the layer the feedback is
+        ``(kd M_hat + G) r`` with ``G = diag(K_i / Phi_i)``, so the nominal loop is ``rd = -(kd I +
+        M_hat^-1 G) r``; ``G = (bandwidth - kd) layer_ratio diag(inertia_scale)`` satisfies ``G <=
+        (bandwidth - kd) M_hat`` at every sampled state, hence ``kd M_hat + G <= bandwidth M_hat``:
+        the fastest pole is at most ``bandwidth`` (equal at the worst state) and no direction feeds
+        back more torque than ``smc-sat``'s layer ``bandwidth M_hat r``. ``Phi_i = K_i / ((bandwidth -
+        kd) layer_ratio m_i)``; ``kd`` (1/s, scalar or (6,): its largest value counts) must be below
+        ``bandwidth`` (``ConfigError`` otherwise)."""
+        kd_max = float(np.max(np.broadcast_to(np.asarray(kd, dtype=float), (6,))))
+        bandwidth = float(bandwidth)
+        if not bandwidth > kd_max:
+            raise ConfigError(
+                f"gains.layer_bandwidth = {bandwidth:g} 1/s: expected > gains.kd = {kd_max:g} 1/s for the torque-space "
+                f"law (its layer's fastest pole is kd plus the switching's; at or below kd no switching gain is left)"
+            )
+        return self.gamma / ((bandwidth - kd_max) * self.layer_ratio * self.inertia_scale)
 
     def bound(self, layer_width, lam, kd) -> TorqueBound:
         """The guaranteed bound for the boundary layer ``layer_width`` (6,) rad/s, ``lam`` (6,) 1/s and
@@ -410,6 +426,7 @@ def design_torque_gain(
     Minv_diag = np.zeros(6)
     eig_min, ratio_min, mdot, count = math.inf, math.inf, 0.0, 0
     scale = np.zeros(6)
+    nominal_M = []  # the nominal M_hat at every state, for layer_ratio
     h = 1e-4  # s: central difference of M(phi(t), q_f(t)) along the motion
     for st in design_states(
         nominal, traj, t_grid, box=box, n_models=n_models, flex_variation=flex_variation, seed=seed
@@ -425,12 +442,17 @@ def design_torque_gain(
         eig_min = min(eig_min, float(np.linalg.eigvalsh(M)[0]))
         ratio_min = min(ratio_min, float(scipy.linalg.eigh(est.M_hat, M, eigvals_only=True)[0]))
         scale = np.maximum(scale, 1.0 / np.diag(np.linalg.inv(est.M_hat)))
+        nominal_M.append(est.M_hat)
         plus = st.truth.inverse_dynamics(js.phi + h * js.dphi, js.dphi, st.q_f + h * st.dq_f, st.dq_f).M_hat
         minus = st.truth.inverse_dynamics(js.phi - h * js.dphi, js.dphi, st.q_f - h * st.dq_f, st.dq_f).M_hat
         mdot = max(mdot, float(np.linalg.norm((plus - minus) / (2.0 * h), 2)))
         count += 1
+    # least generalised eigenvalue of (M_hat, diag(scale)) over the states: the eigenvalues of
+    # D^-1/2 M_hat D^-1/2, all states at once
+    root = 1.0 / np.sqrt(scale)
+    layer_ratio = float(np.min(np.linalg.eigvalsh(root[:, None] * np.asarray(nominal_M) * root[None, :])[:, 0]))
     return TorqueDesign(
-        margin * delta_plus, delta_plus, mdot, float(margin), count, Minv_diag, eig_min, ratio_min, scale
+        margin * delta_plus, delta_plus, mdot, float(margin), count, Minv_diag, eig_min, ratio_min, scale, layer_ratio
     )
 
 
@@ -461,7 +483,8 @@ def designed_gains(
     (:func:`design_torque_gain`; bound :meth:`TorqueDesign.bound`) or ``None`` (no switching gain:
     ``gamma = "design"`` leaves the default). ``cfg`` may hold ``gamma = "design"`` and
     ``layer_bandwidth`` (1/s): ``Phi = Gamma / bandwidth`` for the paper's law, ``Phi_i = K_i /
-    (bandwidth m_i)`` for the torque-space law (:meth:`TorqueDesign.layer_width`). Without
+    ((bandwidth - kd) layer_ratio m_i)`` for the torque-space law (:meth:`TorqueDesign.layer_width`:
+    in both, ``bandwidth`` is the fastest pole of the loop inside the layer). Without
     ``with_bound`` the torque-space law's bound is not computed (``joint_bound`` NaN) and nothing is
     designed that the gains do not need (the loop, which runs with gains designed elsewhere)."""
     cfg = dict(cfg)
@@ -476,9 +499,14 @@ def designed_gains(
             td = td._replace(gamma=np.broadcast_to(np.asarray(cfg.get("gamma", 10.0), dtype=float), (6,)).copy())
         cfg["gamma"] = td.gamma
         if bandwidth is not None:
-            cfg["layer_width"] = td.layer_width(bandwidth)
+            cfg["layer_width"] = td.layer_width(bandwidth, cfg.get("kd", 40.0))
         phi = np.broadcast_to(np.asarray(cfg.get("layer_width", 0.1), dtype=float), (6,))
-        info.update(delta_plus_Nm=td.delta_plus.tolist(), mdot_max=td.mdot_max, n_samples=td.n_samples)
+        info.update(
+            delta_plus_Nm=td.delta_plus.tolist(),
+            mdot_max=td.mdot_max,
+            n_samples=td.n_samples,
+            layer_ratio=td.layer_ratio,
+        )
     if kind == "torque" and with_bound:
         b = td.bound(phi, lam, cfg.get("kd", 40.0))
         info.update(

@@ -23,8 +23,12 @@ The design and the guaranteed bound are :func:`controllers.laws.design.design_to
 
 Gains: ``gamma`` holds ``K`` (N m, not rad/s^2 as for the paper's law), ``layer_width`` ``Phi``
 (rad/s) and ``kd`` the damping ``k_d`` (1/s, in acceleration space through ``M_hat`` as for ``ct``;
-the scenarios' ``kd = 2 Lambda = 160 1/s``). The wrench ``f_2`` is the paper's (sensed, with
-``f2_blend``) or the least-norm one, as for the other laws. ``layer``: the guarantee is derived
+the scenarios' ``kd = 2 Lambda = 160 1/s``). A scenario's ``layer_bandwidth`` ``b`` sets the layer
+so that the loop inside it (damping and switching together) is no faster than ``b``, the paper
+law's layer pole: ``Phi_i = K_i / ((b - k_d) nu m_i)``
+(:meth:`controllers.laws.design.TorqueDesign.layer_width`, ``docs/sliding_mode.md`` § 2).
+The wrench ``f_2`` is the paper's (sensed, with ``f2_blend``) or the least-norm one, as for the
+other laws. ``layer``: the guarantee is derived
 for the elementwise layer, which this law always uses; a scenario's ``layer = "vector"`` (meant for
 the paper's law) is accepted and does not change it.
 """

@@ -14,7 +14,10 @@ static sag, default 0.3), and tables:
   uncertainty box of ``controllers.laws.design.ScalingBox`` (+-30 % on link masses, inertias, EI, rho A
   and a payload up to 0.5 kg) the way the controller asks (``gain_design``: the paper's condition for
   its ``layer``, the torque-space law's own, or none), and ``layer_bandwidth`` (1/s) sets
-  ``phi = gamma / layer_bandwidth`` (the torque-space law: ``phi_i = K_i / (layer_bandwidth m_i)``);
+  the boundary layer so that the loop inside it has its fastest pole at ``layer_bandwidth``:
+  ``phi = gamma / layer_bandwidth`` for the paper's law, ``phi_i = K_i / ((layer_bandwidth - kd) nu
+  m_i)`` for the torque-space law (``controllers.laws.design.TorqueDesign.layer_width``; it must
+  exceed ``kd``);
 * ``f2_source``, ``f2_blend``: how the controller uses the wrist wrench, ``layer``: ``"joint"`` or
   ``"vector"`` boundary layer (``controllers.laws.smc.Controller``);
 * ``[task]``: the task made from the trajectory (:class:`controllers.trajectory.TaskTransform`):

@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from controllers.errors import DesignError
+from controllers.errors import ConfigError, DesignError
 from controllers.laws import Gains, Measurement, make_controller
 from controllers.laws.design import ScalingBox, design_gamma, design_torque_gain, designed_gains
 from controllers.model.closed_chain import ClosedChainModel, ModelScaling
@@ -52,18 +52,45 @@ def test_torque_space_gain_exists_where_the_papers_does_not():
     td = design_torque_gain(MODEL, CORNER, GRID, **KW)
     assert np.all(td.delta_plus > 0) and np.allclose(td.gamma, 1.5 * td.delta_plus)
     assert 0 < td.ratio_min <= 1.0 / 0.7 and td.M_eig_min > 0 and td.mdot_max > 0
-    b = td.bound(td.layer_width(300.0), 80.0, 160.0)
+    b = td.bound(td.layer_width(300.0, 160.0), 80.0, 160.0)
     assert b.beta > 0 and np.all(np.isfinite(b.joint)) and np.all(b.joint > 0)
     # the bound is monotone in what it is made of: a wider layer, a weaker damping -> a wider bound
-    assert np.all(td.bound(2 * td.layer_width(300.0), 80.0, 160.0).joint > b.joint)
-    assert np.all(td.bound(td.layer_width(300.0), 80.0, 100.0).joint > b.joint)
+    assert np.all(td.bound(2 * td.layer_width(300.0, 160.0), 80.0, 160.0).joint > b.joint)
+    assert np.all(td.bound(td.layer_width(300.0, 160.0), 80.0, 100.0).joint > b.joint)
     with pytest.raises(DesignError, match=r"decay rate beta = .* expected > 0; raise gains.kd"):
-        td.bound(td.layer_width(300.0), 80.0, 1e-3)
+        td.bound(td.layer_width(300.0, 160.0), 80.0, 1e-3)
     with pytest.raises(DesignError, match=r"gamma\[0\] = K = .* <= delta\+"):
-        td._replace(gamma=0.5 * td.delta_plus).bound(td.layer_width(300.0), 80.0, 160.0)
+        td._replace(gamma=0.5 * td.delta_plus).bound(td.layer_width(300.0, 160.0), 80.0, 160.0)
     # the same narrower box gives a smaller gain
     narrow = ScalingBox((0.9, 1.1), (0.9, 1.1), (0.9, 1.1), (0.9, 1.1), payload_mass=(0.0, 0.1))
     assert np.all(design_torque_gain(MODEL, CORNER, GRID, box=narrow, **KW).gamma < td.gamma)
+
+
+def test_layer_loop_is_no_faster_than_the_bandwidth():
+    """The layer of the torque-space law (TorqueDesign.layer_width, docs/sliding_mode.md section 2):
+    inside it the feedback is (kd M_hat + G) r with G = diag(K / Phi), and at every sampled state of
+    the nominal model the loop's fastest pole, lambda_max(M_hat^-1 (kd M_hat + G)), is at most the
+    bandwidth, equal to it (to the eigen-solver's precision) at the worst state; G <= (b - kd) M_hat
+    in the Loewner order, so no direction feeds back more torque than smc-sat's layer b M_hat r."""
+    from controllers.laws.design import design_states
+
+    td = design_torque_gain(MODEL, CENTRE, GRID, **KW)
+    assert 0 < td.layer_ratio <= 1.0
+    for b, kd in ((300.0, 160.0), (500.0, 40.0)):
+        G = np.diag(td.gamma / td.layer_width(b, kd))
+        assert np.allclose(np.diag(G), (b - kd) * td.layer_ratio * td.inertia_scale)
+        fastest = []
+        for st in design_states(MODEL, CENTRE, GRID, n_models=2, seed=3):
+            M = MODEL.inverse_dynamics(st.js.phi, st.js.dphi, st.q_f, st.dq_f).M_hat
+            fastest.append(np.linalg.eigvals(np.linalg.solve(M, kd * M + G)).real.max())
+            assert np.linalg.eigvalsh((b - kd) * M - G)[0] >= -1e-9 * b * np.abs(M).max()
+        assert max(fastest) == pytest.approx(b, rel=1e-9)
+    # the old rule Phi_i = K_i / (b m_i) put the fastest pole well above b (the 2-tick delay's trouble)
+    st = next(design_states(MODEL, CENTRE, GRID))
+    M = MODEL.inverse_dynamics(st.js.phi, st.js.dphi, st.q_f, st.dq_f).M_hat
+    assert np.linalg.eigvals(np.linalg.solve(M, 300.0 * np.diag(td.inertia_scale))).real.max() > 1.5 * 300.0
+    with pytest.raises(ConfigError, match=r"gains.layer_bandwidth = 160 1/s: expected > gains.kd = 160 1/s"):
+        td.layer_width(160.0, 160.0)
 
 
 def test_dissipation_lemma_of_the_bound():
@@ -87,6 +114,26 @@ def test_designed_gains_for_each_kind():
     assert none.gains.gamma == Gains().gamma
     p = designed_gains("paper", MODEL, CENTRE, GRID, cfg, layer="vector")
     assert np.allclose(p.joint_bound, np.array(p.gains.layer_width) / 80.0)
+
+
+def test_designed_torque_layer_follows_the_derivation_and_honours_the_user():
+    """``layer_bandwidth`` b: the designed layer is Phi_i = K_i / ((b - kd) layer_ratio m_i), for the
+    scenarios' b and for any other b the user gives; without it a user's layer_width is kept; b <=
+    kd is refused in one line naming the field."""
+    cfg = {"lam": 80.0, "gamma": "design", "layer_bandwidth": 300.0, "kd": 160.0}
+    td = design_torque_gain(MODEL, CENTRE, GRID, lam=80.0)
+    for b in (300.0, 450.0):
+        d = designed_gains("torque", MODEL, CENTRE, GRID, {**cfg, "layer_bandwidth": b})
+        want = td.gamma / ((b - 160.0) * td.layer_ratio * td.inertia_scale)
+        assert np.allclose(d.gains.layer_width, want, rtol=1e-12)
+        assert d.info["layer_ratio"] == pytest.approx(td.layer_ratio, rel=1e-12)
+    # a wider layer (a lower b) widens the guaranteed bound: c = sum Phi_i delta_i^2 / (4 K_i)
+    wide = designed_gains("torque", MODEL, CENTRE, GRID, {**cfg, "layer_bandwidth": 250.0})
+    assert np.all(wide.joint_bound > d.joint_bound)  # d: b = 450
+    own = {k: v for k, v in cfg.items() if k != "layer_bandwidth"} | {"layer_width": 0.3}
+    assert designed_gains("torque", MODEL, CENTRE, GRID, own).gains.layer_width == (0.3,) * 6
+    with pytest.raises(ConfigError, match=r"^gains.layer_bandwidth = 100 1/s: expected > gains.kd = 160 1/s"):
+        designed_gains("torque", MODEL, CENTRE, GRID, {**cfg, "layer_bandwidth": 100.0})
 
 
 def test_torque_law_error_dynamics():
