@@ -63,8 +63,8 @@ def test_designed_bound_is_met_in_closed_loop(runs, name):
 def test_two_tick_delay_costs_no_limit_cycle(runs):
     """With the loop's fastest pole at b = 300 1/s, 2.5 ms of delay (two ticks and half a tick of
     hold) take 0.75 rad of the pi/2 phase margin: the delayed loop reacts to the same initial error
-    with at most a damped overshoot. The earlier layer (fastest pole near 750 1/s, 1.9 rad) went into
+    with at most a damped overshoot. The earlier layer (fastest pole 800 1/s, 2.0 rad) went into
     a limit cycle with a torque total variation about 100 times the undelayed run's; a stable loop
-    stays within a small multiple (measured: 1.5)."""
+    stays within a small multiple (measured: 1.6)."""
     nominal, delay = runs["nominal"]["chattering_Nm_per_s"], runs["delay"]["chattering_Nm_per_s"]
     assert delay < 3.0 * nominal
