@@ -6,16 +6,19 @@ Entities (the paper's plane (x, y) is drawn as Rerun's (x, z); units SI unless t
   ``world/beam/plant``: the rod's vertices (orange, thick); ``world/beam/model``: the beam shape the
   controller's model reconstructs from the observer's q_f (blue, drawn 5 cm in front of the plant's);
   ``world/beam/reference``: the reference chord (green, 10 cm in front), so that the three never
-  overlap on screen; ``legend``: what each colour is (a text view);
+  overlap on screen; shown twice, the whole scene and a close-up of the beam from above the front
+  in which the three step down the screen (:func:`scene_eyes`); ``legend``: what each colour is (a
+  text view);
 * ``magnified/plant``, ``magnified/model``: the deflection relative to the chord, magnified by
   ``magnify`` (default: the static sag spans 3 cm), as 2D strips (chord coordinate in m, magnified
   deflection in m) shown head-on in a 2D (orthographic) view whose name states the factor;
 * ``series/position/{p_ox,p_oy}`` [m] and ``..._ref``, ``series/angle/{theta,theta_ref}`` [rad],
   ``series/error/position/{p_ox,p_oy}`` [mm], ``series/error/angle/theta`` [mrad] (shown twice: the
   whole run, and from ``steady_from`` s on, where the steady-state error is readable),
-  ``series/q_f/{1..n}`` [m] and ``series/dq_f/{1..n}`` [m/s] (every flexible coordinate),
+  ``series/q_f/{1..n}`` [m] and ``series/dq_f/{1..n}`` [m/s] (every flexible coordinate; dq_f shown
+  twice like the errors),
   ``series/tau/{shoulder,elbow,wrist}/{arm1,arm2}`` [N m] with ``.../upper_limit`` and ``.../lower_limit``
-  (the motor limits), ``series/r/{arm1,arm2}/{shoulder,elbow,wrist}`` [rad/s], and
+  (the motor limits), ``series/r/{arm1,arm2}/{shoulder,elbow,wrist}`` [rad/s] (shown twice), and
   ``series/f2/force/{fx,fy}`` [N], ``series/f2/moment/m`` [N m].
 
 Each measured series and its reference share a hue (the reference lighter and thinner); no two
@@ -39,7 +42,7 @@ import rerun.blueprint as rrb
 
 from controllers.config import check_integer
 
-__all__ = ["blueprint", "JOINTS", "POSE_NAMES", "Recorder", "series_paths"]
+__all__ = ["blueprint", "JOINTS", "POSE_NAMES", "Recorder", "scene_eyes", "series_paths"]
 
 POSE_NAMES = ("p_ox", "p_oy", "theta")
 JOINTS = ("shoulder", "elbow", "wrist")
@@ -48,13 +51,16 @@ _FRONT = {"world/beam/model": -0.05, "world/beam/reference": -0.10}  # m toward 
 # qualitative colours (matplotlib's tab10): one per quantity in a view
 _TAB = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75),
         (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207), (0, 0, 0)]  # fmt: skip
-LEGEND = """**Colours.** Arms: grey-blue. Beam: **orange** = the plant (MuJoCo rod vertices);
-**blue** = the controller's model (the beam shape it reconstructs from the observer's q_f), drawn
-5 cm in front; **green** = the reference chord, 10 cm in front. In the magnified view, orange and
-blue are the plant's and the model's deflection relative to the chord.
+LEGEND = """**Beam**: **orange** the plant (MuJoCo rod vertices); **blue** the controller's model (the shape
+it rebuilds from the observer's q_f), drawn 5 cm in front; **green** the reference chord, 10 cm in
+front. The close-up looks from above the front, so the three step down the screen. Arms: grey-blue.
+Magnified: plant orange, model blue.
 
-**Series.** Each quantity and its reference share a colour, the reference lighter and thinner.
-Torques: one view per joint, both arms, with the motor limits (grey)."""
+**Series**: a quantity and its reference share a colour, the reference lighter and thinner.
+Hover a curve for its name. Views without a legend:
+q_f, dq_f: coordinates 1-11 blue, orange, green, red, purple, brown, pink, grey, olive, cyan, black;
+r: arm1 shoulder, elbow, wrist blue, orange, green, arm2 red, purple, brown;
+torques: arm1 blue, arm2 orange, motor limits grey."""
 
 
 def _xz(points: np.ndarray, y: float = 0.0) -> np.ndarray:
@@ -80,53 +86,124 @@ def series_paths(n_flex: int) -> list[str]:
     )
 
 
+def _eye(target, distance: float, azimuth: float, elevation: float) -> rrb.EyeControls3D:
+    """An orbital eye ``distance`` m from ``target`` (Rerun 3D), ``azimuth`` rad from the head-on
+    direction (the viewer on Rerun -y, looking at the paper's plane) toward +x, ``elevation`` rad above."""
+    c = np.asarray(target, dtype=float)
+    d = distance * np.array(
+        [np.sin(azimuth) * np.cos(elevation), -np.cos(azimuth) * np.cos(elevation), np.sin(elevation)]
+    )
+    return rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=c + d, look_target=c, eye_up=[0.0, 0.0, 1.0])
+
+
+def scene_eyes(
+    scene_box: tuple[float, float, float, float], beam_centre: tuple[float, float], length: float
+) -> tuple[rrb.EyeControls3D, rrb.EyeControls3D]:
+    """The two 3D views' eyes: the whole scene (``scene_box``: x_min, x_max, y_min, y_max in the
+    paper's plane, m), from the front, a little to the right and above; and a close-up of the beam
+    (centre ``beam_centre``, plane m) from 40 deg above the front, so that the model's and the
+    reference's offsets toward the viewer (5 and 10 cm) show as steps down the screen. The distances
+    are chosen for the view sizes of the README's screenshot (Rerun's default field of view): there
+    the scene's height fills most of its view, the beam about half of its view's width."""
+    x0, x1, y0, y1 = scene_box
+    centre = (0.5 * (x0 + x1), 0.0, 0.5 * (y0 + y1))
+    whole = _eye(centre, 0.65 * (y1 - y0) / np.tan(np.radians(27.5)), 0.25, 0.2)
+    beam = _eye((beam_centre[0], _FRONT["world/beam/model"], beam_centre[1]), 1.25 * length, 0.2, 0.7)
+    return whole, beam
+
+
 def blueprint(
-    n_flex_shown: int, *, magnify: float = 1.0, length: float = 0.5, steady_from: float = 0.5
+    n_flex_shown: int,
+    *,
+    magnify: float = 1.0,
+    length: float = 0.5,
+    steady_from: float = 0.5,
+    scene_box: tuple[float, float, float, float] = (-1.5, 1.5, 0.0, 2.2),
+    beam_centre: tuple[float, float] = (0.0, 2.0),
 ) -> rrb.Blueprint:
+    """The default layout. ``scene_box`` (x_min, x_max, y_min, y_max in the paper's plane, m) is what
+    the whole-scene 3D view frames; ``beam_centre`` (plane x, y, m) is where the beam close-up looks.
+
+    A legend sits in a corner the paper run's data leave free (the beam pose: top right, where every
+    move has ended; the whole-run position error: bottom right, under the settled error). Views
+    where a legend would cover data have none: those of many series (q_f, dq_f: one per flexible
+    coordinate; r: six; the torques with their limits, named by colour in the view's name), the
+    steady-state error views (the whole-run view above each has the legend) and the one-series views.
+    The legend text view gives their colours, and hovering a curve names it. dq_f, r and the errors
+    are shown over the whole run and again from ``steady_from`` s on, each on its own y-scale, so
+    that the first-50-ms transient does not flatten the rest. The beam position is one view per
+    coordinate (p_ox and p_oy move by 0.25 m and 0.2 m about 0 and 2 m: together, each looked flat)."""
     del n_flex_shown  # every flexible coordinate is in its view
-    legend = rrb.PlotLegend(corner=rrb.Corner2D.RightBottom)
     steady = rrb.VisibleTimeRange(
         "sim_time", start=rrb.TimeRangeBoundary.absolute(seconds=steady_from), end=rrb.TimeRangeBoundary.infinite()
     )
-
     linked = rrb.TimeAxis(link=rrb.components.LinkAxis.LinkToGlobal)  # whole-run views share their x axis
+    after = f"from t = {steady_from:g} s"
 
-    def ts(origin: str, name: str, **kw) -> rrb.TimeSeriesView:
-        if "time_ranges" not in kw:
+    def ts(origin: str, name: str, corner: str | None = "RightBottom", *, steady_only: bool = False, **kw):
+        legend = (
+            rrb.PlotLegend(visible=False) if corner is None else rrb.PlotLegend(corner=getattr(rrb.Corner2D, corner))
+        )
+        if steady_only:
+            kw["time_ranges"] = steady
+        else:
             kw["axis_x"] = linked
         return rrb.TimeSeriesView(origin=origin, name=name, plot_legend=legend, **kw)
 
+    whole_eye, beam_eye = scene_eyes(scene_box, beam_centre, length)
     half = 0.6 * length
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(
                 rrb.Spatial3DView(
-                    origin="/world", name="arms and beam: plant (orange), model (blue), reference (green)"
+                    origin="/world", name="arms and beam, whole scene", eye_controls=whole_eye, line_grid=False
+                ),
+                rrb.Spatial3DView(
+                    origin="/world",
+                    name="beam: plant orange, model blue, ref. green",
+                    eye_controls=beam_eye,
+                    line_grid=False,
                 ),
                 rrb.Spatial2DView(
                     origin="/magnified",
-                    name=f"deflection relative to the chord, x {magnify:.3g} across [m]",
+                    name=f"deflection x {magnify:.3g} off the chord [m]",
                     visual_bounds=rrb.VisualBounds2D(x_range=[-half, half], y_range=[-0.5 * half, 0.5 * half]),
                 ),
                 rrb.TextDocumentView(origin="/legend", name="legend"),
-                row_shares=[3, 2, 1],
+                row_shares=[2.5, 2.5, 1.7, 3.3],
             ),
             rrb.Vertical(
-                ts("/series/position", "beam position and reference [m]"),
-                ts("/series/angle", "beam angle and reference [rad]"),
+                ts(
+                    "/series/position",
+                    "beam position p_ox and reference [m]",
+                    "RightTop",
+                    contents=["/series/position/p_ox", "/series/position/p_ox_ref"],
+                ),
+                ts(
+                    "/series/position",
+                    "beam position p_oy and reference [m]",
+                    "RightTop",
+                    contents=["/series/position/p_oy", "/series/position/p_oy_ref"],
+                ),
+                ts("/series/angle", "beam angle and reference [rad]", "RightTop"),
                 ts("/series/error/position", "position error, whole run [mm]"),
-                ts("/series/error/position", f"position error from t = {steady_from:g} s [mm]", time_ranges=steady),
-                ts("/series/error/angle", "angle error, whole run [mrad]"),
-                ts("/series/error/angle", f"angle error from t = {steady_from:g} s [mrad]", time_ranges=steady),
+                ts("/series/error/position", f"position error {after} [mm]", None, steady_only=True),
+                ts("/series/error/angle", "angle error, whole run [mrad]", None),
+                ts("/series/error/angle", f"angle error {after} [mrad]", None, steady_only=True),
             ),
             rrb.Vertical(
-                ts("/series/q_f", "flexible coordinates q_f [m]"),
-                ts("/series/dq_f", "flexible rates dq_f [m/s]"),
-                ts("/series/r", "sliding variables r [rad/s]"),
-                ts("/series/f2/force", "wrist force f2 [N]"),
-                ts("/series/f2/moment", "wrist moment f2 [N m]"),
+                ts("/series/q_f", "flexible coordinates q_f [m]", None),
+                ts("/series/dq_f", "flexible rates dq_f, whole run [m/s]", None),
+                ts("/series/dq_f", f"flexible rates dq_f {after} [m/s]", None, steady_only=True),
+                ts("/series/r", "sliding variables r, whole run [rad/s]", None),
+                ts("/series/r", f"sliding variables r {after} [rad/s]", None, steady_only=True),
             ),
-            rrb.Vertical(*(ts(f"/series/tau/{jn}", f"{jn} torques, both arms, and limits [N m]") for jn in JOINTS)),
+            rrb.Vertical(
+                *(ts(f"/series/tau/{jn}", f"{jn} torque [N m]: arm1 blue, arm2 orange", None) for jn in JOINTS),
+                ts("/series/f2/force", "wrist force f2 [N]: fx blue, fy orange", None),
+                ts("/series/f2/moment", "wrist moment f2 [N m]", None),
+            ),
+            column_shares=[1.0, 1.0, 1.0, 1.0],
         ),
         collapse_panels=True,
     )
@@ -165,13 +242,24 @@ class Recorder:
     def start(self, plant, model) -> None:
         """Open the recording for a run of ``plant`` whose controller uses ``model`` (its basis draws
         the model's beam shape from the observer's q_f, so it must be the loop's own model)."""
-        del plant  # the scene is read from the plant's view at each tick
         self.model = model
+        # what the 3D views frame: the arms and the beam as they start (the motion is a few cm)
+        view = plant.view
+        pts = np.concatenate([np.concatenate(view.arm_points()), view.vertex_positions()])
+        scene_box = (pts[:, 0].min(), pts[:, 0].max(), min(pts[:, 1].min(), 0.0), pts[:, 1].max())
+        beam_centre = tuple(view.chord_frame().pose[:2])
         self.basis_draw = model.beam.basis(self.v_draw)  # (41, n)
         self.n_flex_shown = n = model.n_flex if self._n_flex_asked is None else min(self._n_flex_asked, model.n_flex)
         self.rec = rr.RecordingStream("cooparm", recording_id=None)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        bp = blueprint(n, magnify=self.magnify, length=self.params.beam.length, steady_from=self.steady_from)
+        bp = blueprint(
+            n,
+            magnify=self.magnify,
+            length=self.params.beam.length,
+            steady_from=self.steady_from,
+            scene_box=scene_box,
+            beam_centre=beam_centre,
+        )
         self.rec.save(str(self.path), default_blueprint=bp)
         self._k = 0
         self._series = series_paths(n)
@@ -234,10 +322,10 @@ class Recorder:
         for i, nm in enumerate(("p_ox", "p_oy")):
             out[f"series/position/{nm}"] = (_TAB[i], 2.0, nm)
             out[f"series/position/{nm}_ref"] = (light(_TAB[i]), 1.0, f"{nm} reference")
-            out[f"series/error/position/{nm}"] = (_TAB[i], 1.5, f"{nm} error")
+            out[f"series/error/position/{nm}"] = (_TAB[i], 1.5, nm)
         out["series/angle/theta"] = (_TAB[2], 2.0, "theta")
         out["series/angle/theta_ref"] = (light(_TAB[2]), 1.0, "theta reference")
-        out["series/error/angle/theta"] = (_TAB[2], 1.5, "theta error")
+        out["series/error/angle/theta"] = (_TAB[2], 1.5, "theta")
         for k in range(self.n_flex_shown):
             out[f"series/q_f/{k + 1}"] = (_TAB[k % len(_TAB)], 1.5, f"q_f{k + 1}")
             out[f"series/dq_f/{k + 1}"] = (_TAB[k % len(_TAB)], 1.5, f"dq_f{k + 1}")
