@@ -2,12 +2,13 @@
 """Two laws compared where both have a gain: paired runs of a sweep table (``runs.jsonl``) or of an
 evaluation (``evaluation.json``), same task, same mismatch, same seed.
 
-    python scripts/compare_laws.py RESULTS [--a smc-torque] [--b smc-sat]
+    python scripts/compare_laws.py RESULTS [--a smc-torque] [--b smc-sat] [--b-results OTHER]
 
 Over the pairs where both laws ran (neither ``no_gain`` nor failed): how many, the medians of
 position RMS error and torque total variation of each, in how many pairs ``a`` is at least as
 good as ``b`` on each, and the median and range of the ratio ``a / b``; for an evaluation, the
-same per case.
+same per case. ``--b-results`` reads ``b``'s runs from another file of the same benchmark (e.g. one
+evaluation of ``smc-sat`` against several of ``smc-torque``, each with its own settings).
 """
 
 from __future__ import annotations
@@ -36,8 +37,9 @@ def main() -> None:
     ap.add_argument("results", type=Path, help="runs.jsonl of a sweep or evaluation.json")
     ap.add_argument("--a", default="smc-torque")
     ap.add_argument("--b", default="smc-sat")
+    ap.add_argument("--b-results", type=Path, help="read b's runs from this file (default: RESULTS)")
     args = ap.parse_args()
-    ra, rb = _rows(args.results, args.a), _rows(args.results, args.b)
+    ra, rb = _rows(args.results, args.a), _rows(args.b_results or args.results, args.b)
     ran = ("ok", "torque_saturated")
     keys = sorted(k for k in ra.keys() & rb.keys() if ra[k]["status"] in ran and rb[k]["status"] in ran)
     print(f"{len(keys)} pairs where both ran ({len(ra)} runs of {args.a}, {len(rb)} of {args.b})")

@@ -351,7 +351,7 @@ class TorqueDesign(NamedTuple):
     inertia_scale: np.ndarray
     layer_ratio: float = 1.0
 
-    def layer_width(self, bandwidth: float, kd) -> np.ndarray:
+    def layer_width(self, bandwidth: float, kd, *, key: str = "gains.layer_bandwidth") -> np.ndarray:
         """The boundary layer (rad/s) whose loop is no faster than ``bandwidth`` (1/s), the paper
         law's layer pole (``docs/sliding_mode.md`` § 2, "The layer"): inside the layer the feedback is
         ``(kd M_hat + G) r`` with ``G = diag(K_i / Phi_i)``, so the nominal loop is ``rd = -(kd I +
@@ -360,12 +360,12 @@ class TorqueDesign(NamedTuple):
         the fastest pole is at most ``bandwidth`` (equal at the worst state) and no direction feeds
         back more torque than ``smc-sat``'s layer ``bandwidth M_hat r``. ``Phi_i = K_i / ((bandwidth -
         kd) layer_ratio m_i)``; ``kd`` (1/s, scalar or (6,): its largest value counts) must be below
-        ``bandwidth`` (``ConfigError`` otherwise)."""
+        ``bandwidth`` (``ConfigError`` otherwise, naming ``key``, the setting it came from)."""
         kd_max = float(np.max(np.broadcast_to(np.asarray(kd, dtype=float), (6,))))
         bandwidth = float(bandwidth)
         if not bandwidth > kd_max:
             raise ConfigError(
-                f"gains.layer_bandwidth = {bandwidth:g} 1/s: expected > gains.kd = {kd_max:g} 1/s for the torque-space "
+                f"{key} = {bandwidth:g} 1/s: expected > gains.kd = {kd_max:g} 1/s for the torque-space "
                 f"law (its layer's fastest pole is kd plus the switching's; at or below kd no switching gain is left)"
             )
         return self.gamma / ((bandwidth - kd_max) * self.layer_ratio * self.inertia_scale)
@@ -484,11 +484,17 @@ def designed_gains(
     ``gamma = "design"`` leaves the default). ``cfg`` may hold ``gamma = "design"`` and
     ``layer_bandwidth`` (1/s): ``Phi = Gamma / bandwidth`` for the paper's law, ``Phi_i = K_i /
     ((bandwidth - kd) layer_ratio m_i)`` for the torque-space law (:meth:`TorqueDesign.layer_width`:
-    in both, ``bandwidth`` is the fastest pole of the loop inside the layer). Without
+    in both, ``bandwidth`` is the fastest pole of the loop inside the layer). ``torque_layer_bandwidth``
+    (1/s), when given, replaces ``layer_bandwidth`` for the torque-space law alone (the paper's law
+    and the laws without a switching gain ignore it), so that the two laws' layers can be set apart. Without
     ``with_bound`` the torque-space law's bound is not computed (``joint_bound`` NaN) and nothing is
     designed that the gains do not need (the loop, which runs with gains designed elsewhere)."""
     cfg = dict(cfg)
     bandwidth = cfg.pop("layer_bandwidth", None)
+    torque_bandwidth = cfg.pop("torque_layer_bandwidth", None)
+    bandwidth_key = "gains.layer_bandwidth"
+    if kind == "torque" and torque_bandwidth is not None:
+        bandwidth, bandwidth_key = torque_bandwidth, "gains.torque_layer_bandwidth"
     lam = cfg.get("lam", 20.0)
     info: dict = {"kind": kind}
     if kind == "torque" and not with_bound and cfg.get("gamma") != "design" and bandwidth is None:
@@ -499,7 +505,7 @@ def designed_gains(
             td = td._replace(gamma=np.broadcast_to(np.asarray(cfg.get("gamma", 10.0), dtype=float), (6,)).copy())
         cfg["gamma"] = td.gamma
         if bandwidth is not None:
-            cfg["layer_width"] = td.layer_width(bandwidth, cfg.get("kd", 40.0))
+            cfg["layer_width"] = td.layer_width(bandwidth, cfg.get("kd", 40.0), key=bandwidth_key)
         phi = np.broadcast_to(np.asarray(cfg.get("layer_width", 0.1), dtype=float), (6,))
         info.update(
             delta_plus_Nm=td.delta_plus.tolist(),

@@ -17,7 +17,8 @@ static sag, default 0.3), and tables:
   the boundary layer so that the loop inside it has its fastest pole at ``layer_bandwidth``:
   ``phi = gamma / layer_bandwidth`` for the paper's law, ``phi_i = K_i / ((layer_bandwidth - kd) nu
   m_i)`` for the torque-space law (``controllers.laws.design.TorqueDesign.layer_width``; it must
-  exceed ``kd``);
+  exceed ``kd``); ``torque_layer_bandwidth`` (1/s, default ``layer_bandwidth``) sets the torque-space
+  law's alone;
 * ``f2_source``, ``f2_blend``: how the controller uses the wrist wrench, ``layer``: ``"joint"`` or
   ``"vector"`` boundary layer (``controllers.laws.smc.Controller``);
 * ``[task]``: the task made from the trajectory (:class:`controllers.trajectory.TaskTransform`):
@@ -291,16 +292,18 @@ def _check_tables(s: Scenario) -> None:
     built-in laws' options."""
     where = f"scenario {s.name!r}"
     gain_keys = {f.name for f in dataclasses.fields(Gains)}
-    check_keys(s.gains, gain_keys | {"layer_bandwidth"}, where=where, prefix="gains.")
-    trial = {k: v for k, v in s.gains.items() if k != "layer_bandwidth"}
+    bandwidths = ("layer_bandwidth", "torque_layer_bandwidth")
+    check_keys(s.gains, gain_keys | set(bandwidths), where=where, prefix="gains.")
+    trial = {k: v for k, v in s.gains.items() if k not in bandwidths}
     if isinstance(trial.get("gamma"), str):
         if trial["gamma"] != "design":
             raise ConfigError(f'{where}: gains.gamma = {trial["gamma"]!r}: expected numbers or "design"')
         trial["gamma"] = 0.0  # designed when the run starts
     with _as_table(where, "Gains", "gains"):
         Gains(**trial)
-    if "layer_bandwidth" in s.gains:
-        check_number("gains.layer_bandwidth", s.gains["layer_bandwidth"], "1/s", positive=True)
+    for key in bandwidths:
+        if key in s.gains:
+            check_number(f"gains.{key}", s.gains[key], "1/s", positive=True)
     noise_keys = {f.name for f in dataclasses.fields(NoiseSpec)}
     check_keys(s.observer, noise_keys | {"delay_ticks"}, where=where, prefix="observer.")
     with _as_table(where, "NoiseSpec", "observer"):

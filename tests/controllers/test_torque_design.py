@@ -136,6 +136,28 @@ def test_designed_torque_layer_follows_the_derivation_and_honours_the_user():
         designed_gains("torque", MODEL, CENTRE, GRID, {**cfg, "layer_bandwidth": 100.0})
 
 
+def test_torque_layer_bandwidth_sets_the_torque_space_law_alone():
+    """``torque_layer_bandwidth`` b_t replaces ``layer_bandwidth`` for the torque-space law only: its
+    layer is Phi_i = K_i / ((b_t - kd) layer_ratio m_i), while the paper's law keeps Gamma / b and
+    the laws without a switching gain ignore it; b_t <= kd is refused in one line naming that key."""
+    cfg = {"lam": 80.0, "gamma": "design", "layer_bandwidth": 300.0, "kd": 160.0}
+    td = design_torque_gain(MODEL, CENTRE, GRID, lam=80.0)
+    d = designed_gains("torque", MODEL, CENTRE, GRID, {**cfg, "torque_layer_bandwidth": 420.0})
+    want = td.gamma / ((420.0 - 160.0) * td.layer_ratio * td.inertia_scale)
+    assert np.allclose(d.gains.layer_width, want, rtol=1e-12)
+    shared = designed_gains("torque", MODEL, CENTRE, GRID, cfg)
+    # (300 - 160) / (420 - 160): the layer narrows by the ratio of the switching bandwidths
+    assert np.allclose(np.array(d.gains.layer_width) / np.array(shared.gains.layer_width), 140.0 / 260.0)
+    paper = designed_gains("paper", MODEL, CENTRE, GRID, {**cfg, "torque_layer_bandwidth": 420.0}, layer="vector")
+    alone = designed_gains("paper", MODEL, CENTRE, GRID, cfg, layer="vector")
+    assert paper.gains == alone.gains
+    assert np.allclose(paper.gains.layer_width, np.array(paper.gains.gamma) / 300.0, rtol=1e-12)
+    ct = designed_gains(None, MODEL, CENTRE, GRID, {**cfg, "torque_layer_bandwidth": 420.0})
+    assert ct.gains == designed_gains(None, MODEL, CENTRE, GRID, cfg).gains
+    with pytest.raises(ConfigError, match=r"^gains.torque_layer_bandwidth = 150 1/s: expected > gains.kd = 160 1/s"):
+        designed_gains("torque", MODEL, CENTRE, GRID, {**cfg, "torque_layer_bandwidth": 150.0})
+
+
 def test_torque_law_error_dynamics():
     """With a true model as the plant and the wrench f_2 exogenous (as in the design), the law gives
     M rdot = Delta - k_d M_hat r - K sat(r / Phi) exactly, Delta = (M - M_hat) a + (N - N_hat) -
