@@ -98,7 +98,10 @@ def test_pure_sign_law_runs_to_the_end_and_chatters_more():
         ({"gains": {"lam": [1.0] * 5}}, "gains.lam = [1.0, 1.0, 1.0, 1.0, 1.0]: expected a scalar or 6 numbers"),
         ({"gains": {"lam": float("inf")}}, "gains.lam = inf: expected finite numbers"),
         ({"gains": {"layer_bandwidth": 0.0}}, "gains.layer_bandwidth = 0.0: expected a positive value"),
-        ({"gains": {"torque_layer_bandwidth": -340.0}}, "gains.torque_layer_bandwidth = -340.0: expected a positive value"),
+        (
+            {"gains": {"torque_layer_bandwidth": -340.0}},
+            "gains.torque_layer_bandwidth = -340.0: expected a positive value",
+        ),
         ({"gains": {"torque_layer_bandwidth": "fast"}}, "gains.torque_layer_bandwidth = 'fast'"),
         ({"observer": {"delay_ticks": -1}}, "observer.delay_ticks = -1: expected an integer >= 0"),
         ({"observer": {"jitter": 1.0}}, "unknown key 'observer.jitter'"),
