@@ -23,10 +23,14 @@ The design and the guaranteed bound are :func:`controllers.laws.design.design_to
 
 Gains: ``gamma`` holds ``K`` (N m, not rad/s^2 as for the paper's law), ``layer_width`` ``Phi``
 (rad/s) and ``kd`` the damping ``k_d`` (1/s, in acceleration space through ``M_hat`` as for ``ct``;
-the scenarios' ``kd = 2 Lambda = 160 1/s``). A scenario's ``layer_bandwidth`` ``b`` sets the layer
-so that the loop inside it (damping and switching together) is no faster than ``b``, the paper
-law's layer pole: ``Phi_i = K_i / ((b - k_d) nu m_i)``
-(:meth:`controllers.laws.design.TorqueDesign.layer_width`, ``docs/sliding_mode.md`` § 2).
+the scenarios' ``kd = 2 Lambda = 160 1/s``). A scenario's ``torque_layer_bandwidth`` ``b``
+(default its ``layer_bandwidth``, the paper law's layer pole) sets the layer so that the loop
+inside it (damping and switching together) is no faster than ``b``: ``Phi_i = K_i / ((b - k_d) nu
+m_i)`` (:meth:`controllers.laws.design.TorqueDesign.layer_width`, ``docs/sliding_mode.md`` § 2).
+The shipped scenarios set ``b = 420 1/s``, 1.4 x ``smc-sat``'s 300 1/s: the measured point of the
+trade-off between position error and torque total variation at which, over ``cooparm evaluate``'s
+benchmark v1, this law's median ratios to ``smc-sat`` are 0.92 and 0.977 (1.10 and 0.975 at
+300 1/s), every run within its bound; a measured point of that benchmark, not a derived optimum.
 The wrench ``f_2`` is the paper's (sensed, with ``f2_blend``) or the least-norm one, as for the
 other laws. ``layer``: the guarantee is derived
 for the elementwise layer, which this law always uses; a scenario's ``layer = "vector"`` (meant for
