@@ -45,8 +45,7 @@ class Layout(NamedTuple):
     @classmethod
     def of(cls, model: mujoco.MjModel, params: PlantConfig) -> Layout:
         def sens(name: str) -> np.ndarray:
-            s = model.sensor(name)
-            return np.arange(s.adr[0], s.adr[0] + s.dim[0])
+            return _sensor_rows(model, name)
 
         joints = [model.joint(f"{a}/j{k}") for a in ARMS for k in (1, 2, 3)]
         fid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_FLEX, FLEX_NAME)
@@ -173,13 +172,12 @@ class PlantView:
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, params: PlantConfig):
         self.model, self.data, self.params = model, data, params
         self.layout = lay = Layout.of(model, params)
-        self._site_ids = [int(i) for i in lay.sites]
         # Persistent views of mjData's arrays, made once: MjData never reallocates them, and every
         # attribute access or fancy index of the bindings builds a new array (the hot path,
         # beam_snapshot, reads them every tick). The builder makes every group consecutive.
-        sd = self._sensordata = data.sensordata
+        sd = data.sensordata
         sites = _as_slice("grasp sites", lay.sites)
-        joints = _as_slice("arm joints", joints_ids(model))
+        joints = _as_slice("arm joints", _arm_joint_ids(model))
         dofs = _as_slice("arm dofs", lay.dof_arm)
         # The head of sensordata, one contiguous block (models/arms.xml declares it in this order):
         # encoders (12), wrist force/torque (12), jaw-face twists (12), then per arm the jaw-face
@@ -191,7 +189,7 @@ class PlantView:
         self._v_head = sd[_as_slice("head sensors", np.concatenate([_sensor_rows(model, n) for n in names]))]
         self._v_enc = self._v_head[:12]
         self._v_twist = self._v_head[24:36]
-        for j in joints_ids(model):
+        for j in _arm_joint_ids(model):
             if np.any(model.jnt_pos[j] != 0.0):
                 raise RuntimeError(
                     f"arm joint {model.joint(j).name!r} is not at its body's origin (the anchor sensors)"
@@ -272,7 +270,7 @@ class PlantView:
         so they are recovered exactly from their joint-space images ``qfrc_spring`` and
         ``qfrc_constraint`` at that arm's dofs, through the jaw-face Jacobian: W = J^{-T} Q.
         """
-        return self.beam_snapshot().wrenches
+        return self.beam_snapshot().wrenches.copy()
 
     def wrist_wrench(self, arm: int) -> np.ndarray:
         """Row ``arm`` (0 or 1) of :meth:`wrist_wrenches`, shape (3,)."""
@@ -464,7 +462,7 @@ def _jaw(block, ft, Q, sign) -> tuple[float, float, float, float, float, float]:
     return px, pz, math.atan2(-sa, ca), ca * f0 + sa * f2 - w0, ca * f2 - sa * f0 - w1, -t1 - w2
 
 
-def joints_ids(model: mujoco.MjModel) -> np.ndarray:
+def _arm_joint_ids(model: mujoco.MjModel) -> np.ndarray:
     """Joint ids of the six arm hinges, arm 1 then arm 2, shoulder to wrist."""
     return np.array([model.joint(f"{a}/j{k}").id for a in ARMS for k in (1, 2, 3)])
 

@@ -136,12 +136,6 @@ class _SnapshotView(PlantView):
             hit = self._snap = (self.stamp, super().beam_snapshot())
         return hit[1]
 
-    def wrist_wrenches(self) -> np.ndarray:
-        return self.beam_snapshot().wrenches.copy()
-
-    def wrist_wrench(self, arm: int) -> np.ndarray:
-        return self.beam_snapshot().wrenches[arm].copy()
-
 
 class Physics(_MjPhysics):
     """dm_control physics of the cooparm plant. Every accessor delegates to ``self.view``, a
