@@ -42,7 +42,9 @@ __all__ = [
 class Measurement(NamedTuple):
     """What a controller is given each tick (the observer in ``cooparm_mj`` produces it): sample time
     ``t`` (s), ``phi``, ``dphi`` (6,) rad and rad/s, ``q_f``, ``dq_f`` (n,) m and m/s (the model's
-    flexible coordinates), ``f2`` (3,) N, N, N m (the wrench arm 2 applies to the beam)."""
+    flexible coordinates), ``f2`` (3,) N, N, N m (the wrench arm 2 applies to the beam, world frame)
+    and ``f1`` (3,) the same for arm 1 (both wrists carry a force/torque sensor; None where a
+    measurement has no arm-1 sensor, as the paper's law needs only ``f2``)."""
 
     t: float
     phi: np.ndarray
@@ -50,6 +52,7 @@ class Measurement(NamedTuple):
     q_f: np.ndarray
     dq_f: np.ndarray
     f2: np.ndarray
+    f1: np.ndarray | None = None
 
 
 class ControlOutput(NamedTuple):

@@ -3,8 +3,9 @@
 Sensors (nothing else of ``mjData`` is read, and only through :class:`~cooparm_mj.plant.view.PlantView`):
 
 * joint encoders: angles ``phi`` (6,) rad and rates ``dphi`` (6,) rad/s (``jointpos``/``jointvel``);
-* the wrist force/torque sensor of arm 2: ``f2 = (f_x, f_y, m)`` (N, N, N m), the wrench arm 2 applies to
-  the beam at its jaw face, world frame (``PlantView.wrist_wrenches()[1]``; paper eq. 9 needs it);
+* the wrist force/torque sensors: ``f2 = (f_x, f_y, m)`` (N, N, N m), the wrench arm 2 applies to
+  the beam at its jaw face, world frame (``PlantView.wrist_wrenches()[1]``; paper eq. 9 needs it), and
+  ``f1`` the same for arm 1 (the internal force between the grasps needs both);
 * the beam shape: positions and velocities of the rod's free vertices (a camera or strain-gauge array
   stands for it), expressed in the floating (chord) frame by ``PlantView.deflections()`` and
   ``deflection_rates()``.
@@ -167,7 +168,7 @@ class Observer:
         snap = snapshot if snapshot is not None else view.beam_snapshot()
         enc = snap.encoders  # angles, then rates: the Measurement's arrays are views of it
         phi, dphi = enc[:6], enc[6:]
-        f2 = snap.wrenches[1]
+        f1, f2 = snap.wrenches[0], snap.wrenches[1]
         wdw = snap.s_w_dw[1:]  # (2, m): w and dw
         nz = self.noise
         if nz is not None:
@@ -177,6 +178,8 @@ class Observer:
             f2 = f2 + np.array([nz.force, nz.force, nz.torque]) * r.standard_normal(3)
             m = wdw.shape[1]
             wdw = wdw + [nz.vertex_position * r.standard_normal(m), nz.vertex_velocity * r.standard_normal(m)]
+            # drawn last, so that the other channels' noise is the same with or without this sensor
+            f1 = f1 + np.array([nz.force, nz.force, nz.torque]) * r.standard_normal(3)
         # (q_f, qd_f) = (w, dw) P^T - (delta, ddelta) (P H^T)^T as one product: the samples and the
         # end slopes (zero without end_slopes) side by side in X, times (P^T; -(P H^T)^T)
         np.copyto(self._Xw, wdw)
@@ -188,7 +191,7 @@ class Observer:
             Xf[2 * m + 2] = om1 - thd
             Xf[2 * m + 3] = om2 - thd
         q = np.dot(self._X, self._PH)  # (2, n): q_f, qd_f
-        return Measurement(float(view.data.time), phi, dphi, q[0], q[1], f2)
+        return Measurement(float(view.data.time), phi, dphi, q[0], q[1], f2, f1)
 
     def measure(self, snapshot: BeamSnapshot | None = None) -> Measurement:
         """One tick: take a sample and return the one taken ``delay_ticks`` ticks ago (the oldest
