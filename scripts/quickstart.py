@@ -3,12 +3,15 @@
 
     python3 scripts/quickstart.py run [--out DIR] [RUN ARGS]   # the main job: the paper scenario (cooparm run)
     python3 scripts/quickstart.py test [PYTEST ARGS]            # the whole test suite
+    python3 scripts/quickstart.py docs                          # the documentation site into site/
 
 Set-up is idempotent: the virtual environment is created once, and the project is installed into it
 (editable) with the exact versions of ``requirements.lock`` each time, which is quick when nothing
 changed. ``run`` installs what running needs; ``test`` adds the extras ``dev`` (pytest, ruff),
 ``ray`` (the tests exercise the Ray backend of ``cooparm sweep``), ``rl`` (the Gymnasium adapter's
-``check_env`` test) and ``video`` (the MP4 test). The lock also pins the build
+``check_env`` test) and ``video`` (the MP4 test); ``docs`` installs the extra ``docs`` (MkDocs,
+mkdocstrings) and builds the site from ``docs/`` and ``mkdocs.yml`` into ``site/`` with
+``mkdocs build --strict``, so that any warning fails it. The lock also pins the build
 backend (setuptools), through ``PIP_CONSTRAINT``. ``scripts/lock.py`` regenerates the lock.
 """
 
@@ -56,9 +59,16 @@ def setup(extras: str = "") -> Path:
 
 
 def main(argv: list[str]) -> int:
-    if not argv or argv[0] not in ("run", "test"):
+    if not argv or argv[0] not in ("run", "test", "docs"):
         print(__doc__)
         return 2
+    if argv[0] == "docs":
+        if argv[1:]:
+            print(f"quickstart.py docs: takes no arguments, got {' '.join(argv[1:])}", file=sys.stderr)
+            return 2
+        bindir = setup("docs")
+        mkdocs = [str(bindir / "mkdocs"), "build", "--strict", "--site-dir", str(ROOT / "site")]
+        return subprocess.call(mkdocs, cwd=ROOT, env={**os.environ, "NO_MKDOCS_2_WARNING": "1"})
     bindir = setup("dev,ray,rl,video" if argv[0] == "test" else "")
     env = {**os.environ, "MPLBACKEND": "Agg"}
     if argv[0] == "test":
