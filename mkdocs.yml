@@ -36,6 +36,38 @@ plugins:
             merge_init_into_class: true
 nav:
   - Home: index.md
+  - Using cooparm:
+      - Python API: python-api.md
+      - Looking at a run: viewing.md
+      - Parameters and project choices: parameters.md
+      - Layout: layout.md
+      - Dependencies: dependencies.md
+  - How-to guides:
+      - Your own controller: howto/own-controller.md
+      - Your own beam and scenario: howto/own-beam-and-scenario.md
+      - Your own task: howto/own-task.md
+      - Reinforcement learning: howto/reinforcement-learning.md
+      - Sweeps and the benchmark: howto/sweeps-and-evaluate.md
+      - Errors and statuses: howto/errors.md
+  - Physics and mathematics:
+      - Physics reference: physics.md
+      - The plant: plant.md
+      - Model derivation: model_derivation.md
+      - Control: control.md
+      - Sliding-mode laws: sliding_mode.md
+      - Robustness: robustness.md
+      - The environment: environment.md
+      - "Design note: axial stiffness": notes/axial-stiffness.md
+  - Results:
+      - Verification: results/verification.md
+      - The analytic model: results/model.md
+      - The paper scenario: results/paper-scenario.md
+      - Model deliberately wrong: results/mismatch.md
+      - Sweeps: results/sweeps.md
+      - The benchmark: results/evaluation.md
+      - "Benchmark v1, all tables": results/evaluation_v1.md
+      - The environment: results/environment.md
+      - Timings: results/benchmarks.md
   - API reference:
       - controllers: api/controllers.md
       - controllers.laws: api/controllers.laws.md
@@ -44,3 +76,4 @@ nav:
       - cooparm_mj.closedloop: api/cooparm_mj.closedloop.md
       - cooparm_mj.suite: api/cooparm_mj.suite.md
       - cooparm_mj.experiments: api/cooparm_mj.experiments.md
+  - Known limitations: limitations.md
