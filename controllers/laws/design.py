@@ -33,7 +33,7 @@ Sampling. True model = the nominal with a sampled :class:`ModelScaling` (uniform
 its corners), estimate = the nominal. States lie on the desired trajectory (``phi = phi_d``,
 ``ed = 0``); ``q_f = q_f,static(theta) (1 + a u)``, ``qd_f = omega_1 |q_f,static| a u`` with
 ``u ~ U(-1, 1)^n`` (``a = flex_variation``); ``f_2`` is the true model's least-norm wrench for
-``phidd_d`` (:func:`controllers.laws.smc.min_norm_wrench`), used in both ``A`` and ``A_hat`` as the paper
+``phidd_d`` (:func:`controllers.model.closed_chain.min_norm_wrench`), used in both ``A`` and ``A_hat`` as the paper
 does with the measured wrench. Caveat: the closed chain leaves the internal wrench free, so ``f_2``
 reacts to ``tau``; this analysis, like the paper's, treats the sensed ``f_2`` as exogenous.
 """

@@ -26,7 +26,8 @@ class SlidingMode(LawBase):
     def switch(self, r: np.ndarray) -> np.ndarray:
         """``sign(r)`` elementwise (``layer="joint"``: the paper), or with ``layer="vector"`` the
         unit vector ``x / max|x_i|``, ``x = r / Phi`` (pure switching: no linear region; it keeps
-        ``Gamma s`` parallel to ``r`` like the vector boundary layer, see :meth:`boundary_layer`)."""
+        ``Gamma s`` parallel to ``r`` like the vector boundary layer, see
+        :meth:`controllers.laws.surface.LawBase.boundary_layer`)."""
         if self.layer == "vector":
             x = r / self.phi_b
             peak = float(np.max(np.abs(x)))

@@ -13,7 +13,7 @@ Grasp maps (``params.py`` conventions, clamped ends where ``eps = eps' = 0``)::
 ``R0j = dx_j/dq_r`` (3, 3); the wrenches do no work on ``q_f`` (paper eq. 4: ``R = [[R01, 0], [R02,
 0]]``).
 
-Reduction (derived in ``docs/model_derivation.md``, proven by ``tests/test_model_closed_chain.py``
+Reduction (derived in ``docs/model_derivation.md``, proven by ``tests/controllers/test_model_closed_chain.py``
 against a direct solve of the full constrained system):
 
 * Beam, eq. (4)-(7): ``M0 qdd_r + h0 = R01^T f_1 + R02^T f_2`` with

@@ -1,4 +1,4 @@
-"""Closed-loop scenarios: named TOML files in ``cooparm_mj/scenarios/`` (or any file), in the same
+"""Closed-loop scenarios: named TOML files in ``cooparm_mj/configs/scenarios/`` (or any file), in the same
 form as the parameter presets.
 
 A scenario file has top-level keys ``preset``, ``duration`` (s), ``control_rate`` (Hz),
@@ -9,8 +9,8 @@ static sag, default 0.3), and tables:
 * ``[trajectory]``: ``kind = "carry"`` (``waypoints``, ``durations``, ``dwell``), ``"quintic"``
   (``start``, ``goal``, ``duration``, ``t0``) or ``"sinusoid"`` (``centre``, ``amplitude``,
   ``frequency``, ``phase``, ``ramp``); beam poses are absolute (m, m, rad);
-* ``[gains]``: the controller's gains (``controllers.laws.smc.Gains``: ``lam``, ``gamma``, ``phi``, ``kp``,
-  ``kd``); ``gamma = "design"`` designs the switching gain for the scenario's trajectory over the
+* ``[gains]``: the controller's gains (``controllers.laws.gains.Gains``: ``lam``, ``gamma``, ``layer_width``,
+  ``kp``, ``kd``, ...); ``gamma = "design"`` designs the switching gain for the scenario's trajectory over the
   uncertainty box of ``controllers.laws.design.ScalingBox`` (+-30 % on link masses, inertias, EI, rho A
   and a payload up to 0.5 kg) the way the controller asks (``gain_design``: the paper's condition for
   its ``layer``, the torque-space law's own, or none), and ``layer_bandwidth`` (1/s) sets
@@ -20,7 +20,7 @@ static sag, default 0.3), and tables:
   exceed ``kd``); ``torque_layer_bandwidth`` (1/s, default ``layer_bandwidth``) sets the torque-space
   law's alone;
 * ``f2_source``, ``f2_blend``: how the controller uses the wrist wrench, ``layer``: ``"joint"`` or
-  ``"vector"`` boundary layer (``controllers.laws.smc.Controller``);
+  ``"vector"`` boundary layer (``controllers.laws.surface.LawBase.boundary_layer``);
 * ``[task]``: the task made from the trajectory (:class:`controllers.trajectory.TaskTransform`):
   ``amplitude`` (factor on the excursion about the start pose), ``speed`` (factor on the speed),
   ``start_offset`` (m, m, rad: the start pose moved within the workspace box, the excursion

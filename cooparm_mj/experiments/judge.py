@@ -10,7 +10,7 @@ The gains can also be designed per task and per law (``run_case(design=True)``, 
 ``gains = "designed"`` and ``cooparm evaluate`` do): the paper's law for its layer, the torque-space
 law ``smc-torque`` its own (:func:`controllers.laws.design.designed_gains`).
 
-Bound (Slotine & Li, section 7.2, and ``controllers.laws.smc.Gains.error_bound``): once every sliding
+Bound (Slotine & Li, section 7.2, and ``controllers.laws.gains.Gains.error_bound``): once every sliding
 variable stays in its layer, ``|r_i| <= Phi_i``, the joint error obeys ``|e_i| <= Phi_i / Lambda_i``.
 The torque-space law's bound is ``r_bar_i / Lambda_i`` from its Lyapunov level set
 (``docs/sliding_mode.md``); a law without a guarantee of its own is judged against that one.

@@ -3,7 +3,7 @@ the inverse kinematics of each arm, in the paper's (x, y) plane (MuJoCo's x-z pl
 
 The kinematics are the model's own (``controllers.model.arm``, ``controllers.model.closed_chain.grasp_pose``):
 one implementation of the conventions in ``controllers.params``. The plant does not trust it blindly:
-``tests/test_plant.py`` checks MuJoCo's forward kinematics against it and that its inverse
+``tests/plant/test_plant.py`` checks MuJoCo's forward kinematics against it and that its inverse
 kinematics closes the chain in MuJoCo to below a micrometre.
 """
 

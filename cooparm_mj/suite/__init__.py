@@ -54,7 +54,7 @@ def load(
     environment_kwargs: dict[str, Any] | None = None,
 ) -> control.Environment:
     """The environment of task ``task_name`` (one of :data:`TASKS`) on preset ``preset`` (one of
-    ``controllers.params.PRESETS``). Unknown names are a ``ValueError`` naming the known ones."""
+    ``cooparm_mj.plant.params.PRESETS``). Unknown names are a ``ValueError`` naming the known ones."""
     if task_name not in cooparm.SUITE:
         raise ValueError(f"task {task_name!r} is unknown; expected one of {list(TASKS)}")
     cooparm.get_params(preset)  # validates the name before anything is built

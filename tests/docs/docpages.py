@@ -1,6 +1,7 @@
 """What the documentation shows a reader, read the way the doc tests need it: the Markdown pages
 (README.md and docs/**/*.md), their fenced code blocks with the tags written above them, the
-repository paths and dotted names they cite, and the docstrings of the packages.
+repository paths and dotted names they cite, the docstrings of the packages and the comments of
+the configuration files they ship.
 
 A block's tags are HTML comments on the lines right above its opening fence, e.g.
 
@@ -22,7 +23,6 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 HERE = Path(__file__).resolve().parent
 
-# pages written by other branches; they are linked once they exist (and then tested like the rest)
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
 PACKAGES = ("controllers", "cooparm_mj")
 SHELLS = {"sh", "bash", "console", "shell"}
@@ -64,10 +64,14 @@ def blocks(page: Path) -> list[Block]:
             if ":" in body:
                 key, value = (s.strip() for s in body.split(":", 1))
                 if key not in TAG_KEYS:
-                    raise ValueError(f"{page.relative_to(ROOT)}:{j + 1}: unknown tag {key!r}; expected one of {sorted(TAG_KEYS)}")
+                    raise ValueError(
+                        f"{page.relative_to(ROOT)}:{j + 1}: unknown tag {key!r}; expected one of {sorted(TAG_KEYS)}"
+                    )
                 tags[key] = value
             elif body not in MARKERS:
-                raise ValueError(f"{page.relative_to(ROOT)}:{j + 1}: unknown marker {body!r}; expected one of {sorted(MARKERS)}")
+                raise ValueError(
+                    f"{page.relative_to(ROOT)}:{j + 1}: unknown marker {body!r}; expected one of {sorted(MARKERS)}"
+                )
             j -= 1
         indent, fence = m.group("indent"), m.group("fence")
         body_lines = []
@@ -111,9 +115,17 @@ def docstrings() -> list[tuple[str, str]]:
     return out
 
 
+def shipped_toml() -> list[Path]:
+    """The configuration files the packages ship (and the top-level ones): their comments are read
+    like docstrings."""
+    return sorted(p for d in (*PACKAGES, "configs") if (ROOT / d).is_dir() for p in (ROOT / d).rglob("*.toml"))
+
+
 def texts() -> list[tuple[str, int, str]]:
-    """``(file, first line, text)`` of every page and every docstring: what the reference tests read."""
-    pages = [(str(p.relative_to(ROOT)), 1, p.read_text(encoding="utf-8")) for p in PAGES]
+    """``(file, first line, text)`` of every page, every docstring and every shipped TOML file: what
+    the reference tests read."""
+    files = [*PAGES, *shipped_toml()]
+    pages = [(str(p.relative_to(ROOT)), 1, p.read_text(encoding="utf-8")) for p in files]
     return pages + [(*where.rsplit(":", 1)[:1], int(where.rsplit(":", 1)[1]), doc) for where, doc in docstrings()]
 
 

@@ -129,7 +129,9 @@ def test_every_snippet_of_the_page_runs(page: Path, tmp_path: Path) -> None:
             )
             continue
         if "needs" in block.tags:
-            assert block.tags["needs"] in NEEDS, f"{block.where}: needs {block.tags['needs']!r}: expected one of {NEEDS}"
+            assert block.tags["needs"] in NEEDS, (
+                f"{block.where}: needs {block.tags['needs']!r}: expected one of {NEEDS}"
+            )
             from cooparm_mj.closedloop.video import video_unavailable
 
             if why := video_unavailable():

@@ -1,5 +1,5 @@
 """The seeded beam family: every beam meets the verification's tolerances against the reference
-that applies to it, at the paper preset's resolution and step (issue 13)."""
+that applies to it, at the paper preset's resolution and step."""
 
 import math
 

@@ -83,7 +83,7 @@ def test_planar_plant_is_the_3d_plant_in_its_plane(paper, paper_rows):
 
 @pytest.mark.slow
 def test_carbon_strip_is_within_tolerance_against_the_finite_EA_reference():
-    """Issue 13's carbon strip (sag/t 0.055): an axially rigid rod was -5.5 % in sag and +1.4 % in f1."""
+    """The carbon strip (sag/t 0.055): an axially rigid rod was -5.5 % in sag and +1.4 % in f1."""
     params = load_config(CONFIGS / "carbon_strip.toml")
     rows = {(r.case, r.quantity): r for r in verify.verification_rows(params)}
     assert verify.regime(params).name == "small sag"

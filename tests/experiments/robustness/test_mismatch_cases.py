@@ -1,5 +1,5 @@
 """Robustness of the controllers to model mismatch: every named case of
-``cooparm_mj/mismatch_cases.toml`` x controller, on 1 s of the point-to-point scenario (the move's
+``cooparm_mj/experiments/mismatch_cases.toml`` x controller, on 1 s of the point-to-point scenario (the move's
 fastest part) in the MuJoCo plant, logging off.
 
 What theory promises (``cooparm_mj/experiments/judge.py``): with Gamma designed for the uncertainty box
