@@ -182,8 +182,17 @@ class PiecewiseTrajectory:
 def carry(
     waypoints: Sequence[Sequence[float]], durations: Sequence[float], *, t0: float = 0.0, dwell: float = 0.0
 ) -> PiecewiseTrajectory:
-    """Multi-waypoint carry: rest-to-rest quintics between consecutive beam poses, each taking
-    ``durations[k]`` s, with an optional rest of ``dwell`` s at every intermediate waypoint."""
+    """Multi-waypoint carry: rest-to-rest quintics between consecutive beam poses.
+
+    Args:
+        waypoints: Beam poses (m, m, rad), at least two.
+        durations: Seconds each move takes, one per pair of consecutive waypoints.
+        t0: Start time, s.
+        dwell: Rest at every intermediate waypoint, s.
+
+    Returns:
+        The trajectory: callable at a time t (s), giving a :class:`Sample`.
+    """
     if len(waypoints) < 2 or len(durations) != len(waypoints) - 1:
         raise ValueError(f"got {len(waypoints)} waypoints and {len(durations)} durations: expected n >= 2 and n - 1")
     pieces, starts, t = [], [], float(t0)
@@ -255,10 +264,19 @@ def arms_of(params: SystemParams) -> tuple[PlanarArm, PlanarArm]:
 
 
 def beam_to_joint(sample: Sample, params: SystemParams, *, t: float | None = None) -> JointSample:
-    """Joint references of both arms for one beam-pose sample (nominal parameters, eq. 8).
+    """Joint references of both arms for one beam-pose sample (nominal parameters, paper eq. 8).
 
-    Raises :class:`WorkspaceError` naming the time ``t`` (when given) and the arm when a grasp
-    pose is out of reach or ``|sin phi_j2| < params.arms.singularity_margin``.
+    Args:
+        sample: Beam pose, rate and acceleration.
+        params: The system whose arms hold the beam.
+        t: The sample's time, s, named in the error when given.
+
+    Returns:
+        The joint-space sample ``phi``, ``dphi``, ``ddphi``, each (6,).
+
+    Raises:
+        WorkspaceError: Naming the time and the arm, when a grasp pose is out of reach or
+            ``|sin phi_j2| < params.arms.singularity_margin``.
     """
     q, dq, ddq = (np.asarray(x, dtype=float) for x in sample)
     a, length, arms = params.arms, params.beam.length, arms_of(params)

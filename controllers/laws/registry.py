@@ -50,7 +50,21 @@ _REGISTRY: dict[str, ControllerFactory] = {}
 
 
 def register(name: str, factory: ControllerFactory, *, replace: bool = False) -> None:
-    """Make ``factory`` known as ``name`` in this process (``replace`` to redefine a name)."""
+    """Make ``factory`` known as ``name`` in this process.
+
+    The built-in laws are registered with this function when :mod:`controllers.laws` is imported. A
+    name registered here is unknown in other processes (sweep workers): give them a
+    ``"package.module:factory"`` reference or an entry point instead.
+
+    Args:
+        name: A non-empty name without ``":"``.
+        factory: A callable taking a :class:`~controllers.laws.contract.ControlContext`.
+        replace: Redefine a name registered already.
+
+    Raises:
+        ConfigError: The name is not a non-empty string without ``":"``, the factory is not callable, or
+            the name is taken and ``replace`` is False.
+    """
     if not (isinstance(name, str) and name and ":" not in name):
         raise ConfigError(f"controller name {name!r}: expected a non-empty string without ':'")
     if not callable(factory):
@@ -65,7 +79,11 @@ def _entry_points() -> dict[str, Any]:
 
 
 def available() -> list[str]:
-    """The names a spec may use: registered in this process or declared by an entry point."""
+    """The names a spec may use: registered in this process or declared by an entry point.
+
+    Returns:
+        The registered names and the entry-point names of the group ``cooparm.controllers``, sorted.
+    """
     return sorted({*_REGISTRY, *_entry_points()})
 
 
@@ -111,8 +129,18 @@ def _import_reference(spec: str) -> ControllerFactory:
 
 
 def resolve(spec: str | ControllerFactory) -> tuple[str, ControllerFactory]:
-    """``(name, factory)`` for ``spec`` (module docstring); a one-line ``ConfigError`` naming the spec
-    and what was expected when it names nothing."""
+    """The name and factory ``spec`` names, without building anything (module docstring).
+
+    Args:
+        spec: A registered name, ``"package.module:factory"``, ``"path/to/file.py:factory"``, an
+            entry-point name of the group ``cooparm.controllers``, or a factory itself.
+
+    Returns:
+        ``(name, factory)``.
+
+    Raises:
+        ConfigError: One line naming the spec and what was expected when it names nothing.
+    """
     if callable(spec) and not isinstance(spec, str):
         return getattr(spec, "name", getattr(spec, "__name__", repr(spec))), spec
     if not isinstance(spec, str) or not spec:
@@ -131,12 +159,23 @@ def resolve(spec: str | ControllerFactory) -> tuple[str, ControllerFactory]:
 
 
 def gain_design_of(spec: str | ControllerFactory) -> str | None:
-    """How ``gamma = "design"`` is resolved for the controller ``spec`` names: its factory's (or the
-    factory's class's) ``gain_design`` attribute, ``"paper"`` (the paper's acceleration-space design),
-    ``"torque"`` (the torque-space law's) or ``None`` (no switching gain to design: ``gamma`` keeps its
-    default, and the law is judged against the torque-space law's bound). A factory without the
-    attribute (a user's) is ``None``: set ``gain_design = "paper"`` on it to receive the paper's
-    designed gain."""
+    """How ``gamma = "design"`` is resolved for the controller ``spec`` names.
+
+    It is the factory's (or the factory's class's) ``gain_design`` attribute: ``"paper"`` (the paper's
+    acceleration-space design), ``"torque"`` (the torque-space law's) or ``None`` (no switching gain to
+    design: ``gamma`` keeps its default, and the law is judged against the torque-space law's bound). A
+    factory without the attribute (a user's) is ``None``: set ``gain_design = "paper"`` on it to receive
+    the paper's designed gain.
+
+    Args:
+        spec: A controller spec (:func:`resolve`).
+
+    Returns:
+        ``"paper"``, ``"torque"`` or ``None``.
+
+    Raises:
+        ConfigError: The spec names nothing, or its ``gain_design`` is none of these.
+    """
     _, factory = resolve(spec)
     owner = getattr(factory, "__self__", factory)  # a classmethod factory: its class
     kind = getattr(owner, "gain_design", None)
@@ -155,7 +194,18 @@ def canonical(spec: str) -> str:
 
 
 def make(spec: str | ControllerFactory, context: ControlContext) -> Controller:
-    """The controller ``spec`` names, made for ``context``; it must have ``compute``."""
+    """The controller ``spec`` names, made for ``context``.
+
+    Args:
+        spec: A controller spec (:func:`resolve`).
+        context: What the controller learns when it is made (model, gains, control step, limits).
+
+    Returns:
+        The controller; it has ``compute(t, meas, ref)`` and a ``name`` (the spec's when it had none).
+
+    Raises:
+        ConfigError: The spec names nothing, or the factory returned an object without ``compute``.
+    """
     name, factory = resolve(spec)
     controller = factory(context)
     if not callable(getattr(controller, "compute", None)):
@@ -179,8 +229,22 @@ def make_controller(
     torque_limits: Any | None = None,
     **options: Any,
 ) -> Controller:
-    """Shorthand for :func:`make` with a context built from its parts: ``torque_limits`` default to
-    the model's parameters' (both arms); ``options`` are the controller options."""
+    """Shorthand for :func:`make` with a context built from its parts.
+
+    Args:
+        spec: A controller spec (:func:`resolve`).
+        model: The controller's own analytic model.
+        gains: The resolved gains.
+        control_dt: The control step, s.
+        torque_limits: (6,) N m; default the model's parameters' (both arms).
+        **options: The controller options (``f2_source``, ``f2_blend``, ``layer``, or a user's own).
+
+    Returns:
+        The controller, as :func:`make` returns it.
+
+    Raises:
+        ConfigError: The spec names nothing or a torque limit is not a positive number.
+    """
     limits = np.tile(model.params.arms.torque_limits, 2) if torque_limits is None else torque_limits
     limits = np.asarray(joint_vector("torque_limits", limits, strict=True, owner="controller"))
     return make(spec, ControlContext(model, gains, float(control_dt), limits, dict(options)))

@@ -163,7 +163,15 @@ def sliding_condition_held(r: np.ndarray, r_dot: np.ndarray, phi_boundary: Any) 
 
     This per-component condition is what :func:`controllers.laws.design.design_gamma` guarantees; it
     implies ``d/dt (|r_i| - Phi_i) < 0`` outside the layer for each joint and hence ``r^T rd < 0``
-    whenever every component lies outside. True when no component is outside (nothing to check).
+    whenever every component lies outside.
+
+    Args:
+        r: (6,) sliding variable, rad/s.
+        r_dot: (6,) its rate, rad/s^2.
+        phi_boundary: (6,) or scalar boundary-layer width, rad/s.
+
+    Returns:
+        True when the condition holds, or when no component is outside its layer (nothing to check).
     """
     r, r_dot = np.asarray(r, dtype=float), np.asarray(r_dot, dtype=float)
     out = np.abs(r) > np.broadcast_to(np.asarray(phi_boundary, dtype=float), r.shape)

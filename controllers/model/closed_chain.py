@@ -103,9 +103,24 @@ def grasp_jacobian_dot(j: int, q_r: np.ndarray, dq_r: np.ndarray, length: float)
 def chain_inverse_kinematics(
     arms, q_r: np.ndarray, *, length: float, grasp_angle: float, elbow, margin: float
 ) -> np.ndarray:
-    """Joint angles (6,) rad of both ``arms`` holding a straight beam at ``q_r = (p_ox, p_oy, theta)``:
-    ``phi_j = IK_j(g_j(q_r))`` on each arm's ``elbow`` branch (eq. 4). Raises ``WorkspaceError``
-    naming the arm when a grasp pose is out of reach or ``|sin phi_j2| < margin``."""
+    """Joint angles of both ``arms`` holding a straight beam at ``q_r = (p_ox, p_oy, theta)``.
+
+    ``phi_j = IK_j(g_j(q_r))`` on each arm's ``elbow`` branch (paper eq. 4).
+
+    Args:
+        arms (Sequence[PlanarArm]): The two arms, each a :class:`~controllers.model.arm.PlanarArm`.
+        q_r: (3,) beam pose: m, m, rad.
+        length: Beam length, m.
+        grasp_angle: Angle of each last link to the beam, rad.
+        elbow (Sequence[int]): Each arm's elbow branch, the sign of phi_j2 (+1 or -1).
+        margin: The smallest ``|sin phi_j2|`` accepted.
+
+    Returns:
+        (6,) joint angles, rad.
+
+    Raises:
+        WorkspaceError: Naming the arm, when a grasp pose is out of reach or ``|sin phi_j2| < margin``.
+    """
     phi = np.zeros(6)
     for j in (1, 2):
         try:

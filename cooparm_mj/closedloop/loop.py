@@ -288,15 +288,31 @@ def run_closed_loop(
     stop: Any = None,
     prepared: Prepared | None = None,
 ) -> RunResult:
-    """Run ``scenario`` to its end (or to divergence). ``on_start(plant, model)`` is called once, with
-    the settled plant and the controller's own model, before the first tick; ``on_tick(t, plant,
-    meas, ref, out, q_r_d)`` after each control tick (both for logging). ``stop``: an object whose
-    ``reason`` (a string) becomes non-empty to end the run at the next tick with status
-    ``"interrupted"`` (:func:`cooparm_mj.closedloop.interrupt.stop_on_signals`).
+    """Run ``scenario`` to its end (or to divergence).
 
     MuJoCo's warnings are counted, not printed (:mod:`cooparm_mj.plant.mj_warnings`): the result's
     ``mujoco_warnings``. A plant that diverges while it settles gives a ``"diverged"`` result with no
-    tick, at a negative ``diverged_at_s`` (before t = 0)."""
+    tick, at a negative ``diverged_at_s`` (before t = 0).
+
+    Args:
+        scenario: What to run.
+        controller: A controller spec (:mod:`controllers.laws.registry`); default the scenario's.
+        seed: Seed of the observer's noise.
+        on_tick: Called after each control tick as ``on_tick(t, plant, meas, ref, out, q_r_d)``.
+        on_start: Called once as ``on_start(plant, model)``, with the settled plant and the controller's
+            own model, before the first tick.
+        progress: Show a progress bar (None: when stderr is a terminal).
+        plant_hook (PlantHook | None): An object whose hooks act on the plant between ticks (pushes, friction).
+        stop: An object whose ``reason`` (a string) becomes non-empty to end the run at the next tick
+            with status ``"interrupted"`` (:func:`cooparm_mj.closedloop.interrupt.stop_on_signals`).
+        prepared: :func:`prepare`'s result for this scenario, if already made.
+
+    Returns:
+        The run's status, reason, every tick's signals, timings and the resolved gains.
+
+    Raises:
+        ConfigError: Before any work, for a controller, gains or scenario that cannot run.
+    """
     with mj_warnings.counting() as warned:
         result = _run(scenario, controller, seed, on_tick, on_start, progress, plant_hook, stop, prepared)
     result.mujoco_warnings = warned.summary()

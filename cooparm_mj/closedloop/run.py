@@ -141,14 +141,31 @@ def simulate(
     prepared: Prepared | None = None,
     watchers: tuple = (),
 ) -> Run:
-    """Run ``scenario`` with ``controller`` (a name, ``"package.module:factory"`` reference or factory:
-    :mod:`controllers.laws.registry`; default the scenario's) and the observer noise of ``seed``.
-    ``recording``: a Rerun ``.rrd`` path to log to while running (the 3D scene every
-    ``log_decimation`` control ticks; its folder is made when the loop starts). ``watchers``: more
-    objects with the recorder's hooks ``start(plant, model)``, ``tick(t, plant, meas, ref, out,
-    q_r_d)`` and ``close()`` (e.g. a :class:`cooparm_mj.closedloop.video.VideoRecorder`). Writes
-    nothing else. ``stop``: see :func:`~cooparm_mj.closedloop.loop.run_closed_loop`; ``prepared``:
-    :func:`~cooparm_mj.closedloop.loop.prepare`'s result, if already made."""
+    """Run ``scenario`` in memory; it writes nothing but the recording, if asked for.
+
+    Args:
+        scenario: What to run.
+        controller: A name, ``"package.module:factory"`` reference or factory
+            (:mod:`controllers.laws.registry`); default the scenario's.
+        seed: Seed of the observer's noise.
+        recording: A Rerun ``.rrd`` path to log to while running (its folder is made when the loop
+            starts).
+        log_decimation: Log the 3D scene every this many control ticks.
+        progress: Show a progress bar.
+        plant_hook (PlantHook | None): As for :func:`~cooparm_mj.closedloop.loop.run_closed_loop`.
+        stop: As for :func:`~cooparm_mj.closedloop.loop.run_closed_loop`.
+        prepared: :func:`~cooparm_mj.closedloop.loop.prepare`'s result, if already made.
+        watchers: More objects with the recorder's hooks ``start(plant, model)``, ``tick(t, plant,
+            meas, ref, out, q_r_d)`` and ``close()`` (e.g. a
+            :class:`cooparm_mj.closedloop.video.VideoRecorder`).
+
+    Returns:
+        The run: its scenario, controller name, seed, result (every tick's signals) and metrics.
+
+    Raises:
+        ConfigError: Before any work, for a controller spec that names nothing or gains that cannot be
+            designed.
+    """
     name, _ = resolve(controller if controller is not None else scenario.controller)
     hooks = list(watchers)
     if recording is not None:
@@ -201,18 +218,38 @@ def run_scenario(
     stop: Any = None,
     watchers: tuple = (),
 ) -> dict[str, Any]:
-    """Run ``scenario`` and write its results in ``out_dir`` (``run.rrd`` when ``log``); returns the
-    metrics.
+    """Run ``scenario`` and write its results in ``out_dir``.
 
-    Everything that can be refused is refused first, with a ConfigError and nothing written
-    (:func:`check_out`, :func:`~cooparm_mj.closedloop.loop.prepare`). The run is then written into a
-    fresh hidden folder beside ``out_dir`` and renamed to ``out_dir`` when it ends, so ``out_dir``
-    only ever holds one whole run: the new one or, until then, the earlier one. That holds for a
-    run that diverges, is interrupted (``stop``: status ``"interrupted"``, what ran is saved) or
-    raises (``metrics.json`` with ``status = "error"`` and why, then the exception goes on); a
-    ``KeyboardInterrupt`` or ``SystemExit`` (a second Ctrl-C) discards the unfinished folder.
-    ``watchers``: callables that take the run's (staging) folder and return a watcher for
-    :func:`simulate`, so that what they write (e.g. ``run.mp4``) is part of the one whole run."""
+    Everything that can be refused is refused first, with nothing written (:func:`check_out`,
+    :func:`~cooparm_mj.closedloop.loop.prepare`). The run is then written into a fresh hidden folder
+    beside ``out_dir`` and renamed to ``out_dir`` when it ends, so ``out_dir`` only ever holds one whole
+    run: the new one or, until then, the earlier one. That holds for a run that diverges, is
+    interrupted (``stop``: status ``"interrupted"``, what ran is saved) or raises (``metrics.json``
+    with ``status = "error"`` and why, then the exception goes on); a ``KeyboardInterrupt`` or
+    ``SystemExit`` (a second Ctrl-C) discards the unfinished folder.
+
+    Args:
+        scenario: What to run.
+        out_dir: The run's folder: ``metrics.json``, ``timeseries.npz``, ``config.toml``, figures and
+            ``run.rrd``.
+        controller: A controller spec; default the scenario's.
+        seed: Seed of the observer's noise.
+        log: Write the Rerun recording ``run.rrd``.
+        log_decimation: Log the 3D scene every this many control ticks.
+        figures: Write ``tracking.png`` and ``flex_rates.png``.
+        progress: Show a progress bar (None: when stderr is a terminal).
+        plant_hook (PlantHook | None): As for :func:`~cooparm_mj.closedloop.loop.run_closed_loop`.
+        stop: As for :func:`~cooparm_mj.closedloop.loop.run_closed_loop`.
+        watchers: Callables that take the run's (staging) folder and return a watcher for
+            :func:`simulate`, so that what they write (e.g. ``run.mp4``) is part of the one whole run.
+
+    Returns:
+        The metrics, as written to ``metrics.json``.
+
+    Raises:
+        ConfigError: Before anything is written, for bad input or an ``out_dir`` that holds files that
+            are not a run's.
+    """
     out_dir = Path(out_dir)
     check_out(out_dir)
     name, _ = resolve(controller if controller is not None else scenario.controller)

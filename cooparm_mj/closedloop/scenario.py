@@ -325,8 +325,19 @@ def _check_tables(s: Scenario) -> None:
 
 
 def scenario_from_mapping(data: dict[str, Any], *, name: str, source: str | None = None) -> Scenario:
-    """A scenario from the contents of a scenario file (module docstring), e.g. ``tomllib.load``'s
-    result or a dict built in code; ``source`` names it in error messages (default ``name``)."""
+    """A scenario from the contents of a scenario file (module docstring).
+
+    Args:
+        data: E.g. ``tomllib.load``'s result or a dict built in code.
+        name: The scenario's name.
+        source: What error messages call it (default ``scenario 'NAME'``).
+
+    Returns:
+        The scenario, checked.
+
+    Raises:
+        ConfigError: Any unknown key or bad value, naming it.
+    """
     source = source or f"scenario {name!r}"
     check_keys(data, _TOP_KEYS, where=source)
     params = load_preset(data.get("preset", "paper"))
@@ -357,7 +368,18 @@ def scenario_from_mapping(data: dict[str, Any], *, name: str, source: str | None
 
 
 def load_scenario(name: str | None = None, *, path: str | Path | None = None) -> Scenario:
-    """A named scenario (``SCENARIOS``) or one from a TOML file."""
+    """A named scenario or one from a TOML file (module docstring).
+
+    Args:
+        name: One of :data:`SCENARIOS`; default ``"paper"``.
+        path: A scenario file, read instead of a named scenario.
+
+    Returns:
+        The scenario, checked.
+
+    Raises:
+        ConfigError: An unknown name, a file that is missing or not TOML, or any bad key or value.
+    """
     if path is not None:
         path = Path(path)
         data = read_toml(path, what="scenario file")

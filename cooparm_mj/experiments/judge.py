@@ -56,10 +56,21 @@ __all__ = [
 
 
 def designed_gains(scenario: Scenario, controller: str | None = None) -> dict:
-    """The scenario's ``[gains]`` with the switching gain designed once on the nominal model for
-    ``controller`` (default the scenario's; ``gamma = "design"``, ``layer_bandwidth``: see
-    ``cooparm_mj.closedloop.scenario``), as plain numbers, so that every mismatch case runs the same
-    controller."""
+    """The scenario's ``[gains]`` with the switching gain designed once on the nominal model.
+
+    As plain numbers (``gamma = "design"``, ``layer_bandwidth``: see
+    ``cooparm_mj.closedloop.scenario``), so that every mismatch case runs the same controller.
+
+    Args:
+        scenario: Whose gains and trajectory to design for.
+        controller: The law to design for; default the scenario's.
+
+    Returns:
+        The ``[gains]`` table with numbers only.
+
+    Raises:
+        ConfigError: The design has no gain for this law at some pose of the trajectory.
+    """
     return design_case(scenario, controller)["gains"]
 
 
@@ -79,10 +90,17 @@ def design_case(scenario: Scenario, controller: str | None = None) -> dict[str, 
 
 
 def tracking_bounds(scenario: Scenario, joint_bound: Any | None = None, transient_s: float = 0.0) -> dict[str, Any]:
-    """Joint bound (6,) rad, ``Phi / Lambda`` of the scenario's gains unless ``joint_bound`` gives the
-    law's own (the torque-space law's), and the beam-pose bounds it implies (module docstring);
-    ``transient_s``: how long after reaching the joint check waits (the torque-space law's level set
-    is approached exponentially at its rate beta: five time constants, ``5 / beta``)."""
+    """The joint bound of the scenario's gains and the beam-pose bounds it implies (module docstring).
+
+    Args:
+        scenario: Whose gains give ``Phi / Lambda``.
+        joint_bound: (6,) rad, the law's own bound instead (the torque-space law's).
+        transient_s: How long after reaching the joint check waits, s (the torque-space law's level set
+            is approached exponentially at its rate beta: five time constants, ``5 / beta``).
+
+    Returns:
+        The joint bound (6,) rad and the position and angle bounds at the beam.
+    """
     e_bound = Gains(**scenario.gains).error_bound() if joint_bound is None else np.asarray(joint_bound, dtype=float)
     arm1 = ClosedChainModel(scenario.params).arms[0]
     reference = scenario.trajectory()
@@ -102,7 +120,16 @@ def tracking_bounds(scenario: Scenario, joint_bound: Any | None = None, transien
 
 
 def judge(metrics: dict[str, Any], bounds: dict[str, Any], *, timeseries: Path | None = None) -> dict[str, Any]:
-    """``metrics`` plus the bounds, ``meets_bound`` (bool) and ``bound_reason`` (why not, or "")."""
+    """A run's metrics judged against its bounds.
+
+    Args:
+        metrics: The run's metrics.
+        bounds: :func:`tracking_bounds`'s result.
+        timeseries: The run's ``timeseries.npz``, for the joint check after reaching.
+
+    Returns:
+        ``metrics`` plus the bounds, ``meets_bound`` (bool) and ``bound_reason`` (why not, or "").
+    """
     out = {**metrics, **bounds}
     status = metrics.get("status")
     why = []
@@ -140,15 +167,28 @@ def run_case(
     duration: float | None = None,
     design: bool = False,
 ) -> dict[str, Any]:
-    """Run ``scenario`` under ``case`` (logging and figures off) and judge it: the metrics of
-    :func:`cooparm_mj.closedloop.run.run_scenario` plus the case's name, ``expect`` and the verdict of :func:`judge`.
+    """Run ``scenario`` under ``case`` (logging and figures off) and judge it.
 
-    ``design``: design the law's gains for this case's task (:func:`apply_task`) on the nominal model
-    first (:func:`design_case`). Where no gain exists the run is not made: the result has ``status =
-    "no_gain"``, ``meets_bound`` False and the design's one-line reason (``"unreachable"`` when the
-    task leaves the workspace). A law with no guarantee of its own (``gain_design = None``: ``ct``,
-    ``pd``) is judged against the torque-space law's bound for the same task (``YARDSTICK``), the
-    sliding-mode bound that exists for every task; ``bound_from`` names the law whose bound it is."""
+    A law with no guarantee of its own (``gain_design = None``: ``ct``, ``pd``) is judged against the
+    torque-space law's bound for the same task (``YARDSTICK``), the sliding-mode bound that exists for
+    every task; ``bound_from`` names the law whose bound it is.
+
+    Args:
+        scenario: The scenario the case changes.
+        case: The mismatch case.
+        out_dir: The run's folder.
+        controller: A controller spec.
+        seed: Seed of the observer's noise.
+        duration: Simulated time, s; default the scenario's.
+        design: Design the law's gains for this case's task (:func:`apply_task`) on the nominal model
+            first (:func:`design_case`). Where no gain exists the run is not made: the result has
+            ``status = "no_gain"``, ``meets_bound`` False and the design's one-line reason
+            (``"unreachable"`` when the task leaves the workspace).
+
+    Returns:
+        The metrics of :func:`cooparm_mj.closedloop.run.run_scenario` plus the case's name, ``expect``
+        and the verdict of :func:`judge`.
+    """
     from cooparm_mj.closedloop.run import run_scenario
 
     if duration is not None:

@@ -213,7 +213,17 @@ def _read_toml(path: str | Path | None, default: str) -> tuple[dict[str, Any], s
 
 
 def load_cases(path: str | Path | None = None) -> dict[str, MismatchCase]:
-    """Named cases of a cases file (default: the project's ``cooparm_mj/experiments/mismatch_cases.toml``)."""
+    """Named cases of a mismatch-cases file.
+
+    Args:
+        path: The file; default the project's ``mismatch_cases.toml``.
+
+    Returns:
+        The cases by name, in the file's order.
+
+    Raises:
+        ConfigError: A file that is missing or not TOML, or a bad key or value, naming it.
+    """
     data, source = _read_toml(path, "mismatch_cases.toml")
     unknown = set(data) - {"case"}
     if unknown:

@@ -293,7 +293,16 @@ def build_spec(params: PlantConfig) -> mujoco.MjSpec:
     """The two-arm plant for ``params`` as an ``MjSpec`` (not yet compiled).
 
     qpos0 is the closed-chain pose of ``arms.initial_beam_pose`` (the joints' ``ref``), so the rod is
-    straight and unstressed there. Raises ``ConfigError`` when the initial pose is unreachable.
+    straight and unstressed there.
+
+    Args:
+        params: The plant's parameters.
+
+    Returns:
+        The spec: ``models/arms.xml`` edited, plus the rod.
+
+    Raises:
+        ConfigError: The initial pose is unreachable.
     """
     beam_pose = params.arms.initial_beam_pose
     phi0 = closed_chain_ik(params, beam_pose, what="arms.initial_beam_pose")
@@ -347,7 +356,17 @@ def _add_grasp_key(spec: mujoco.MjSpec) -> None:
 
 
 def build_model(params: PlantConfig) -> mujoco.MjModel:
-    """The compiled two-arm plant for ``params``."""
+    """The compiled two-arm plant for ``params``.
+
+    Args:
+        params: The plant's parameters.
+
+    Returns:
+        The compiled model.
+
+    Raises:
+        ConfigError: The initial pose is unreachable or the time step too large for the axial rows.
+    """
     return build_spec(params).compile()
 
 
@@ -383,7 +402,17 @@ def fixed_beam_spec(params: PlantConfig, *, cantilever: bool = False, pull_axis:
 
 
 def export_mjcf(params: PlantConfig, path) -> None:
-    """Write the complete compiled plant for ``params`` as one MJCF file that loads on its own."""
+    """Write the complete compiled plant for ``params`` as one MJCF file that loads on its own.
+
+    Args:
+        params: The plant's parameters.
+        path (str | Path): The file to write.
+
+    Raises:
+        ConfigError: The initial pose is unreachable.
+        OSError: The file cannot be written (``cooparm export-mjcf`` refuses a folder or a missing
+            folder before, and turns this into one line).
+    """
     spec = build_spec(params)
     spec.compile()
     header = (

@@ -163,9 +163,20 @@ def substeps(control_timestep: float, timestep: float, *, what: str = "control t
 
 
 def load_preset(name: str) -> PlantConfig:
-    """The named preset: ``paper`` (Table I, accurate plant), ``soft`` (a thin strip with f1 = 8.4 Hz
-    on a horizontal table) or ``fast`` (coarse plant for learning). Presets are TOML files in
-    ``cooparm_mj/plant/presets/``, in the form of a configuration file."""
+    """The named preset.
+
+    ``paper`` (Table I, accurate plant), ``soft`` (a thin strip with f1 = 8.4 Hz on a horizontal table)
+    or ``fast`` (coarse plant for learning). Presets are TOML files in the form of a configuration file.
+
+    Args:
+        name: One of :data:`PRESETS`.
+
+    Returns:
+        The plant's configuration.
+
+    Raises:
+        ConfigError: An unknown name.
+    """
     if name not in PRESETS:
         raise ConfigError(f"preset {name!r} is unknown; expected one of {list(PRESETS)}")
     text = resources.files("cooparm_mj.plant.presets").joinpath(f"{name}.toml").read_text()
@@ -175,8 +186,19 @@ def load_preset(name: str) -> PlantConfig:
 
 
 def load_config(path: str | Path | None = None, *, preset: str | None = None) -> PlantConfig:
-    """Parameters from a TOML file laid over a preset (module docstring); the ``preset`` argument,
-    when given, overrides the file's own. Without a file: the preset (default ``paper``)."""
+    """Parameters from a TOML file laid over a preset (module docstring).
+
+    Args:
+        path: A configuration file; without one, the preset.
+        preset: The base preset; overrides the file's own (default ``paper``).
+
+    Returns:
+        The plant's configuration.
+
+    Raises:
+        ConfigError: A file that is missing, a folder or not TOML, an unknown preset, or a bad key or
+            value, naming it.
+    """
     if path is None:
         return load_preset(preset or "paper")
     path = Path(path)

@@ -53,8 +53,21 @@ def load(
     task_kwargs: dict[str, Any] | None = None,
     environment_kwargs: dict[str, Any] | None = None,
 ) -> control.Environment:
-    """The environment of task ``task_name`` (one of :data:`TASKS`) on preset ``preset`` (one of
-    ``cooparm_mj.plant.params.PRESETS``). Unknown names are a ``ValueError`` naming the known ones."""
+    """The environment of task ``task_name`` on preset ``preset``.
+
+    Args:
+        task_name: One of :data:`TASKS`.
+        preset: One of ``cooparm_mj.plant.params.PRESETS``.
+        task_kwargs: Keyword arguments of the task factory (module docstring), e.g. ``random``,
+            ``time_limit``, ``control_timestep``.
+        environment_kwargs: Keyword arguments of ``control.Environment`` (e.g. ``flat_observation``).
+
+    Returns:
+        The dm_control environment.
+
+    Raises:
+        ValueError: An unknown task or preset, naming the known ones, or ``preset`` in ``task_kwargs``.
+    """
     if task_name not in cooparm.SUITE:
         raise ValueError(f"task {task_name!r} is unknown; expected one of {list(TASKS)}")
     cooparm.get_params(preset)  # validates the name before anything is built

@@ -148,8 +148,25 @@ def run_sweep(
     plots: bool = True,
     progress: bool = False,
 ) -> dict[str, Any]:
-    """Run (or resume) the sweep into ``out_dir``; returns the summary. Bad input raises ConfigError
-    before any run starts."""
+    """Run (or resume) the sweep into ``out_dir``.
+
+    Args:
+        config: The sweep.
+        out_dir: The sweep's folder: ``runs.jsonl``, ``summary.json``, ``sweep.json``, figures.
+        backend: ``"local"`` (a process pool) or ``"ray"``.
+        workers: Parallel runs.
+        resume: Skip the runs already in ``out_dir/runs.jsonl`` (of the same sweep only).
+        address: A Ray cluster to join (``host:port``); default: start a local one on loopback.
+        task_fn: The function that makes one run from its row.
+        plots: Write the figures.
+        progress: Print a line per finished run.
+
+    Returns:
+        The summary, as written to ``summary.json``.
+
+    Raises:
+        ConfigError: Before any run starts, for bad input or a table of another sweep.
+    """
     _check_backend(backend, workers, address)
     out_dir = Path(out_dir)
     _scenario({"scenario": config.scenario, "scenario_file": config.scenario_file, "duration": config.duration,

@@ -83,7 +83,18 @@ class SweepConfig:
 
 
 def load_sweep_config(path: Path | None = None, **overrides: Any) -> SweepConfig:
-    """A :class:`SweepConfig` from a sweep file (or the defaults) with non-``None`` ``overrides``."""
+    """A :class:`SweepConfig` from a sweep file (or the defaults).
+
+    Args:
+        path: The sweep file; None for the defaults (the sliding-mode design box).
+        **overrides: ``SweepConfig`` fields to replace; ``None`` values are ignored.
+
+    Returns:
+        The sweep's configuration, checked.
+
+    Raises:
+        ConfigError: A file that is missing or not TOML, or a bad key or value, naming it.
+    """
     data: dict[str, Any] = {}
     source = "sweep defaults"
     if path is not None:
