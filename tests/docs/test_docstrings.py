@@ -91,8 +91,8 @@ def test_public_function_documents_its_arguments_and_result(qualname: str) -> No
         assert documented is None, f"{qualname} takes no arguments but documents {documented}"
     returns_none = inspect.signature(fn).return_annotation in (None, "None")
     has_returns = "\nReturns:\n" in "\n" + inspect.cleandoc(doc) + "\n"
-    assert has_returns != returns_none, (
-        f"{qualname}: " + ("returns None but has a Returns section" if returns_none else "has no Returns section")
+    assert has_returns != returns_none, f"{qualname}: " + (
+        "returns None but has a Returns section" if returns_none else "has no Returns section"
     )
 
 
