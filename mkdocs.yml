@@ -4,6 +4,8 @@ site_description: MuJoCo testbed for two arms carrying a flexible beam under sli
 docs_dir: docs
 site_dir: site
 strict: true
+exclude_docs: |
+  griffe_sphinx_roles.py
 theme:
   name: material
   font: false            # no web fonts: the site works offline
@@ -25,6 +27,8 @@ plugins:
         python:
           paths: [.]
           options:
+            extensions:
+              - docs/griffe_sphinx_roles.py:SphinxRolesAsCode
             docstring_style: google
             filters: public
             show_submodules: false
