@@ -9,11 +9,20 @@ controller's own model, the scenario's gains, the control step, the torque limit
 returns an object with a ``name`` and ``compute(t, meas, ref)``, which may return just the six joint
 torques (N m). The loop saturates them to the motors' limits.
 
-This one is PD on the joint errors plus the static load the controller's own model predicts at the
-measured pose (arms and beam under gravity, with the sensed wrist wrench): no feedforward of the
-reference's acceleration, no sliding surface::
+This one is a decentralised PD on the joint errors, each joint's gains scaled by its own inertia
+(the diagonal of the model's ``M_hat``, not the whole matrix as ``ct``), plus the torque the
+controller's own model needs for the reference's acceleration at the measured state (arms and beam:
+inertia, velocity terms, gravity); no sliding surface::
 
-    tau = K_p e + K_d ed + (N_hat - R_hat^T f2) at (phi, dphi = 0, q_f, dq_f = 0)
+    tau = diag(M_hat) (k_p e + k_d ed) + (M_hat phidd_d + N_hat - R_hat^T f2)
+
+Two arms on one beam leave three torque directions that only squeeze it, so the wrench ``f2`` that
+arm 2 should apply is a choice: the contract's wrench helper (``context.load_distribution()``)
+makes it. ``loads.torque(meas, accel)`` is ``M_hat accel + N_hat - R_hat^T f2`` with ``f2`` arm 2's
+share of the beam's load at the scenario's internal-force setpoint, corrected by integral feedback
+on the squeeze the two wrist sensors measure; that feedback also takes out what the PD term pushes
+into the squeeze. (Feeding back the sensed ``meas.f2`` instead lets the squeeze build up until the
+wrists saturate.)
 """
 
 from __future__ import annotations
@@ -28,19 +37,17 @@ class ModelGravityPD:
 
     def __init__(self, context: ControlContext) -> None:
         self.model = context.model
-        # the scenario's kp, kd are the computed-torque gains (1/s^2, 1/s): scaled by a joint inertia
-        # of the arms' order (kg m^2) they become N m/rad and N m s/rad
-        inertia = 3.0
-        self.kp = inertia * context.gains.vector("kp")
-        self.kd = inertia * context.gains.vector("kd")
+        self.loads = context.load_distribution()  # the wrench helper: load split and squeeze feedback
+        # the scenario's kp, kd are the computed-torque gains (1/s^2, 1/s); times a joint inertia
+        # (kg m^2) they become N m/rad and N m s/rad
+        self.kp, self.kd = context.gains.vector("kp"), context.gains.vector("kd")
 
     def compute(self, t: float, meas: Measurement, ref) -> np.ndarray:
         e = ref.phi - meas.phi
         de = ref.dphi - meas.dphi
-        still = np.zeros_like(meas.dphi)
-        js = self.model.inverse_dynamics(meas.phi, still, meas.q_f, np.zeros_like(meas.dq_f))
-        load = js.N_hat - js.R_hat_T @ meas.f2
-        return self.kp * e + self.kd * de + load
+        inertia = np.diag(self.model.inverse_dynamics(meas.phi, meas.dphi, meas.q_f, meas.dq_f).M_hat)
+        feedforward = self.loads.torque(meas, ref.ddphi)  # M_hat phidd_d + N_hat - R_hat^T f2, f2 from the helper
+        return inertia * (self.kp * e + self.kd * de) + feedforward
 
 
 def make(context: ControlContext) -> ModelGravityPD:

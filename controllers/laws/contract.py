@@ -15,7 +15,20 @@ is a factory; so is a function. The controller it returns has
   is not required (the loop's record of ``r_i rdot_i < 0``; zeros when absent).
 
 The loop saturates every torque to the plant's limits (and records the ticks where it did): a
-controller may, but need not, saturate its own. Controllers are found by name through
+controller may, but need not, saturate its own.
+
+**The squeeze.** Six torques move the beam's three rigid-body coordinates; the other three
+directions squeeze it (:mod:`controllers.model.internal_force`). The context's
+:meth:`ControlContext.load_distribution` makes the wrench helper
+(:class:`controllers.laws.loads.LoadDistribution`) that any controller can use:
+``loads.torque(meas, accel)`` is computed torque ``M_hat accel + N_hat - R_hat^T f_2`` with ``f_2 =
+loads.wrench(meas, accel)``, arm 2's share of the beam's load at the scenario's internal-force
+setpoint, corrected by integral feedback on the squeeze both wrist sensors measure
+(``Measurement.f1``, ``f2``); ``loads.regulate(meas, tau)`` adds that feedback to a torque computed
+by other means. Use one of them per tick. The built-in laws use it (their default option
+``f2_source = "regulated"``).
+
+Controllers are found by name through
 :mod:`controllers.laws.registry`: the built-in laws register there exactly as a user's do.
 """
 
@@ -27,6 +40,7 @@ from typing import Any, NamedTuple, Protocol, runtime_checkable
 import numpy as np
 
 from controllers.laws.gains import N_JOINTS, Gains
+from controllers.laws.loads import InternalForceSpec, LoadDistribution
 from controllers.model.closed_chain import ClosedChainModel
 
 __all__ = [
@@ -75,13 +89,21 @@ class ControlContext(NamedTuple):
     wrong on purpose); ``gains``: the scenario's resolved :class:`~controllers.laws.gains.Gains`;
     ``control_dt``: the control step, s; ``torque_limits`` (6,) N m, the plant's; ``options``: the
     scenario's controller options (``f2_source``, ``f2_blend``, ``layer`` for the built-in laws;
-    a user's controller may read its own)."""
+    a user's controller may read its own); ``internal_force``: the scenario's
+    :class:`~controllers.laws.loads.InternalForceSpec` (setpoint and feedback of the squeeze)."""
 
     model: ClosedChainModel
     gains: Gains
     control_dt: float
     torque_limits: np.ndarray
     options: Mapping[str, Any]
+    internal_force: InternalForceSpec = InternalForceSpec()
+
+    def load_distribution(self) -> LoadDistribution:
+        """A new wrench helper for one controller (it holds the squeeze error's integral): the
+        context's model, internal-force spec and control step
+        (:class:`~controllers.laws.loads.LoadDistribution`)."""
+        return LoadDistribution(self.model, self.internal_force, control_dt=self.control_dt)
 
 
 @runtime_checkable

@@ -4,7 +4,10 @@
 also carries a static share of the beam weight, ``f_share = (0, m_beam g / 2, 0)`` (vertical force,
 no moment). That is the symmetric solution of the beam's static balance at any pose (the moments of
 the two end forces about the beam centre cancel), it needs only the beam mass, and it leaves the
-beam's statically indeterminate internal wrench at zero.
+beam's statically indeterminate internal wrench at zero. What the joint PD adds to the squeeze on
+the plant, the contract's squeeze feedback removes (``f2_source = "regulated"``, the default:
+:meth:`controllers.laws.loads.LoadDistribution.regulate`, which uses the model only for the grasp
+geometry); ``f2_source = "measured"`` is the plain law.
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ class PDGravity(LawBase):
 
     name = "pd"
     gain_design = None
+    distributes_load = False  # its torque is not computed torque: compute() adds the squeeze feedback
 
     def __init__(self, model: ClosedChainModel, *, gains: Gains, beam_share: bool = True, **kw: Any) -> None:
         super().__init__(model, gains=gains, **kw)

@@ -7,6 +7,7 @@ Plant in joint space (paper eq. 9): ``phidd = A + B tau`` with ``(A, B)`` of
 * ``smc``     ``tau = B_hat^-1 (tau_eq + Gamma sign(r))``, ``tau_eq = phidd_d + Lambda ed - A_hat``.
 * ``smc-sat`` the same with the boundary layer ``sat(r / Phi)`` in place of ``sign(r)``: inside
   the layer the switching term is the linear feedback ``Gamma_i r_i / Phi_i``.
+* ``smc-paper`` ``smc-sat`` fed the sensed wrench, as the paper prints it (no load distribution).
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import numpy as np
 
 from controllers.laws.surface import LawBase
 
-__all__ = ["SlidingMode", "SlidingModeSat"]
+__all__ = ["SlidingMode", "SlidingModePaper", "SlidingModeSat"]
 
 
 class SlidingMode(LawBase):
@@ -52,3 +53,15 @@ class SlidingModeSat(SlidingMode):
 
     def switch(self, r: np.ndarray) -> np.ndarray:
         return self.boundary_layer(r)
+
+
+class SlidingModePaper(SlidingModeSat):
+    """The paper's law as printed (section II): :class:`SlidingModeSat` with ``A_hat`` built from the
+    sensed wrench ``f_2`` and no load distribution (``f2_source = "measured"``, ``f2_blend = 0``
+    unless a scenario sets them). Kept for the paper's comparison: on the plant the squeeze that the
+    sensed wrench leaves uncontrolled builds up until the torques saturate."""
+
+    name = "smc-paper"
+
+    def __init__(self, *args, f2_source: str = "measured", **kwargs) -> None:
+        super().__init__(*args, f2_source=f2_source, **kwargs)

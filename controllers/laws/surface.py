@@ -17,20 +17,24 @@ from controllers.config import check_number
 from controllers.errors import ConfigError
 from controllers.laws.contract import ControlContext, ControlOutput
 from controllers.laws.gains import N_JOINTS, Gains, joint_vector
+from controllers.laws.loads import InternalForceSpec, LoadDistribution
 from controllers.model.closed_chain import ClosedChainModel, least_squares_wrench
 
-__all__ = ["OPTIONS", "LawBase", "check_options", "sliding_condition_held"]
+__all__ = ["F2_SOURCES", "OPTIONS", "LawBase", "check_options", "sliding_condition_held"]
 
 # the options of the built-in laws, as a scenario file gives them (top-level keys)
 OPTIONS = ("f2_source", "f2_blend", "layer")
 
 
+F2_SOURCES = ("regulated", "measured", "min-norm")
+
+
 def check_options(options: dict[str, Any], *, where: str = "") -> None:
-    """ConfigError unless each of ``f2_source`` ('measured' or 'min-norm'), ``f2_blend`` (a fraction
-    in [0, 1]) and ``layer`` ('joint' or 'vector') present in ``options`` is valid."""
+    """ConfigError unless each of ``f2_source`` ('regulated', 'measured' or 'min-norm'), ``f2_blend``
+    (a fraction in [0, 1]) and ``layer`` ('joint' or 'vector') present in ``options`` is valid."""
     pre = f"{where}: " if where else ""
-    if "f2_source" in options and options["f2_source"] not in ("measured", "min-norm"):
-        raise ConfigError(f"{pre}f2_source = {options['f2_source']!r}: expected 'measured' or 'min-norm'")
+    if "f2_source" in options and options["f2_source"] not in F2_SOURCES:
+        raise ConfigError(f"{pre}f2_source = {options['f2_source']!r}: expected 'regulated', 'measured' or 'min-norm'")
     if "f2_blend" in options:
         check_number(f"{pre}f2_blend", options["f2_blend"], "(fraction)", low=0.0, high=1.0)
     if "layer" in options and options["layer"] not in ("joint", "vector"):
@@ -41,16 +45,20 @@ class LawBase:
     """Base class of the built-in laws: the sliding surface, the boundary layer, the model-based
     torque and the torque limits.
 
-    Subclasses implement :meth:`torque` (the unsaturated torque of the law). ``f2_blend`` in [0, 1]
-    (with ``f2_source="measured"``): the wrench used in ``A_hat`` is ``f2_meas + f2_blend (f2_ln -
-    f2_meas)`` with ``f2_ln`` the least-norm wrench. The closed chain leaves the internal (squeeze)
-    wrench uncontrolled: six torques move three rigid-body coordinates, and with the sensed wrench
-    fed back any model error in the squeeze directions accumulates tick by tick (measured on the
-    MuJoCo plant: 120 N of squeeze and saturated torques within 3 s of the paper scenario). A small
-    blend (0.1) makes that drift decay toward the least-norm distribution; 0 is the paper's law.
-    ``f2_source``:
-    ``"measured"`` (the paper: ``A_hat`` uses the sensed wrench ``meas.f2``) or ``"min-norm"`` (``A_hat``
-    uses the ``f_2`` that minimises ``|tau|`` for the commanded acceleration, see :meth:`model_terms`).
+    Subclasses implement :meth:`torque` (the unsaturated torque of the law). The closed chain
+    leaves the internal (squeeze) wrench to the torques: six torques move three rigid-body
+    coordinates. ``f2_source`` says how the law handles it:
+
+    * ``"regulated"`` (default): the law's whole torque goes through the contract's wrench helper
+      (:class:`~controllers.laws.loads.LoadDistribution`, made from ``internal_force`` and
+      ``control_dt``), which keeps its motion and sets the squeeze to the setpoint with feedback on
+      the measured internal force;
+    * ``"measured"`` (the paper): ``A_hat`` uses the sensed wrench ``meas.f2``; with it any model error
+      in the squeeze directions accumulates tick by tick, which ``f2_blend`` in [0, 1] damps by
+      using ``f2_meas + f2_blend (f2_ln - f2_meas)``, ``f2_ln`` the least-norm wrench (0 is the
+      paper's law);
+    * ``"min-norm"``: ``A_hat`` uses the ``f_2`` that minimises ``|tau|`` for the commanded
+      acceleration (see :meth:`model_terms`).
     """
 
     name: ClassVar[str] = "base"
@@ -58,6 +66,9 @@ class LawBase:
     # "paper" (acceleration-space switching), "torque" (torque-space switching), None (no switching gain)
     gain_design: ClassVar[str | None] = "paper"
     layer_width: np.ndarray = np.zeros(N_JOINTS)  # no boundary layer: the sliding record checks every r
+    # True for a law whose torque takes its wrench from the load distribution (model-based laws, through
+    # _torque_for); False for one that computes its torque otherwise, whose torque compute() regulates
+    distributes_load: ClassVar[bool] = True
 
     def __init__(
         self,
@@ -65,9 +76,11 @@ class LawBase:
         *,
         gains: Gains,
         torque_limits: Any | None = None,
-        f2_source: str = "measured",
+        f2_source: str = "regulated",
         f2_blend: float = 0.0,
         layer: str = "joint",
+        internal_force: InternalForceSpec | None = None,
+        control_dt: float = 1e-3,
     ) -> None:
         if not isinstance(gains, Gains):
             raise ConfigError(f"gains = {gains!r}: expected a controllers.laws.Gains")
@@ -77,13 +90,23 @@ class LawBase:
         lim = np.tile(model.params.arms.torque_limits, 2) if torque_limits is None else torque_limits
         self.torque_limits = np.asarray(joint_vector("torque_limits", lim, strict=True, owner="controller"))
         self.lam, self.gamma, self.phi_b = gains.vector("lam"), gains.vector("gamma"), gains.vector("layer_width")
+        regulated = f2_source == "regulated"
+        self.loads = LoadDistribution(model, internal_force, control_dt=control_dt) if regulated else None
+        self._js: tuple[Any, Any] = (None, None)  # (measurement, inverse dynamics at it): one per tick
 
     @classmethod
     def from_context(cls, context: ControlContext) -> LawBase:
         """The law made from a :class:`~controllers.laws.contract.ControlContext` (the factory that
         the registry holds): its model, gains and torque limits, and the scenario's options."""
         try:
-            return cls(context.model, gains=context.gains, torque_limits=context.torque_limits, **context.options)
+            return cls(
+                context.model,
+                gains=context.gains,
+                torque_limits=context.torque_limits,
+                internal_force=getattr(context, "internal_force", None),
+                control_dt=context.control_dt,
+                **context.options,
+            )
         except TypeError as exc:  # an option this law does not take
             raise ConfigError(f"controller {cls.name!r}: {exc}".replace("__init__() ", "")) from None
 
@@ -115,7 +138,10 @@ class LawBase:
         ``f_2 = argmin |M_hat accel + N_hat - R_hat^T f_2|`` (the least-norm torque that produces the
         commanded ``accel``); ``A_hat`` is linear in ``f_2``, so this is one 6x3 least-squares solve."""
         est = self.model.estimate_affine(meas.phi, meas.dphi, meas.q_f, meas.dq_f)
-        f2 = self._wrench(meas, est.R_hat_T, est.M_hat @ (np.asarray(accel, dtype=float) - est.A0))
+        if self.loads is not None:  # the wrench the load distribution chooses for accel
+            f2 = self.loads.wrench(meas, accel)
+        else:
+            f2 = self._wrench(meas, est.R_hat_T, est.M_hat @ (np.asarray(accel, dtype=float) - est.A0))
         return est.A0 + est.G @ f2, est.B
 
     def _wrench(self, meas: Any, RT: np.ndarray, rhs: np.ndarray) -> np.ndarray:
@@ -134,10 +160,20 @@ class LawBase:
     def _torque_for(self, meas: Any, accel: np.ndarray) -> np.ndarray:
         """``tau = B_hat^-1 (accel - A_hat)``, evaluated without inverses as ``M_hat accel + N_hat -
         R_hat^T f_2`` (paper eq. 9: ``A_hat = M_hat^-1 (R_hat^T f_2 - N_hat)``, ``B_hat = M_hat^-1``) (6,)."""
-        js = self.model.inverse_dynamics(meas.phi, meas.dphi, meas.q_f, meas.dq_f)
+        js = self._inverse_dynamics(meas)
+        if self.loads is not None:  # f2 from the load distribution (setpoint and squeeze feedback)
+            return self.loads.torque(meas, accel, js)
         rhs = js.M_hat @ accel
         rhs += js.N_hat
         return rhs - js.R_hat_T @ self._wrench(meas, js.R_hat_T, rhs)
+
+    def _inverse_dynamics(self, meas: Any):
+        """The model's ``M_hat``, ``N_hat``, ``R_hat^T`` at ``meas``, computed once per measurement."""
+        cached, js = self._js
+        if cached is not meas:
+            js = self.model.inverse_dynamics(meas.phi, meas.dphi, meas.q_f, meas.dq_f)
+            self._js = (meas, js)
+        return js
 
     def limit(self, tau: np.ndarray) -> tuple[np.ndarray, bool]:
         """Elementwise saturation to ``+-torque_limits``; returns the torque and whether it clipped."""
@@ -148,6 +184,8 @@ class LawBase:
         """One control tick at time ``t`` (s): the law's torque, saturated."""
         e, de, r = self.surface(meas, ref)
         tau_unsat, switching = self.torque(meas, ref, e, de, r)
+        if self.loads is not None and not self.distributes_load:
+            tau_unsat = self.loads.regulate(meas, tau_unsat, self._inverse_dynamics(meas))
         tau, sat = self.limit(tau_unsat)
         return ControlOutput(tau, tau_unsat, r, sat, e, de, switching)
 

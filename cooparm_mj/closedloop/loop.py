@@ -26,6 +26,7 @@ from controllers.laws import ControlContext, Gains, gain_design_of, resolve
 from controllers.laws import make as make_controller
 from controllers.laws.contract import as_output
 from controllers.model.closed_chain import ClosedChainModel, ModelScaling
+from controllers.model.internal_force import internal_force
 from controllers.trajectory import beam_to_joint
 from cooparm_mj.closedloop.scenario import Scenario
 from cooparm_mj.plant import mj_warnings
@@ -151,7 +152,9 @@ def prepare(scenario: Scenario, *, controller: str | None = None) -> Prepared:
     model = ClosedChainModel(scenario.params, ModelScaling(**scenario.model))
     gains = resolve_gains(scenario, model, spec)
     limits = np.tile(params.arms.torque_limits, 2)
-    context = ControlContext(model, gains, scenario.control_dt, limits, dict(scenario.controller_options))
+    context = ControlContext(
+        model, gains, scenario.control_dt, limits, dict(scenario.controller_options), scenario.internal_force_spec
+    )
     return Prepared(params, context, make_controller(spec, context))
 
 
@@ -174,12 +177,15 @@ def build_loop(scenario: Scenario, *, controller: str | None = None, seed: int =
     return plant, observer, law, context, scenario.trajectory(), settle_failed
 
 
-def _derived_signals(packed, times, ref_samples, ref_joint, length) -> dict[str, np.ndarray]:
+def _derived_signals(packed, times, ref_samples, ref_joint, length, setpoint=(0.0, 0.0, 0.0)) -> dict[str, np.ndarray]:
     """The run's signals (see ``run_closed_loop``) from the packed per-tick rows: the reference and
     time from the precomputed samples, ``e = phi_d - phi``, the ticks where the applied torque
     differs from the law's unsaturated one, the peak deflection and the rod's arc-length stretch
-    from the recorded vertices."""
+    from the recorded vertices, and the internal force ``f_int = (T, S, M)`` of the plant's two
+    wrist wrenches in its chord frame (:func:`controllers.model.internal_force.internal_force`)
+    beside its setpoint ``f_int_d``."""
     k = len(packed["phi"])
+    wrenches = packed["wrenches"].reshape(k, 2, 3)
     phi_d = np.array([r.phi for r in ref_joint[:k]]).reshape(k, 6)
     tau = packed["tau"]
     return {
@@ -198,6 +204,8 @@ def _derived_signals(packed, times, ref_samples, ref_joint, length) -> dict[str,
         "q_f": packed["q_f"],
         "dq_f": packed["dq_f"],
         "f2": packed["f2"],
+        "f_int": internal_force(wrenches[:, 0], wrenches[:, 1], packed["q_r"][:, 2], length),
+        "f_int_d": np.tile(np.asarray(setpoint, dtype=float), (k, 1)),
         "sliding_ok": np.full(k, np.nan),
         "outside_layer": np.full(k, np.nan),
         "max_deflection": np.max(np.abs(packed["w"]), axis=1, initial=0.0),
@@ -218,6 +226,7 @@ def _tick_signals(n_flex: int, view, nticks: int) -> Signals:
         "q_f": (n_flex,),
         "dq_f": (n_flex,),
         "f2": (3,),
+        "wrenches": (6,),
         "w": (len(view.layout.free_vertices),),
         "rod_vertices": (view.layout.nvert, 3),
         "grasp_violation": (1,),
@@ -349,6 +358,7 @@ def _run(scenario, controller, seed, on_tick, on_start, progress, plant_hook, st
                     meas.q_f,
                     meas.dq_f,
                     meas.f2,
+                    snap.wrenches.ravel(),
                     snap.w,
                     rod_vertices().ravel(),
                     (viol,),
@@ -379,7 +389,9 @@ def _run(scenario, controller, seed, on_tick, on_start, progress, plant_hook, st
     wall = time.perf_counter() - t0
     if bar is not None:
         bar.close()
-    signals = _derived_signals(sig.trimmed(), times, ref_samples, ref_joint, scenario.params.beam.length)
+    signals = _derived_signals(
+        sig.trimmed(), times, ref_samples, ref_joint, scenario.params.beam.length, context.internal_force.setpoint
+    )
     _sliding_record(signals, phi_b, dt)
     if status == "ok" and np.nanmax(signals["saturated"], initial=0.0) > 0:
         status, reason = "torque_saturated", "the torque limits were reached (torques saturated and recorded)"

@@ -41,6 +41,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from controllers.config import check_integer
+from controllers.model.internal_force import internal_force
 
 __all__ = ["blueprint", "JOINTS", "POSE_NAMES", "Recorder", "scene_eyes", "series_paths"]
 
@@ -83,6 +84,8 @@ def series_paths(n_flex: int) -> list[str]:
         + [f"series/tau/{jn}/{arm}" for arm in ARM_NAMES for jn in JOINTS]
         + [f"series/r/{arm}/{jn}" for arm in ARM_NAMES for jn in JOINTS]
         + ["series/f2/force/fx", "series/f2/force/fy", "series/f2/moment/m"]
+        + ["series/internal/force/T", "series/internal/force/S", "series/internal/moment/M"]
+        + ["series/internal/force/T_setpoint", "series/internal/force/S_setpoint", "series/internal/moment/M_setpoint"]
     )
 
 
@@ -201,7 +204,8 @@ def blueprint(
             rrb.Vertical(
                 *(ts(f"/series/tau/{jn}", f"{jn} torque [N m]: arm1 blue, arm2 orange", None) for jn in JOINTS),
                 ts("/series/f2/force", "wrist force f2 [N]: fx blue, fy orange", None),
-                ts("/series/f2/moment", "wrist moment f2 [N m]", None),
+                ts("/series/internal/force", "internal force T, S and setpoints [N]"),
+                ts("/series/internal/moment", "internal moment M and setpoint [N m]"),
             ),
             column_shares=[1.0, 1.0, 1.0, 1.0],
         ),
@@ -225,6 +229,7 @@ class Recorder:
         magnify: float | None = None,
         n_flex_shown: int | None = None,
         steady_from: float = 0.5,
+        internal_force_setpoint=(0.0, 0.0, 0.0),
     ) -> None:
         for name, value in (("decimation", decimation), ("series_decimation", series_decimation)):
             check_integer(f"recording {name}", value, minimum=1)
@@ -237,6 +242,7 @@ class Recorder:
         self._n_flex_asked = n_flex_shown  # None: every flexible coordinate
         self.steady_from = steady_from
         self.limits = np.asarray(params.arms.torque_limits, dtype=float)
+        self.setpoint = np.asarray(internal_force_setpoint, dtype=float)
         self.rec = None
 
     def start(self, plant, model) -> None:
@@ -291,7 +297,18 @@ class Recorder:
             self._rows.append(
                 self._scale
                 * np.concatenate(
-                    [frame.pose, q_r_d, q_r_d - frame.pose, meas.q_f[:n], meas.dq_f[:n], out.tau, out.r, meas.f2]
+                    [
+                        frame.pose,
+                        q_r_d,
+                        q_r_d - frame.pose,
+                        meas.q_f[:n],
+                        meas.dq_f[:n],
+                        out.tau,
+                        out.r,
+                        meas.f2,
+                        self._internal_force(view, frame),
+                        self.setpoint,
+                    ]
                 )
             )
         if scene:
@@ -300,6 +317,11 @@ class Recorder:
                 self.flush()
         if len(self._times) >= self.flush_every:
             self.flush()
+
+    def _internal_force(self, view, frame) -> np.ndarray:
+        """``(T, S, M)`` of the plant's two wrist wrenches in its chord frame (what metrics.json reports)."""
+        f = view.wrist_wrenches()
+        return internal_force(f[0], f[1], frame.pose[2], self.params.beam.length)
 
     # entity: (radius m, colour); logged once as static, so that each tick sends only the strips
     STYLE = {
@@ -340,6 +362,11 @@ class Recorder:
         for i, nm in enumerate(("fx", "fy")):
             out[f"series/f2/force/{nm}"] = (_TAB[i], 1.5, nm)
         out["series/f2/moment/m"] = (_TAB[2], 1.5, "m")
+        for i, (nm, what) in enumerate((("T", "axial"), ("S", "shear"))):
+            out[f"series/internal/force/{nm}"] = (_TAB[i], 1.5, f"{nm} ({what})")
+            out[f"series/internal/force/{nm}_setpoint"] = (light(_TAB[i]), 1.0, f"{nm} setpoint")
+        out["series/internal/moment/M"] = (_TAB[2], 1.5, "M (bending)")
+        out["series/internal/moment/M_setpoint"] = (light(_TAB[2]), 1.0, "M setpoint")
         return out
 
     def _log_style(self) -> None:

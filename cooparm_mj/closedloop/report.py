@@ -11,6 +11,10 @@ Definitions (SI units; angles in rad):
 * deflection: the largest |w| over the free vertices relative to the chord (plant truth); its peak
   over the run and its RMS over the last second.
 * chattering: total variation of the applied torques per second, sum_j sum_k |tau_j,k+1 - tau_j,k| / T.
+* internal force: ``(T, S, M)`` of the plant's two wrist wrenches in its chord frame
+  (:mod:`controllers.model.internal_force`: axial force, shear, bending moment) against the
+  scenario's setpoint; after the reaching phase, the RMS and peak of the force error's norm
+  ``|(T - T_d, S - S_d)|`` (N) and of the moment error ``|M - M_d|`` (N m).
 * sliding_condition_fraction: the fraction of ticks with some |r_i| > Phi_i (for ``smc``, Phi = 0)
   at which r_i * r_dot_i < 0 held for every such component (r_dot by backward difference).
 """
@@ -73,6 +77,14 @@ def compute_metrics(result: RunResult, *, scenario: str, seed: int, phi_layer: n
     out["max_grasp_violation_m"] = float(np.max(s["grasp_violation"]))
     out["max_rod_stretch_m"] = float(np.max(np.abs(s["rod_stretch"])))
     out["max_abs_torque_Nm"] = float(np.max(np.abs(s["tau"])))
+    if "f_int" in s:
+        out["internal_force_setpoint"] = [float(v) for v in s["f_int_d"][0]]
+        d = s["f_int"][k0:] - s["f_int_d"][k0:]
+        force, moment = np.linalg.norm(d[:, :2], axis=1), np.abs(d[:, 2])
+        out["internal_force_rms_N"] = _finite(float(np.sqrt(np.mean(force**2)))) if len(d) else None
+        out["internal_force_peak_N"] = _finite(float(np.max(force))) if len(d) else None
+        out["internal_moment_rms_Nm"] = _finite(float(np.sqrt(np.mean(moment**2)))) if len(d) else None
+        out["internal_moment_peak_Nm"] = _finite(float(np.max(moment))) if len(d) else None
     T = float(t[-1] - t[0]) if n > 1 else float("nan")
     tv = float(np.sum(np.abs(np.diff(s["tau"], axis=0)))) if n > 1 else 0.0
     out["chattering_Nm_per_s"] = _finite(tv / T) if n > 1 else None

@@ -154,7 +154,15 @@ def simulate(
     if recording is not None:
         from cooparm_mj.closedloop.recording import Recorder
 
-        hooks.insert(0, Recorder(recording, params=scenario.params, decimation=log_decimation))
+        hooks.insert(
+            0,
+            Recorder(
+                recording,
+                params=scenario.params,
+                decimation=log_decimation,
+                internal_force_setpoint=scenario.internal_force_spec.setpoint,
+            ),
+        )
 
     def on_start(plant, model) -> None:
         for h in hooks:

@@ -19,8 +19,13 @@ static sag, default 0.3), and tables:
   m_i)`` for the torque-space law (``controllers.laws.design.TorqueDesign.layer_width``; it must
   exceed ``kd``); ``torque_layer_bandwidth`` (1/s, default ``layer_bandwidth``) sets the torque-space
   law's alone;
-* ``f2_source``, ``f2_blend``: how the controller uses the wrist wrench, ``layer``: ``"joint"`` or
-  ``"vector"`` boundary layer (``controllers.laws.smc.Controller``);
+* ``f2_source``, ``f2_blend``: how the built-in laws handle the wrist wrench (default
+  ``"regulated"``: the contract's load distribution, :mod:`controllers.laws.loads`; ``"measured"``
+  with ``f2_blend`` is the paper's law), ``layer``: ``"joint"`` or ``"vector"`` boundary layer
+  (:meth:`controllers.laws.surface.LawBase.boundary_layer`);
+* ``[internal_force]``: the squeeze every controller's wrench helper regulates
+  (:class:`controllers.laws.loads.InternalForceSpec`: ``setpoint`` (N, N, N m), ``ki`` (1/s),
+  ``integral_limit``, ``feedback``); default zero internal force, integral feedback;
 * ``[task]``: the task made from the trajectory (:class:`controllers.trajectory.TaskTransform`):
   ``amplitude`` (factor on the excursion about the start pose), ``speed`` (factor on the speed),
   ``start_offset`` (m, m, rad: the start pose moved within the workspace box, the excursion
@@ -49,6 +54,7 @@ import numpy as np
 from controllers import trajectory as traj_mod
 from controllers.config import check_integer, check_keys, check_number, check_vector, read_toml
 from controllers.laws import Gains, resolve
+from controllers.laws.loads import InternalForceSpec
 from controllers.laws.surface import check_options
 from controllers.model.closed_chain import ModelScaling
 from controllers.params import ConfigError
@@ -77,6 +83,7 @@ _TOP_KEYS = {
     "layer",
     "settle_time",
     "task",
+    "internal_force",
 }
 _TASK_KEYS = {"amplitude", "speed", "start_offset", "waypoints"}
 _TRAJ_KEYS = {
@@ -103,6 +110,7 @@ class Scenario:
     controller_options: dict[str, Any] = field(default_factory=dict)
     settle_time: float = 0.3
     task: dict[str, Any] = field(default_factory=dict)
+    internal_force: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         check_number("scenario.duration", self.duration, "s", positive=True)
@@ -115,6 +123,11 @@ class Scenario:
         _check_tables(self)
         self.trajectory()  # validates the trajectory table
         resolve(self.controller)  # a name, entry point or importable reference
+
+    @property
+    def internal_force_spec(self) -> InternalForceSpec:
+        """The ``[internal_force]`` table as the controller's :class:`~controllers.laws.loads.InternalForceSpec`."""
+        return InternalForceSpec.from_table(self.internal_force)
 
     @property
     def control_dt(self) -> float:
@@ -322,6 +335,7 @@ def _check_tables(s: Scenario) -> None:
     with _as_table(where, "ModelScaling", "model"):
         ModelScaling(**s.model)
     check_options(s.controller_options, where=where)
+    InternalForceSpec.from_table(s.internal_force, where=where)
 
 
 def scenario_from_mapping(data: dict[str, Any], *, name: str, source: str | None = None) -> Scenario:
@@ -336,7 +350,7 @@ def scenario_from_mapping(data: dict[str, Any], *, name: str, source: str | None
     params = dataclasses.replace(params, name=name)
     if "trajectory" not in data:
         raise ConfigError(f"{source}: missing table [trajectory]")
-    for key in ("gains", "observer", "model", "trajectory", "task"):
+    for key in ("gains", "observer", "model", "trajectory", "task", "internal_force"):
         if key in data and not isinstance(data[key], dict):
             raise ConfigError(f"{source}: {key} = {data[key]!r}: expected a table")
     return Scenario(
@@ -353,6 +367,7 @@ def scenario_from_mapping(data: dict[str, Any], *, name: str, source: str | None
         controller_options={k: data[k] for k in ("f2_source", "f2_blend", "layer") if k in data},
         settle_time=data.get("settle_time", 0.3),
         task=dict(data.get("task", {})),
+        internal_force=dict(data.get("internal_force", {})),
     )
 
 

@@ -48,9 +48,9 @@ BASELINE_POLICIES = ("zero", "smc-sat", "ct", "pd")  # what scripts/evaluate_pol
 
 Policy = Callable[[dm_env.TimeStep], np.ndarray]
 
-# What the closed-loop scenarios use (cooparm_mj/closedloop/scenarios/*.toml): the wrist wrench drawn
-# 10 % toward the least-norm load distribution, and the vector boundary layer.
-SCENARIO_OPTIONS = {"f2_source": "measured", "f2_blend": 0.1, "layer": "vector"}
+# What the closed-loop scenarios use (cooparm_mj/closedloop/scenarios/*.toml): the vector boundary
+# layer (and the laws' default wrench handling, the contract's load distribution).
+SCENARIO_OPTIONS = {"layer": "vector"}
 
 
 @functools.cache

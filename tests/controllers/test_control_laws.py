@@ -32,7 +32,9 @@ def _meas(rng, *, offset=0.01):
 
 def test_unknown_name_lists_known_names():
     with pytest.raises(
-        ValueError, match=r"controller 'lqr' is unknown; expected one of \['ct', 'pd', 'smc', 'smc-sat', 'smc-torque'\]"
+        ValueError,
+        match=r"controller 'lqr' is unknown; expected one of "
+        r"\['ct', 'impedance', 'pd', 'smc', 'smc-paper', 'smc-sat', 'smc-torque'\]",
     ):
         make_controller("lqr", MODEL, gains=Gains())
 
