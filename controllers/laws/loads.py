@@ -32,8 +32,13 @@ control of the squeeze, was measured to let those modes drift and the squeeze di
 
 **Feedback.** What the law's feedback and the model's error add to the squeeze, the feedback
 removes. With both wrist sensors (``Measurement.f1``, ``f2``) the commanded internal force is the
-setpoint plus the integral ``I = k_i int (f_int_d - f_int_measured) dt`` (advanced once per new
-measurement time, clamped to ``+-integral_limit``). :meth:`~LoadDistribution.wrench` builds ``I``
+setpoint plus the leaky integral ``dI/dt = k_i (f_int_d - f_int_measured) - leak I`` (advanced
+once per new measurement time, clamped to ``+-integral_limit``). The leak bounds the integral in the
+directions where the plant barely answers it: where the beam is soft (the bending moment of a
+clamped beam, held by the joint feedback that keeps the grippers on their reference), a command
+there mostly turns the grippers against that feedback, and a pure integral would wind up on an
+error it cannot remove; with the leak it settles at ``k_i e / leak``, and in the stiff directions
+the steady error is ``leak / k_i`` (3 % by default) of what the integral carries. :meth:`~LoadDistribution.wrench` builds ``I``
 into the split; :meth:`~LoadDistribution.regulate` adds it to any torque a law computed by other
 means (``tau - R_hat^T g_2``, ``g_2`` arm 2's part of the internal pair with force ``I``), so a
 law with no model of the wrench still holds the squeeze at its setpoint in steady state. Integral
@@ -64,6 +69,7 @@ class InternalForceSpec:
     ``setpoint`` ``(T, S, M)`` (N, N, N m; beam frame, :mod:`controllers.model.internal_force`): the
     internal force to hold, zeros for none (a preload is, e.g., ``(5, 0, 0)``: 5 N of tension);
     ``ki`` (1/s, >= 0): the integral gain of the feedback on the measured squeeze (0: model only);
+    ``leak`` (1/s, >= 0): the integral's leak rate (module docstring);
     ``integral_limit`` (N, > 0): the largest correction the integral may make, per component (the
     moment's in N m);
     ``feedback`` (bool): whether the measured squeeze is fed back at all.
@@ -71,6 +77,7 @@ class InternalForceSpec:
 
     setpoint: tuple[float, float, float] = (0.0, 0.0, 0.0)
     ki: float = 30.0
+    leak: float = 1.0
     integral_limit: float = 100.0
     feedback: bool = True
 
@@ -78,6 +85,7 @@ class InternalForceSpec:
         sp = check_vector("internal_force.setpoint", self.setpoint, 3, "(N, N, N m)")
         object.__setattr__(self, "setpoint", tuple(float(x) for x in sp))
         check_number("internal_force.ki", self.ki, "1/s", nonnegative=True)
+        check_number("internal_force.leak", self.leak, "1/s", nonnegative=True)
         check_number("internal_force.integral_limit", self.integral_limit, "N", positive=True)
         if not isinstance(self.feedback, bool):
             raise ConfigError(f"internal_force.feedback = {self.feedback!r}: expected true or false")
@@ -90,7 +98,7 @@ class InternalForceSpec:
             return cls()
         if not isinstance(table, dict):
             raise ConfigError(f"{pre}internal_force = {table!r}: expected a table")
-        known = {"setpoint", "ki", "integral_limit", "feedback"}
+        known = {"setpoint", "ki", "leak", "integral_limit", "feedback"}
         for key in table:
             if key not in known:
                 raise ConfigError(f"{pre}unknown key 'internal_force.{key}'; expected one of {sorted(known)}")
@@ -233,6 +241,7 @@ class LoadDistribution:
             self._t_last = meas.t
             f_meas = self.measured(meas)
             if f_meas is not None:
+                self.integral *= 1.0 - spec.leak * self.control_dt
                 self.integral += (spec.ki * self.control_dt) * (self.setpoint - f_meas)
                 np.clip(self.integral, -spec.integral_limit, spec.integral_limit, out=self.integral)
         return self.setpoint + self.integral

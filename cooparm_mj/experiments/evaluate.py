@@ -11,8 +11,9 @@ torque-space law's, ``bound_from``). Where the law has no gain for a task the ru
 row says ``no_gain`` with the design's reason.
 
 Per run: status, whether it meets its bound, position and theta RMS error after reaching, the
-bound, peak deflection, torque total variation (``chattering_Nm_per_s``), the largest torque and
-the saturated fraction. Per controller, per case and over all: runs, bound met, no gain, failures
+bound, peak deflection, torque total variation (``chattering_Nm_per_s``), the largest torque, the
+saturated fraction and the internal force's RMS error after reaching (``internal_force_rms_N``, N;
+``internal_moment_rms_Nm``). Per controller, per case and over all: runs, bound met, no gain, failures
 (a run that diverged or a task that failed), median and largest errors, largest peak deflection and
 median torque total variation. The verdict: ``pass`` when every run meets its bound, else
 ``fail`` with the counts; ``cooparm evaluate`` exits 0 on ``pass`` for every controller, 1
@@ -50,6 +51,8 @@ _COLUMNS = (
     "chattering_Nm_per_s",
     "max_abs_torque_Nm",
     "saturated_fraction",
+    "internal_force_rms_N",
+    "internal_moment_rms_Nm",
 )
 
 
@@ -197,6 +200,7 @@ def _stats(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "rms_theta_error_rad": {"median": q("rms_theta_error_rad", np.median), "max": q("rms_theta_error_rad", max)},
         "peak_deflection_m": {"max": q("peak_deflection_m", max)},
         "chattering_Nm_per_s": {"median": q("chattering_Nm_per_s", np.median)},
+        "internal_force_rms_N": {"median": q("internal_force_rms_N", np.median), "max": q("internal_force_rms_N", max)},
     }
 
 
@@ -264,7 +268,8 @@ def markdown(record: dict[str, Any]) -> str:
     b = record["benchmark"]
     head = (
         "| controller | bound met | no gain | failures | pos RMS median / max [mm] | θ RMS median / max [°] "
-        "| peak deflection max [µm] | torque TV median [N·m/s] |\n|---|---|---|---|---|---|---|---|"
+        "| peak deflection max [µm] | torque TV median [N·m/s] | internal force RMS median / max [N] |"
+        "\n|---|---|---|---|---|---|---|---|---|"
     )
 
     def line(label: str, s: dict[str, Any]) -> str:
@@ -273,7 +278,8 @@ def markdown(record: dict[str, Any]) -> str:
             f"| {_fmt(s['rms_position_error_m']['median'], 1e3)} / {_fmt(s['rms_position_error_m']['max'], 1e3)} "
             f"| {_fmt(s['rms_theta_error_rad']['median'], 180 / math.pi)} / "
             f"{_fmt(s['rms_theta_error_rad']['max'], 180 / math.pi)} "
-            f"| {_fmt(s['peak_deflection_m']['max'], 1e6)} | {_fmt(s['chattering_Nm_per_s']['median'])} |"
+            f"| {_fmt(s['peak_deflection_m']['max'], 1e6)} | {_fmt(s['chattering_Nm_per_s']['median'])} "
+            f"| {_fmt(s['internal_force_rms_N']['median'])} / {_fmt(s['internal_force_rms_N']['max'])} |"
         )
 
     p = record["provenance"]

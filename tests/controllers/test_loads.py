@@ -126,7 +126,7 @@ def test_regulate_shifts_the_squeeze_by_the_integral_and_keeps_the_motion(rng):
 def test_feedback_integrates_the_measured_error_once_per_tick(rng):
     """A measured squeeze above the setpoint lowers the command by ki dt (error) per new sample
     time, not per call; the integral stops at its limit; reset() clears it."""
-    spec = InternalForceSpec(setpoint=(2.0, 0.0, 0.0), ki=50.0, integral_limit=0.5)
+    spec = InternalForceSpec(setpoint=(2.0, 0.0, 0.0), ki=50.0, leak=0.0, integral_limit=0.5)
     loads = LoadDistribution(MODEL, spec, control_dt=1e-3)
     q_r, dq_r, q_f, dq_f, phi, dphi = _state(rng)
     f1, f2 = split_wrench(np.zeros(3), [12.0, 0.0, 0.0], q_r[2], L)  # 10 N more tension than asked
@@ -142,11 +142,24 @@ def test_feedback_integrates_the_measured_error_once_per_tick(rng):
     assert np.allclose(loads.integral, 0.0)
 
 
+def test_the_leak_bounds_the_integral_of_a_persistent_error(rng):
+    """With an error that does not go away the leaky integral settles at ki e / leak, the discrete
+    recursion's fixed point (not at its limit, as a pure integral would)."""
+    loads = LoadDistribution(MODEL, InternalForceSpec(ki=30.0, leak=2.0, integral_limit=1e3), control_dt=1e-3)
+    q_r, dq_r, q_f, dq_f, phi, dphi = _state(rng)
+    f1, f2 = split_wrench(np.zeros(3), [1.0, -0.5, 0.1], q_r[2], L)
+    meas = Measurement(0.0, phi, dphi, q_f, dq_f, f2, f1)
+    for k in range(20000):  # 20 s, ten time constants of the leak
+        loads.command(meas._replace(t=k * 1e-3))
+    assert np.allclose(loads.integral, -30.0 / 2.0 * np.array([1.0, -0.5, 0.1]), rtol=1e-6)
+
+
 @pytest.mark.parametrize(
     "table, message",
     [
         ({"setpoint": [1.0, 2.0]}, "internal_force.setpoint = [1.0, 2.0]: expected a list of 3 finite numbers"),
         ({"ki": -1.0}, "internal_force.ki = -1.0: expected"),
+        ({"leak": float("nan")}, "internal_force.leak = nan: expected"),
         ({"feedback": "no"}, "internal_force.feedback = 'no': expected true or false"),
         ({"gain": 1.0}, "unknown key 'internal_force.gain'"),
     ],

@@ -175,7 +175,8 @@ def test_torque_law_error_dynamics():
         rng.standard_normal(3),
     )
     gains = Gains(lam=80.0, gamma=(40.0, 30.0, 10.0, 20.0, 15.0, 5.0), layer_width=0.05, kd=160.0)
-    law = make_controller("smc-torque", MODEL, gains=gains, torque_limits=1e9)
+    # the derivation takes the wrench the law uses as the one the plant applies: the sensed one
+    law = make_controller("smc-torque", MODEL, gains=gains, torque_limits=1e9, f2_source="measured")
     out = law.compute(0.4, meas, ref)
     T = truth.inverse_dynamics(meas.phi, meas.dphi, meas.q_f, meas.dq_f)
     E = MODEL.inverse_dynamics(meas.phi, meas.dphi, meas.q_f, meas.dq_f)
