@@ -32,8 +32,8 @@ import numpy as np
 from controllers.laws import ControlContext, Measurement
 
 
-class ModelGravityPD:
-    name = "model-gravity-pd"
+class FeedforwardPD:
+    name = "feedforward-pd"
 
     def __init__(self, context: ControlContext) -> None:
         self.model = context.model
@@ -50,6 +50,6 @@ class ModelGravityPD:
         return inertia * (self.kp * e + self.kd * de) + feedforward
 
 
-def make(context: ControlContext) -> ModelGravityPD:
+def make(context: ControlContext) -> FeedforwardPD:
     """The factory that ``examples/my_controller.py:make`` names."""
-    return ModelGravityPD(context)
+    return FeedforwardPD(context)

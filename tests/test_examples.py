@@ -21,9 +21,12 @@ def test_user_controller_through_cooparm_run(tmp_path):
                "--out", str(tmp_path), "--no-log")  # fmt: skip
     assert res.returncode in (0, 1), res.stderr  # 1: a run that did not end "ok" (still a run)
     metrics = json.loads((tmp_path / "metrics.json").read_text())
-    assert metrics["controller"] == "model-gravity-pd"
+    assert metrics["controller"] == "feedforward-pd"
     assert metrics["status"] in ("ok", "torque_saturated") and metrics["n_ticks"] == 301
-    assert metrics["rms_position_error_m"] < 0.01  # it tracks (m): PD plus the model's static load
+    assert metrics["rms_position_error_m"] < 0.01  # it tracks (m): PD plus the model's feedforward
+    assert (
+        metrics["saturated_fraction"] <= 0.005 and metrics["internal_force_rms_N"] < 5.0
+    )  # the helper holds the squeeze
 
 
 @pytest.mark.slow
@@ -39,9 +42,11 @@ def test_user_controller_in_a_four_run_sweep_on_two_workers(tmp_path):
 
 
 def test_user_controller_drives_a_dm_control_episode():
-    res = _run(sys.executable, "examples/episode.py", "--time-limit", "0.05")
+    """The episode runs to its time limit (no action held at its bound ends it early) and tracks."""
+    res = _run(sys.executable, "examples/episode.py", "--time-limit", "0.5")
     assert res.returncode == 0, res.stderr
-    assert res.stdout.startswith("track, model-gravity-pd: return") and "mean reward" in res.stdout
+    assert res.stdout.startswith("track, feedforward-pd: return") and "over 500 steps" in res.stdout
+    assert float(res.stdout.split("mean reward ")[1].split(",")[0]) > 0.9
 
 
 def test_learning_example_smoke_run(tmp_path):
