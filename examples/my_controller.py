@@ -9,12 +9,17 @@ controller's own model, the scenario's gains, the control step, the torque limit
 returns an object with a ``name`` and ``compute(t, meas, ref)``, which may return just the six joint
 torques (N m). The loop saturates them to the motors' limits.
 
-This one is a decentralised PD on the joint errors, each joint's gains scaled by its own inertia
-(the diagonal of the model's ``M_hat``, not the whole matrix as ``ct``), plus the torque the
-controller's own model needs for the reference's acceleration at the measured state (arms and beam:
-inertia, velocity terms, gravity); no sliding surface::
+This one is a decentralised PD on the joint errors plus the torque the controller's own model
+needs for the reference's acceleration at the measured state (arms and beam: inertia, velocity
+terms, gravity); no sliding surface::
 
-    tau = diag(M_hat) (k_p e + k_d ed) + (M_hat phidd_d + N_hat - R_hat^T f2)
+    tau = m (2 k_p e + k_d ed) + (M_hat phidd_d + N_hat - R_hat^T f2),   m_j = 1 / (M_hat^-1)_jj
+
+Each joint's gains are scaled by the inertia that joint feels when the others move freely, ``m_j``
+(not by the whole ``M_hat`` as ``ct``), and the stiffness is twice the scenario's (damping ratio
+0.71 instead of 1). With the diagonal of ``M_hat`` itself the coupled arms' fastest direction would
+get several times the scenario's damping: with two ticks of delay and no noise that version saturated
+in 57 % of its ticks (the first 1.5 s of the paper scenario).
 
 Two arms on one beam leave three torque directions that only squeeze it, so the wrench ``f2`` that
 arm 2 should apply is a choice: the contract's wrench helper (``context.load_distribution()``)
@@ -45,9 +50,9 @@ class FeedforwardPD:
     def compute(self, t: float, meas: Measurement, ref) -> np.ndarray:
         e = ref.phi - meas.phi
         de = ref.dphi - meas.dphi
-        inertia = np.diag(self.model.inverse_dynamics(meas.phi, meas.dphi, meas.q_f, meas.dq_f).M_hat)
+        inertia = 1.0 / np.diag(self.model.estimate_affine(meas.phi, meas.dphi, meas.q_f, meas.dq_f).B)
         feedforward = self.loads.torque(meas, ref.ddphi)  # M_hat phidd_d + N_hat - R_hat^T f2, f2 from the helper
-        return inertia * (self.kp * e + self.kd * de) + feedforward
+        return inertia * (2.0 * self.kp * e + self.kd * de) + feedforward
 
 
 def make(context: ControlContext) -> FeedforwardPD:

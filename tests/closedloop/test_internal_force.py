@@ -19,7 +19,7 @@ SQUEEZE_BOUND_N = 5.0  # the bound the project holds every law to (RMS after rea
 
 
 def _run(controller: str, **changes):
-    scenario = load_scenario("paper").replace(duration=1.0, **changes)
+    scenario = load_scenario("paper").replace(**{"duration": 1.0, **changes})
     result = run_closed_loop(scenario, controller=controller)
     metrics = compute_metrics(result, scenario="paper", seed=0, phi_layer=result.gains.vector("layer_width"))
     return result, metrics
@@ -41,11 +41,13 @@ def test_a_users_computed_torque_through_the_helper_is_the_built_in_one(ct):
     assert mine_metrics["internal_force_rms_N"] == pytest.approx(metrics["internal_force_rms_N"], rel=1e-6)
 
 
-def test_the_example_controller_runs_without_saturating_and_holds_the_squeeze(ct):
-    """examples/my_controller.py (decentralised PD with the model's feedforward through the helper):
-    at most 0.5 % of its ticks saturated, position RMS within twice ct's, squeeze inside the bound."""
-    _, ct_metrics = ct
-    result, metrics = _run(f"{EXAMPLES / 'my_controller.py'}:make")
+@pytest.mark.slow
+def test_the_example_controller_runs_without_saturating_and_holds_the_squeeze():
+    """examples/my_controller.py (decentralised PD with the model's feedforward through the helper)
+    over the whole paper scenario: at most 0.5 % of its ticks saturated, position RMS within twice
+    ct's, squeeze inside the bound."""
+    _, ct_metrics = _run("ct", duration=6.0)
+    result, metrics = _run(f"{EXAMPLES / 'my_controller.py'}:make", duration=6.0)
     assert result.status in ("ok", "torque_saturated")
     assert metrics["saturated_fraction"] <= 0.005
     assert metrics["rms_position_error_m"] <= 2.0 * ct_metrics["rms_position_error_m"]
