@@ -1,8 +1,10 @@
 """The closed loop: MuJoCo plant at its physics step, observer and controller at the control rate,
 zero-order hold between ticks.
 
-At each tick k (t = k * control_dt) the observer samples the sensors, the controller computes the
-torque from the measurement and the reference (inverse kinematics of q_r,d(t)), and the plant steps
+At each tick k (t = k * control_dt) the observer samples the sensors, the estimator
+(:mod:`controllers.estimation`, the scenario's ``[estimator]``) turns that measurement and the torque
+applied over the previous tick into its estimate, the controller computes the torque from the
+estimate and the reference (inverse kinematics of q_r,d(t)), and the plant steps
 ``substeps`` times with that torque held. The loop stops within one tick when the run diverges:
 non-finite state, a MuJoCo warning, a grasp violation above ``GRASP_BOUND`` or a beam-pose error
 above ``ERROR_BOUND``. A law, observer or plant hook that raises ends the run at that tick with
@@ -22,6 +24,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from controllers.errors import ConfigError
+from controllers.estimation import make_estimator
 from controllers.laws import ControlContext, Gains, gain_design_of, resolve
 from controllers.laws import make as make_controller
 from controllers.laws.contract import as_output
@@ -29,7 +32,7 @@ from controllers.model.closed_chain import ClosedChainModel, ModelScaling
 from controllers.trajectory import beam_to_joint
 from cooparm_mj.closedloop.scenario import Scenario
 from cooparm_mj.plant import mj_warnings
-from cooparm_mj.plant.observer import NoiseSpec, Observer
+from cooparm_mj.plant.observer import Observer
 from cooparm_mj.plant.view import Plant, rod_arc_length
 
 __all__ = [
@@ -156,9 +159,9 @@ def prepare(scenario: Scenario, *, controller: str | None = None) -> Prepared:
 
 
 def build_loop(scenario: Scenario, *, controller: str | None = None, seed: int = 0, plant_hook=None, prepared=None):
-    """Plant, observer, controller, its :class:`~controllers.laws.ControlContext` (its model, gains,
-    control step, torque limits and options) and the reference of ``scenario`` (not yet run), and
-    the time (s from the start of settling) at which the plant diverged while it settled, or None.
+    """Plant, observer, estimator (the scenario's ``[estimator]``, made for this observer), controller,
+    its :class:`~controllers.laws.ControlContext` (its model, gains, control step, torque limits and
+    options) and the reference of ``scenario`` (not yet run), and the time (s from the start of settling) at which the plant diverged while it settled, or None.
     ``controller``: a controller spec (:mod:`controllers.laws.registry`) or factory; default the
     scenario's. ``prepared``: :func:`prepare`'s result, if already made.
 
@@ -167,11 +170,15 @@ def build_loop(scenario: Scenario, *, controller: str | None = None, seed: int =
     params, context, law = prepared if prepared is not None else prepare(scenario, controller=controller)
     plant = Plant(params)
     settle_failed = plant.settle(scenario.settle_time)
-    obs_cfg = dict(scenario.observer)
-    delay = obs_cfg.pop("delay_ticks", 0)
-    noise = NoiseSpec(**obs_cfg) if obs_cfg else None
-    observer = Observer(plant.view, context.model, noise=noise, delay_ticks=delay, seed=seed)
-    return plant, observer, law, context, scenario.trajectory(), settle_failed
+    noise = scenario.noise
+    observer = Observer(
+        plant.view, context.model, noise=None if noise.is_zero else noise, delay_ticks=scenario.delay_ticks, seed=seed
+    )
+    estimator = make_estimator(
+        scenario.estimator_kind,
+        observer.estimator_context(context.model, scenario.control_dt, scenario.estimator_options),
+    )
+    return plant, observer, estimator, law, context, scenario.trajectory(), settle_failed
 
 
 def _derived_signals(packed, times, ref_samples, ref_joint, length) -> dict[str, np.ndarray]:
@@ -304,7 +311,7 @@ def run_closed_loop(
 
 
 def _run(scenario, controller, seed, on_tick, on_start, progress, plant_hook, stop, prepared) -> RunResult:
-    plant, observer, law, context, reference, settle_failed = build_loop(
+    plant, observer, estimator, law, context, reference, settle_failed = build_loop(
         scenario, controller=controller, seed=seed, plant_hook=plant_hook, prepared=prepared
     )
     model = context.model
@@ -328,11 +335,12 @@ def _run(scenario, controller, seed, on_tick, on_start, progress, plant_hook, st
     rod_vertices = view.rod_vertices
     t0 = time.perf_counter()
     k = 0
+    tau = None  # the torque applied over the previous tick, which the estimator needs
     try:
         for k in range(nticks):
             t = times[k]
             snap = view.beam_snapshot()
-            meas = observer.measure(snap)
+            meas = estimator.update(observer.measure(snap), tau)
             ref = ref_joint[k]
             out = as_output(law.compute(t, meas, ref), meas, ref, lam)
             tau = np.minimum(np.maximum(out.tau, -limits), limits)  # the motors' limits

@@ -181,6 +181,7 @@ def simulate(
             h.close()
     # the scenario's boundary layer is the yardstick of the reaching phase for every law
     metrics = compute_metrics(result, scenario=scenario.name, seed=seed, phi_layer=result.gains.vector("layer_width"))
+    metrics["estimator"] = scenario.estimator_kind
     metrics["gains"] = {k: list(v) for k, v in dataclasses.asdict(result.gains).items()}
     metrics["mujoco_warning_count"] = sum(result.mujoco_warnings.values())
     metrics["mujoco_warnings"] = result.mujoco_warnings

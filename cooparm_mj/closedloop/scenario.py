@@ -28,6 +28,10 @@ static sag, default 0.3), and tables:
   move's, path resampled at that many rest-to-rest waypoints in the same time,
   :func:`controllers.trajectory.resample_waypoints`);
 * ``[observer]``: ``delay_ticks`` and per-channel noise standard deviations;
+* ``[estimator]``: ``kind`` (``"kalman"``, ``"none"`` or ``"package.module:factory"``,
+  :mod:`controllers.estimation`; default ``"kalman"`` when ``[observer]`` has noise, ``"none"``
+  otherwise) and the estimator's options (for ``"kalman"`` the
+  :class:`~controllers.estimation.ProcessNoise` fields, ``docs/estimation.md``);
 * ``[model]``: ``ModelScaling`` factors, to make the controller's model wrong on purpose;
 * ``[beam]``, ``[arms]``, ``[plant]``: overrides of the preset's system parameters.
 
@@ -48,16 +52,16 @@ import numpy as np
 
 from controllers import trajectory as traj_mod
 from controllers.config import check_integer, check_keys, check_number, check_vector, read_toml
+from controllers.estimation import NoiseSpec, ProcessNoise, resolve_estimator
 from controllers.laws import Gains, resolve
 from controllers.laws.surface import check_options
 from controllers.model.closed_chain import ModelScaling
 from controllers.params import ConfigError
-from cooparm_mj.plant.observer import NoiseSpec
 from cooparm_mj.plant.params import PlantConfig, load_preset, substeps
 
 __all__ = ["load_scenario", "Scenario", "scenario_from_mapping", "SCENARIOS", "with_overrides"]
 
-SCENARIOS = ("paper", "point-to-point", "sinusoid", "soft-carry")
+SCENARIOS = ("paper", "point-to-point", "sinusoid", "soft-carry", "noisy-carry")
 _TOP_KEYS = {
     "preset",
     "duration",
@@ -67,6 +71,7 @@ _TOP_KEYS = {
     "trajectory",
     "gains",
     "observer",
+    "estimator",
     "model",
     "beam",
     "arms",
@@ -99,6 +104,7 @@ class Scenario:
     initial_error: tuple[float, float, float] = (0.0, 0.0, 0.0)
     gains: dict[str, Any] = field(default_factory=dict)
     observer: dict[str, Any] = field(default_factory=dict)
+    estimator: dict[str, Any] = field(default_factory=dict)
     model: dict[str, Any] = field(default_factory=dict)
     controller_options: dict[str, Any] = field(default_factory=dict)
     settle_time: float = 0.3
@@ -119,6 +125,27 @@ class Scenario:
     @property
     def control_dt(self) -> float:
         return 1.0 / self.control_rate
+
+    @property
+    def noise(self) -> NoiseSpec:
+        """The observer's noise figures (``[observer]`` without ``delay_ticks``)."""
+        return NoiseSpec(**{k: v for k, v in self.observer.items() if k != "delay_ticks"})
+
+    @property
+    def delay_ticks(self) -> int:
+        return int(self.observer.get("delay_ticks", 0))
+
+    @property
+    def estimator_kind(self) -> str:
+        """``[estimator] kind``, default ``"kalman"`` when the observer adds noise, else ``"none"``
+        (a noiseless measurement is the state itself, up to the delay: the raw projection keeps
+        every noise-free result as it was)."""
+        return self.estimator.get("kind", "none" if self.noise.is_zero else "kalman")
+
+    @property
+    def estimator_options(self) -> dict[str, Any]:
+        """``[estimator]`` without ``kind``: the estimator's own options."""
+        return {k: v for k, v in self.estimator.items() if k != "kind"}
 
     @property
     def substeps(self) -> int:
@@ -219,6 +246,7 @@ class Scenario:
             "trajectory": self.trajectory_spec,
             "gains": self.gains,
             "observer": self.observer,
+            "estimator": {"kind": self.estimator_kind, **self.estimator_options},
             "model": self.model,
             "task": self.task,
             **self.controller_options,
@@ -310,6 +338,14 @@ def _check_tables(s: Scenario) -> None:
         NoiseSpec(**{k: v for k, v in s.observer.items() if k != "delay_ticks"})
     if "delay_ticks" in s.observer:
         check_integer("observer.delay_ticks", s.observer["delay_ticks"], minimum=0)
+    try:
+        resolve_estimator(s.estimator_kind)
+    except ConfigError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+    if s.estimator_kind == "kalman":
+        check_keys(s.estimator, ProcessNoise.keys() | {"kind"}, where=where, prefix="estimator.")
+        with _as_table(where, "ProcessNoise", "estimator"):
+            ProcessNoise(**s.estimator_options)
     check_keys(s.task, _TASK_KEYS, where=where, prefix="task.")
     for key in ("amplitude", "speed"):
         if key in s.task:
@@ -336,7 +372,7 @@ def scenario_from_mapping(data: dict[str, Any], *, name: str, source: str | None
     params = dataclasses.replace(params, name=name)
     if "trajectory" not in data:
         raise ConfigError(f"{source}: missing table [trajectory]")
-    for key in ("gains", "observer", "model", "trajectory", "task"):
+    for key in ("gains", "observer", "estimator", "model", "trajectory", "task"):
         if key in data and not isinstance(data[key], dict):
             raise ConfigError(f"{source}: {key} = {data[key]!r}: expected a table")
     return Scenario(
@@ -349,6 +385,7 @@ def scenario_from_mapping(data: dict[str, Any], *, name: str, source: str | None
         initial_error=data.get("initial_error", (0.0, 0.0, 0.0)),  # checked as 3 numbers, text refused
         gains=dict(data.get("gains", {})),
         observer=dict(data.get("observer", {})),
+        estimator=dict(data.get("estimator", {})),
         model=dict(data.get("model", {})),
         controller_options={k: data[k] for k in ("f2_source", "f2_blend", "layer") if k in data},
         settle_time=data.get("settle_time", 0.3),

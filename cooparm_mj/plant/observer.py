@@ -23,7 +23,8 @@ sag and under 1 um for a 1 mm deflection, far below what it would change in ``q_
 ``v_i`` the pseudo-inverse is computed once and ``qd_f`` is exactly the projection of the rates (with
 ``s_i(t)`` it would need the derivative of the pseudo-inverse).
 
-Noise and delay. :class:`NoiseSpec` gives per-channel standard deviations of zero-mean Gaussian noise,
+Noise and delay. :class:`NoiseSpec` (:mod:`controllers.estimation.noise`, so that the controllers'
+estimator reads the same figures) gives per-channel standard deviations of zero-mean Gaussian noise,
 drawn from ``numpy.random.default_rng(seed)`` (same seed, same noise). Vertex position noise is added to
 ``w_i``: isotropic in-plane noise of std ``sigma`` has normal component of std ``sigma``, and the
 along-chord component does not enter the projection (fixed ``v_i``). A delay of ``k`` ticks returns, at
@@ -49,52 +50,17 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.config import check_number
+from controllers.estimation import EstimatorContext
+from controllers.estimation.noise import NoiseSpec
 from controllers.laws import Measurement
 from controllers.model.bspline_beam import BSplineBeam, DeflectionProjector
 from controllers.model.closed_chain import ClosedChainModel
 from cooparm_mj.plant.view import BeamSnapshot, PlantView
 
 __all__ = ["Measurement", "NoiseSpec", "Observer"]
-
-
-@dataclass(frozen=True)
-class NoiseSpec:
-    """Standard deviations of Gaussian sensor noise, per channel (0: noiseless channel).
-
-    ``joint_angle`` rad, ``joint_rate`` rad/s, ``force`` N (f_x, f_y of f2), ``torque`` N m (moment of
-    f2), ``vertex_position`` m and ``vertex_velocity`` m/s (beam-shape sensor, normal to the chord).
-    """
-
-    joint_angle: float = 0.0
-    joint_rate: float = 0.0
-    force: float = 0.0
-    torque: float = 0.0
-    vertex_position: float = 0.0
-    vertex_velocity: float = 0.0
-
-    def __post_init__(self) -> None:
-        units = {
-            "joint_angle": "rad",
-            "joint_rate": "rad/s",
-            "force": "N",
-            "torque": "N m",
-            "vertex_position": "m",
-            "vertex_velocity": "m/s",
-        }
-        for name, unit in units.items():
-            v = getattr(self, name)
-            check_number(f"NoiseSpec.{name}", v, f"{unit} (a standard deviation)", nonnegative=True)
-
-    @property
-    def is_zero(self) -> bool:
-        return not any(
-            (self.joint_angle, self.joint_rate, self.force, self.torque, self.vertex_position, self.vertex_velocity)
-        )
 
 
 class Observer:
@@ -159,6 +125,16 @@ class Observer:
     @property
     def n_flex(self) -> int:
         return self.beam.n
+
+    def estimator_context(self, model: ClosedChainModel, control_dt: float, options=None) -> EstimatorContext:
+        """What an estimator of this observer's measurements is given
+        (:class:`controllers.estimation.EstimatorContext`): ``model``, the control step (s), this
+        observer's delay and noise figures, its projection of the vertex deflections on ``q_f``
+        and the estimator's ``options`` (a scenario's ``[estimator]`` table without ``kind``)."""
+        noise = self.noise if self.noise is not None else NoiseSpec()
+        return EstimatorContext(
+            model, float(control_dt), self.delay_ticks, noise, self.projector.pinv.copy(), dict(options or {})
+        )
 
     def sample(self, snapshot: BeamSnapshot | None = None) -> Measurement:
         """The sensors now (noise added, no delay). Reads the current ``mjData`` sensors, which
