@@ -13,6 +13,7 @@ from controllers.estimation.base import (
     Estimator,
     EstimatorContext,
     RawProjection,
+    default_estimator,
     make_estimator,
     resolve_estimator,
 )
@@ -31,6 +32,7 @@ __all__ = [
     "NoiseSpec",
     "ProcessNoise",
     "RawProjection",
+    "default_estimator",
     "kalman_gains",
     "make_estimator",
     "resolve_estimator",

@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from controllers.config import check_integer
+from controllers.estimation import resolve_estimator
 from controllers.laws import resolve
 from cooparm_mj.experiments.evaluate import evaluate, load_benchmark
 
@@ -19,6 +20,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     for c in controllers:  # before any work
         resolve(c)
     check_integer("--workers", args.workers, minimum=1)
+    if args.estimator is not None:
+        resolve_estimator(args.estimator)
     bench = load_benchmark(args.benchmark)
     n = len(bench.poses) * len(bench.cases) * len(bench.seeds)
     print(
@@ -33,7 +36,9 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         where = f"{row['controller']} {row['pose']} {row['case']} seed {row['seed']}"
         print(f"[{count[0]}/{n * len(controllers)}] {where}: {row['status']}", file=sys.stderr, flush=True)
 
-    record = evaluate(controllers, Path(args.out), benchmark=bench, workers=args.workers, progress=show)
+    record = evaluate(
+        controllers, Path(args.out), benchmark=bench, workers=args.workers, progress=show, estimator=args.estimator
+    )
     print((Path(args.out) / "evaluation.md").read_text())
     print(f"wrote {args.out}/: evaluation.json, evaluation.md")
     return 0 if all(e["verdict"] == "pass" for e in record["controllers"].values()) else 1
@@ -51,5 +56,10 @@ def add_parser(sub) -> None:
     )
     p.add_argument("--benchmark", type=Path, help="benchmark file (default: the project's, version 1)")
     p.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
+    p.add_argument(
+        "--estimator",
+        help="state estimator for every run: kalman, none (the raw projection) or package.module:factory "
+        "(default: the scenario's [estimator], kalman for the cases with sensor noise)",
+    )
     p.add_argument("--out", type=Path, default=Path("runs/evaluate"))
     p.set_defaults(func=cmd_evaluate)

@@ -24,6 +24,8 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
     if args.duration is not None:
         check_number("--duration", args.duration, "s", positive=True)
         scenario = dataclasses.replace(scenario, duration=args.duration)
+    if getattr(args, "estimator", None) is not None:
+        scenario = scenario.with_estimator(args.estimator)
     return scenario
 
 
@@ -58,6 +60,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         "status",
         "controller",
         "scenario",
+        "estimator",
         "reaching_time_s",
         "rms_position_error_m",
         "rms_theta_error_rad",
@@ -98,6 +101,11 @@ def add_parser(sub) -> None:
         help="a registered name (smc, smc-sat, smc-torque, ct, pd) or package.module:factory (default: the scenario's)",
     )
     p.add_argument("--duration", type=float, help="simulated time, s (default: the scenario's)")
+    p.add_argument(
+        "--estimator",
+        help="state estimator between the observer and the controller: kalman, none (the raw projection) "
+        "or package.module:factory (default: the scenario's [estimator]; kalman when it has noise)",
+    )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", type=Path, default=Path("runs/paper"))
     p.add_argument("--no-log", action="store_true", help="no Rerun recording")

@@ -52,7 +52,7 @@ import numpy as np
 
 from controllers import trajectory as traj_mod
 from controllers.config import check_integer, check_keys, check_number, check_vector, read_toml
-from controllers.estimation import NoiseSpec, ProcessNoise, resolve_estimator
+from controllers.estimation import NoiseSpec, ProcessNoise, default_estimator, resolve_estimator
 from controllers.laws import Gains, resolve
 from controllers.laws.surface import check_options
 from controllers.model.closed_chain import ModelScaling
@@ -140,7 +140,7 @@ class Scenario:
         """``[estimator] kind``, default ``"kalman"`` when the observer adds noise, else ``"none"``
         (a noiseless measurement is the state itself, up to the delay: the raw projection keeps
         every noise-free result as it was)."""
-        return self.estimator.get("kind", "none" if self.noise.is_zero else "kalman")
+        return self.estimator.get("kind", default_estimator(self.noise))
 
     @property
     def estimator_options(self) -> dict[str, Any]:
@@ -208,6 +208,12 @@ class Scenario:
         if n is not None:
             pts, durs = traj_mod.resample_waypoints(pts, durs, n)
         return traj_mod.carry(pts, durs, dwell=spec.get("dwell", 0.0))
+
+    def with_estimator(self, kind: str) -> Scenario:
+        """A copy whose ``[estimator]`` is ``kind`` (``"none"`` drops the options, which only an
+        estimator takes); a ConfigError when ``kind`` names no estimator."""
+        table = {"kind": kind} if kind == "none" else {**self.estimator, "kind": kind}
+        return self.replace(estimator=table)
 
     def replace(self, **changes: Any) -> Scenario:
         """A copy with fields replaced (``duration``, ``controller``, ``gains``, ``params``, ...)."""

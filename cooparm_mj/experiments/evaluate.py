@@ -121,7 +121,7 @@ def load_benchmark(path: str | Path | None = None) -> Benchmark:
     )
 
 
-def _tasks(bench: Benchmark, controller: str) -> list[dict[str, Any]]:
+def _tasks(bench: Benchmark, controller: str, estimator: str | None = None) -> list[dict[str, Any]]:
     tasks = []
     for pose, offset in bench.poses.items():
         for case_name, case in bench.cases.items():
@@ -144,6 +144,7 @@ def _tasks(bench: Benchmark, controller: str) -> list[dict[str, Any]]:
                         "scenario": bench.scenario,
                         "scenario_file": bench.scenario_file,
                         "duration": bench.duration,
+                        "estimator": estimator,
                     }
                 )
     return tasks
@@ -164,6 +165,8 @@ def run_benchmark_task(task: dict[str, Any]) -> dict[str, Any]:
 
     try:
         scenario = load_scenario(task["scenario"], path=task.get("scenario_file"))
+        if task.get("estimator") is not None:
+            scenario = scenario.with_estimator(task["estimator"])
         case = MismatchCase(f"{task['pose']}/{task['case']}", task["params"], expect=task["expect"])
         with tempfile.TemporaryDirectory(prefix="cooparm-evaluate-") as out:
             m = run_case(
@@ -211,10 +214,18 @@ def _verdict(s: dict[str, Any]) -> str:
 
 
 def evaluate(
-    controllers: list[str], out_dir: Path, *, benchmark: Benchmark | None = None, workers: int = 2, progress=None
+    controllers: list[str],
+    out_dir: Path,
+    *,
+    benchmark: Benchmark | None = None,
+    workers: int = 2,
+    progress=None,
+    estimator: str | None = None,
 ) -> dict[str, Any]:
     """Score each of ``controllers`` on ``benchmark`` (default version 1) with ``workers`` processes;
-    writes ``evaluation.json`` and ``evaluation.md`` in ``out_dir`` and returns the record."""
+    writes ``evaluation.json`` and ``evaluation.md`` in ``out_dir`` and returns the record.
+    ``estimator``: the state estimator of every run (:mod:`controllers.estimation`; default the
+    scenario's, which is ``"kalman"`` for the cases with sensor noise)."""
     from cooparm_mj.experiments.sweep.local import run_local
     from cooparm_mj.provenance import provenance
 
@@ -225,10 +236,15 @@ def evaluate(
         out_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ConfigError(f"--out {str(out_dir)!r} cannot be written: {exc.strerror}") from None
-    record: dict[str, Any] = {"provenance": provenance(), "benchmark": bench.identity(), "controllers": {}}
+    record: dict[str, Any] = {
+        "provenance": provenance(),
+        "benchmark": bench.identity(),
+        "estimator": estimator if estimator is not None else "scenario default",
+        "controllers": {},
+    }
     for c in controllers:
         rows: list[dict[str, Any]] = []
-        tasks = _tasks(bench, c)
+        tasks = _tasks(bench, c, estimator)
 
         def emit(row: dict[str, Any], rows=rows, tasks=tasks) -> None:
             if "pose" not in row:  # a dead or timed-out worker's row: the task's own fields
@@ -282,7 +298,8 @@ def markdown(record: dict[str, Any]) -> str:
     out = [
         f"# Evaluation on {b['name']} v{b['version']}",
         "",
-        f"Benchmark {b['source']} (sha256 {b['sha256'][:12]}), cooparm {p.get('cooparm')}, commit {commit}.",
+        f"Benchmark {b['source']} (sha256 {b['sha256'][:12]}), cooparm {p.get('cooparm')}, commit {commit}, "
+        f"estimator {record.get('estimator', 'scenario default')}.",
         "",
         head,
     ]

@@ -8,7 +8,8 @@ Shared by every task (:class:`CoopArmTask`):
 * Observation (``OrderedDict`` of float64 arrays): ``joint_angles`` (6,) rad and ``joint_velocities``
   (6,) rad/s, ``q_f`` and ``dq_f`` (n,) m and m/s (the beam's flexible coordinates on the model's
   B-spline basis) — these four from the :class:`cooparm_mj.plant.observer.Observer`, the same one a project
-  controller uses (with its noise and delay, ticked once per control step); ``beam_pose`` (3,)
+  controller uses (with its noise and delay, ticked once per control step), through the same state
+  estimator (:mod:`controllers.estimation`: ``estimator``, default ``"kalman"`` when there is noise); ``beam_pose`` (3,)
   (p_ox, p_oy, theta) in (m, m, rad) and ``beam_velocity`` (3,) (m/s, m/s, rad/s) of the chord frame;
   ``wrist_wrenches`` (2, 3) (f_x, f_y, m) in (N, N, N m) that each arm applies to the beam; the task's
   target (``reference`` and ``reference_velocity`` for ``track``, at the sensed time; ``goal``
@@ -44,6 +45,7 @@ from dm_control.rl import control
 from dm_control.suite import base
 from dm_env import specs
 
+from controllers.estimation import Estimator, default_estimator, make_estimator, resolve_estimator
 from controllers.model.closed_chain import ClosedChainModel, ModelScaling
 from controllers.trajectory import Quintic, Sample, Sinusoid, carry, check_reachable
 from cooparm_mj.plant.observer import Measurement, NoiseSpec, Observer
@@ -145,7 +147,10 @@ class CoopArmTask(base.Task):
     observer; ``model_scaling`` the controller model's :class:`ModelScaling` (default:
     :func:`default_model_scaling`); ``initial_offset`` (m, m, rad) the half-widths of the seeded start
     offset (zeros: every episode starts at the nominal pose); ``terminate`` (default True) whether a
-    lost beam ends the episode.
+    lost beam ends the episode; ``estimator`` the state estimator between the observer and the
+    measurement (``"kalman"``, ``"none"`` or ``"package.module:factory"``; default ``"kalman"`` when
+    ``noise`` is not zero, as in the project loop) and ``estimator_options`` its options (a scenario's
+    ``[estimator]`` table without ``kind``).
     """
 
     target_keys: tuple[str, ...] = ("goal",)
@@ -161,6 +166,8 @@ class CoopArmTask(base.Task):
         model_scaling: ModelScaling | dict[str, Any] | None = None,
         initial_offset: Any = INITIAL_OFFSET,
         terminate: bool = True,
+        estimator: str | None = None,
+        estimator_options: dict[str, Any] | None = None,
     ) -> None:
         super().__init__(random=random)
         self.initial_offset = _box(initial_offset)
@@ -184,8 +191,13 @@ class CoopArmTask(base.Task):
             model_scaling = ModelScaling(**model_scaling)
         self.model_scaling = model_scaling
         self.flat_observation = False  # set by the loader from environment_kwargs
+        self.estimator_kind = default_estimator(self.noise) if estimator is None else estimator
+        resolve_estimator(self.estimator_kind)
+        self.estimator_options = dict(estimator_options or {})
         self.model: ClosedChainModel | None = None
         self.observer: Observer | None = None
+        self.estimator: Estimator | None = None
+        self._tau_prev: np.ndarray | None = None
         self._spec = specs.BoundedArray((6,), np.float64, -1.0, 1.0, name="torque")
         self._limits = np.ones(6)
         self._steps = 0
@@ -216,6 +228,8 @@ class CoopArmTask(base.Task):
             self.observer = None
         if self.observer is None or self.observer.view is not physics.view:
             self.observer = Observer(physics.view, self.model, noise=self.noise, delay_ticks=self.delay_ticks, seed=0)
+            context = self.observer.estimator_context(self.model, self.control_timestep, self.estimator_options)
+            self.estimator = make_estimator(self.estimator_kind, context)
         self._limits = physics.torque_limits()
         self.initial_pose = np.asarray(params.arms.initial_beam_pose, dtype=float)
         self.length = params.beam.length
@@ -237,6 +251,8 @@ class CoopArmTask(base.Task):
         self.draw_episode(physics)
         self._tabulate_references(physics)
         self.observer.reset(seed=int(self.random.randint(2**31 - 1)))
+        self.estimator.reset()
+        self._tau_prev = None
         super().initialize_episode(physics)
 
     def _tabulate_references(self, physics) -> None:
@@ -301,6 +317,7 @@ class CoopArmTask(base.Task):
             what = f"action {values} is {'outside the bounds' if finite else 'not finite'}"
             raise ValueError(f"{what}: {self._expected}")
         np.multiply(a, self._limits, out=physics.view.ctrl)
+        self._tau_prev = physics.view.ctrl.copy()  # what the estimator's next update is told was applied
         self._steps += 1
         self._saturated = self._saturated + 1 if (1.0 in values or -1.0 in values) else 0
 
@@ -342,10 +359,12 @@ class CoopArmTask(base.Task):
         return None if self._meas is None else self._meas[1]
 
     def measure(self, physics) -> Measurement:
-        """The observer's output for the current physics state: ticks it once per state."""
+        """The estimator's output for the current physics state, from the observer's and the torque
+        applied over the last step: ticks both once per state."""
         stamp = physics.view.stamp
         if self._meas is None or self._meas[0] != stamp:
-            self._meas = (stamp, self.observer.measure(physics.beam_snapshot()))
+            raw = self.observer.measure(physics.beam_snapshot())
+            self._meas = (stamp, self.estimator.update(raw, self._tau_prev))
         return self._meas[1]
 
     def get_observation(self, physics) -> collections.OrderedDict:
