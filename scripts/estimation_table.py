@@ -4,6 +4,7 @@ position RMS noise-free (raw projection), noisy (raw projection) and noisy (Kalm
 the estimator's median cost per tick.
 
     python scripts/estimation_table.py [--scenario noisy-carry] [--laws smc,smc-sat,smc-torque,ct,pd]
+        [--set accel=0.05 ...]
 """
 
 from __future__ import annotations
@@ -20,7 +21,11 @@ def main() -> None:
     ap.add_argument("--laws", default="smc,smc-sat,smc-torque,ct,pd")
     ap.add_argument("--duration", type=float, help="simulated time, s (default: the scenario's)")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="an estimator option (ProcessNoise field)"
+    )
     args = ap.parse_args()
+    options = {k: float(v) for k, v in (item.split("=", 1) for item in args.set)} or None
     scenario = load_scenario(args.scenario)
     if args.duration is not None:
         scenario = scenario.replace(duration=args.duration)
@@ -29,7 +34,7 @@ def main() -> None:
         "| pos RMS raw (mm) | pos RMS estimated (mm) | estimated / noise-free | status (free, raw, est) | cost (us) |"
     )
     print("|---" * 11 + "|")
-    for row in estimation_rows(scenario, args.laws.split(","), seed=args.seed):
+    for row in estimation_rows(scenario, args.laws.split(","), seed=args.seed, options=options):
         tv, pos = row.tv, row.position_rms
         print(
             f"| {row.law} | {tv[0]:.4g} | {tv[1]:.4g} | {tv[2]:.4g} | {tv[1] / tv[2]:.3g} | {pos[0] * 1e3:.4g} "

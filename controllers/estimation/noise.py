@@ -90,7 +90,7 @@ class ProcessNoise:
         }
         for name, unit in units.items():
             check_number(f"ProcessNoise.{name}", getattr(self, name), unit, nonnegative=True)
-        check_number("ProcessNoise.flex_cutoff", self.flex_cutoff, "(fraction of the control rate)", high=0.5)
+        check_number("ProcessNoise.flex_cutoff", self.flex_cutoff, "(fraction of the control rate)", low=0.0, high=0.5)
 
     @classmethod
     def keys(cls) -> set[str]:
