@@ -134,6 +134,13 @@ class KalmanEstimator:
         self._shapes = modes.shapes
         self._qs = modes.quasi_static
         self._pinv_shapes = np.linalg.pinv(modes.shapes) if r else np.zeros((0, n))
+        # (q_f, qd_f) = Sx (eta, etad, delta, a_n, alpha), (2n, 3r + 2)
+        self._Sx = np.zeros((2 * n, 3 * r + 2))
+        self._Sx[:n, :r] = modes.shapes
+        self._Sx[n:, r : 2 * r] = modes.shapes
+        self._Sx[:n, 3 * r :] = modes.quasi_static
+        self._xu = np.zeros(3 * r + 2)
+        self._Fj, self._Bj = F, Bu[:, None]
         arms = model.arms
         self._arm1, self._arm2 = arms[0], arms[1]
         self._B = np.zeros((6, 6))  # work array: the block-diagonal B = M_hat^-1
@@ -183,19 +190,21 @@ class KalmanEstimator:
         return a, u
 
     def _flex(self, st: _State) -> tuple[np.ndarray, np.ndarray]:
-        r = self._r
-        return self._shapes @ st.xf[:r] + self._qs @ st.u, self._shapes @ st.xf[r : 2 * r]
+        """``q_f = S eta + q_qs(u)``, ``qd_f = S etad`` (n,) each, as one product."""
+        self._xu[: 3 * self._r] = st.xf
+        self._xu[3 * self._r :] = st.u
+        q = self._Sx @ self._xu
+        return q[: self._n], q[self._n :]
 
     def _step(self, st: _State, tau: np.ndarray) -> _State:
-        """The estimate one tick later with ``tau`` held over the tick (step 1 of the module docstring)."""
-        phi, dphi, d = st.xj
+        """The estimate one tick later with ``tau`` held over the tick (step 1 of the module docstring):
+        ``(phi, phid, d)+ = F_j (phi, phid, d) + (dt^2/2, dt, 0) phidd_m`` per joint, the modes by
+        their exact discretisation with the frame's acceleration held."""
+        xj = st.xj
         q_f, dq_f = self._flex(st)
-        a, u = self._model(phi, dphi, q_f, dq_f, tau, d)
-        dt = self.dt
-        xj = np.empty((3, 6))
-        xj[0] = phi + dt * dphi + (0.5 * dt * dt) * a
-        xj[1] = dphi + dt * a
-        xj[2] = d
+        a, u = self._model(xj[0], xj[1], q_f, dq_f, tau, xj[2])
+        xj = self._Fj @ xj
+        xj += self._Bj * a
         xf = self._Ff @ st.xf + self._GL @ u if self._r else st.xf
         return _State(xj, xf, st.f, u)
 
