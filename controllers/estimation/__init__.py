@@ -9,11 +9,11 @@ together say about the state (``docs/estimation.md``).
 """
 
 from controllers.estimation.base import (
+    DEFAULT_ESTIMATOR,
     ESTIMATORS,
     Estimator,
     EstimatorContext,
     RawProjection,
-    default_estimator,
     make_estimator,
     resolve_estimator,
 )
@@ -23,6 +23,7 @@ from controllers.estimation.kalman import KalmanEstimator
 from controllers.estimation.noise import NoiseSpec, ProcessNoise
 
 __all__ = [
+    "DEFAULT_ESTIMATOR",
     "ESTIMATORS",
     "Estimator",
     "EstimatorContext",
@@ -32,7 +33,6 @@ __all__ = [
     "NoiseSpec",
     "ProcessNoise",
     "RawProjection",
-    "default_estimator",
     "kalman_gains",
     "make_estimator",
     "resolve_estimator",

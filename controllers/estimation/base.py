@@ -27,7 +27,7 @@ from controllers.estimation.noise import NoiseSpec
 from controllers.laws.contract import Measurement
 from controllers.model.closed_chain import ClosedChainModel
 
-__all__ = ["default_estimator", "ESTIMATORS", "Estimator", "EstimatorContext", "RawProjection", "make_estimator", "resolve_estimator"]
+__all__ = ["DEFAULT_ESTIMATOR", "ESTIMATORS", "Estimator", "EstimatorContext", "RawProjection", "make_estimator", "resolve_estimator"]
 
 
 class EstimatorContext(NamedTuple):
@@ -84,11 +84,10 @@ def _kalman(context: EstimatorContext) -> Estimator:
 ESTIMATORS: dict[str, Callable[[EstimatorContext], Estimator]] = {"kalman": _kalman, "none": RawProjection}
 
 
-def default_estimator(noise: NoiseSpec | None) -> str:
-    """The estimator used when none is named: ``"kalman"`` when the sensors add noise, ``"none"``
-    otherwise (a noiseless measurement is the state itself up to the delay, and every noise-free
-    result stays as it was)."""
-    return "none" if noise is None or noise.is_zero else "kalman"
+# The estimator used when none is named: the raw projection. The Kalman estimator is tuned for a
+# delay of at most one tick; with the benchmark's two ticks it destabilises the boundary-layer laws
+# (docs/estimation.md, "Limits"), so a scenario asks for it (``[estimator] kind = "kalman"``).
+DEFAULT_ESTIMATOR = "none"
 
 
 def resolve_estimator(spec: str) -> Callable[[EstimatorContext], Estimator]:

@@ -140,7 +140,9 @@ class KalmanEstimator:
         self._Sx[n:, r : 2 * r] = modes.shapes
         self._Sx[:n, 3 * r :] = modes.quasi_static
         self._xu = np.zeros(3 * r + 2)
-        self._Fj, self._Bj = F, Bu[:, None]
+        # the step's transition: d reaches phi and phid through the model's acceleration (where the
+        # closure projects it), not through F's third column
+        self._Fj, self._Bj = np.array([[1.0, dt, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]), Bu[:, None]
         arms = model.arms
         self._arm1, self._arm2 = arms[0], arms[1]
         self._B = np.zeros((6, 6))  # work array: the block-diagonal B = M_hat^-1
@@ -198,8 +200,9 @@ class KalmanEstimator:
 
     def _step(self, st: _State, tau: np.ndarray) -> _State:
         """The estimate one tick later with ``tau`` held over the tick (step 1 of the module docstring):
-        ``(phi, phid, d)+ = F_j (phi, phid, d) + (dt^2/2, dt, 0) phidd_m`` per joint, the modes by
-        their exact discretisation with the frame's acceleration held."""
+        ``phi+ = phi + dt phid + dt^2/2 phidd_m``, ``phid+ = phid + dt phidd_m``, ``d+ = d`` per joint
+        (``phidd_m`` includes ``d``), the modes by their exact discretisation with the frame's
+        acceleration held."""
         xj = st.xj
         q_f, dq_f = self._flex(st)
         a, u = self._model(xj[0], xj[1], q_f, dq_f, tau, xj[2])

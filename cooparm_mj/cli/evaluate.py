@@ -59,7 +59,7 @@ def add_parser(sub) -> None:
     p.add_argument(
         "--estimator",
         help="state estimator for every run: kalman, none (the raw projection) or package.module:factory "
-        "(default: the scenario's [estimator], kalman for the cases with sensor noise)",
+        "(default: the scenario's [estimator], else none)",
     )
     p.add_argument("--out", type=Path, default=Path("runs/evaluate"))
     p.set_defaults(func=cmd_evaluate)

@@ -104,7 +104,7 @@ def add_parser(sub) -> None:
     p.add_argument(
         "--estimator",
         help="state estimator between the observer and the controller: kalman, none (the raw projection) "
-        "or package.module:factory (default: the scenario's [estimator]; kalman when it has noise)",
+        "or package.module:factory (default: the scenario's [estimator], else none)",
     )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", type=Path, default=Path("runs/paper"))

@@ -29,8 +29,7 @@ static sag, default 0.3), and tables:
   :func:`controllers.trajectory.resample_waypoints`);
 * ``[observer]``: ``delay_ticks`` and per-channel noise standard deviations;
 * ``[estimator]``: ``kind`` (``"kalman"``, ``"none"`` or ``"package.module:factory"``,
-  :mod:`controllers.estimation`; default ``"kalman"`` when ``[observer]`` has noise, ``"none"``
-  otherwise) and the estimator's options (for ``"kalman"`` the
+  :mod:`controllers.estimation`; default ``"none"``, the raw projection) and the estimator's options (for ``"kalman"`` the
   :class:`~controllers.estimation.ProcessNoise` fields, ``docs/estimation.md``);
 * ``[model]``: ``ModelScaling`` factors, to make the controller's model wrong on purpose;
 * ``[beam]``, ``[arms]``, ``[plant]``: overrides of the preset's system parameters.
@@ -52,7 +51,7 @@ import numpy as np
 
 from controllers import trajectory as traj_mod
 from controllers.config import check_integer, check_keys, check_number, check_vector, read_toml
-from controllers.estimation import NoiseSpec, ProcessNoise, default_estimator, resolve_estimator
+from controllers.estimation import NoiseSpec, ProcessNoise, DEFAULT_ESTIMATOR, resolve_estimator
 from controllers.laws import Gains, resolve
 from controllers.laws.surface import check_options
 from controllers.model.closed_chain import ModelScaling
@@ -137,10 +136,9 @@ class Scenario:
 
     @property
     def estimator_kind(self) -> str:
-        """``[estimator] kind``, default ``"kalman"`` when the observer adds noise, else ``"none"``
-        (a noiseless measurement is the state itself, up to the delay: the raw projection keeps
-        every noise-free result as it was)."""
-        return self.estimator.get("kind", default_estimator(self.noise))
+        """``[estimator] kind``, default ``"none"`` (the raw projection,
+        :data:`controllers.estimation.DEFAULT_ESTIMATOR`: the Kalman estimator is asked for)."""
+        return self.estimator.get("kind", DEFAULT_ESTIMATOR)
 
     @property
     def estimator_options(self) -> dict[str, Any]:

@@ -225,7 +225,7 @@ def evaluate(
     """Score each of ``controllers`` on ``benchmark`` (default version 1) with ``workers`` processes;
     writes ``evaluation.json`` and ``evaluation.md`` in ``out_dir`` and returns the record.
     ``estimator``: the state estimator of every run (:mod:`controllers.estimation`; default the
-    scenario's, which is ``"kalman"`` for the cases with sensor noise)."""
+    scenario's ``[estimator]``, else ``"none"``)."""
     from cooparm_mj.experiments.sweep.local import run_local
     from cooparm_mj.provenance import provenance
 

@@ -9,7 +9,7 @@ Shared by every task (:class:`CoopArmTask`):
   (6,) rad/s, ``q_f`` and ``dq_f`` (n,) m and m/s (the beam's flexible coordinates on the model's
   B-spline basis) — these four from the :class:`cooparm_mj.plant.observer.Observer`, the same one a project
   controller uses (with its noise and delay, ticked once per control step), through the same state
-  estimator (:mod:`controllers.estimation`: ``estimator``, default ``"kalman"`` when there is noise); ``beam_pose`` (3,)
+  estimator (:mod:`controllers.estimation`: ``estimator``, default ``"none"``); ``beam_pose`` (3,)
   (p_ox, p_oy, theta) in (m, m, rad) and ``beam_velocity`` (3,) (m/s, m/s, rad/s) of the chord frame;
   ``wrist_wrenches`` (2, 3) (f_x, f_y, m) in (N, N, N m) that each arm applies to the beam; the task's
   target (``reference`` and ``reference_velocity`` for ``track``, at the sensed time; ``goal``
@@ -45,7 +45,7 @@ from dm_control.rl import control
 from dm_control.suite import base
 from dm_env import specs
 
-from controllers.estimation import Estimator, default_estimator, make_estimator, resolve_estimator
+from controllers.estimation import DEFAULT_ESTIMATOR, Estimator, make_estimator, resolve_estimator
 from controllers.model.closed_chain import ClosedChainModel, ModelScaling
 from controllers.trajectory import Quintic, Sample, Sinusoid, carry, check_reachable
 from cooparm_mj.plant.observer import Measurement, NoiseSpec, Observer
@@ -148,8 +148,8 @@ class CoopArmTask(base.Task):
     :func:`default_model_scaling`); ``initial_offset`` (m, m, rad) the half-widths of the seeded start
     offset (zeros: every episode starts at the nominal pose); ``terminate`` (default True) whether a
     lost beam ends the episode; ``estimator`` the state estimator between the observer and the
-    measurement (``"kalman"``, ``"none"`` or ``"package.module:factory"``; default ``"kalman"`` when
-    ``noise`` is not zero, as in the project loop) and ``estimator_options`` its options (a scenario's
+    measurement (``"kalman"``, ``"none"`` or ``"package.module:factory"``; default ``"none"``, as in
+    the project loop) and ``estimator_options`` its options (a scenario's
     ``[estimator]`` table without ``kind``).
     """
 
@@ -191,7 +191,7 @@ class CoopArmTask(base.Task):
             model_scaling = ModelScaling(**model_scaling)
         self.model_scaling = model_scaling
         self.flat_observation = False  # set by the loader from environment_kwargs
-        self.estimator_kind = default_estimator(self.noise) if estimator is None else estimator
+        self.estimator_kind = DEFAULT_ESTIMATOR if estimator is None else estimator
         resolve_estimator(self.estimator_kind)
         self.estimator_options = dict(estimator_options or {})
         self.model: ClosedChainModel | None = None

@@ -1,6 +1,6 @@
 """The state estimator in the closed loop and in the dm_control tasks: on a short noisy carry the
 estimator cuts the torque variation by far more than a tolerance could blur, the same seed gives
-the same run, metrics name the estimator, and the default follows the noise."""
+the same run, metrics name the estimator, and the default is the raw projection."""
 
 from __future__ import annotations
 
@@ -22,10 +22,9 @@ def runs(noisy):
     return {kind: simulate(noisy.with_estimator(kind)) for kind in ("none", "kalman")}
 
 
-def test_noisy_carry_defaults_to_the_kalman_estimator(noisy):
+def test_the_noisy_carry_asks_for_the_estimator_and_the_default_is_the_raw_projection(noisy):
     assert noisy.estimator_kind == "kalman"
-    quiet = noisy.replace(observer={"delay_ticks": 1})
-    assert quiet.estimator_kind == "none"
+    assert noisy.replace(estimator={}).estimator_kind == "none"
     assert load_scenario("paper").estimator_kind == "none"
 
 
@@ -56,13 +55,14 @@ def test_dm_control_task_uses_the_same_estimator():
     from cooparm_mj.suite import load
 
     noise = {"joint_angle": 1e-5, "joint_rate": 1e-3}
-    env = load("hold", preset="fast", task_kwargs={"random": 0, "noise": noise, "delay_ticks": 1, "time_limit": 0.2})
+    kwargs = {"random": 0, "noise": noise, "delay_ticks": 1, "time_limit": 0.2, "estimator": "kalman"}
+    env = load("hold", preset="fast", task_kwargs=kwargs)
     env.reset()
     assert isinstance(env.task.estimator, KalmanEstimator)
     for _ in range(3):
         env.step(np.zeros(6))
     assert env.task.estimator.updates >= 2
-    quiet = load("hold", preset="fast", task_kwargs={"random": 0, "time_limit": 0.2})
+    quiet = load("hold", preset="fast", task_kwargs={"random": 0, "noise": noise, "time_limit": 0.2})
     ts = quiet.reset()
     assert isinstance(quiet.task.estimator, RawProjection)
     assert np.array_equal(ts.observation["joint_angles"], quiet.task.measurement.phi)
