@@ -8,19 +8,12 @@ together say about the state (``docs/estimation.md``).
 * :func:`kalman_gains`, :class:`FlexModes`: the pieces they are made of.
 """
 
-from controllers.estimation.base import (
-    DEFAULT_ESTIMATOR,
-    ESTIMATORS,
-    Estimator,
-    EstimatorContext,
-    RawProjection,
-    make_estimator,
-    resolve_estimator,
-)
+from controllers.estimation.base import Estimator, EstimatorContext, RawProjection
 from controllers.estimation.flex import FlexModes
 from controllers.estimation.gains import KalmanGains, kalman_gains
 from controllers.estimation.kalman import KalmanEstimator
 from controllers.estimation.noise import NoiseSpec, ProcessNoise
+from controllers.estimation.registry import DEFAULT_ESTIMATOR, ESTIMATORS, make_estimator, resolve_estimator
 
 __all__ = [
     "DEFAULT_ESTIMATOR",

@@ -93,7 +93,9 @@ class KalmanEstimator:
         n = model.n_flex
         projection = np.asarray(context.projection, dtype=float)
         if projection.ndim != 2 or projection.shape[0] != n:
-            raise ConfigError(f"projection has shape {projection.shape}: expected ({n}, m) for {n} flexible coordinates")
+            raise ConfigError(
+                f"projection has shape {projection.shape}: expected ({n}, m) for {n} flexible coordinates"
+            )
         # joints, per joint: x = (phi, phid, d), z = (phi, phid)
         F = np.array([[1.0, dt, 0.5 * dt * dt], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
         Bu = np.array([0.5 * dt * dt, dt, 0.0])
@@ -105,7 +107,9 @@ class KalmanEstimator:
         # wrenches, per component: a random walk, z = f (the first estimate is the first sample)
         one = np.ones((1, 1))
         self.force_gains = kalman_gains(one, one, one * pn.force_drift**2 * dt, one * nz.force**2, one * nz.force**2)
-        self.torque_gains = kalman_gains(one, one, one * pn.torque_drift**2 * dt, one * nz.torque**2, one * nz.torque**2)
+        self.torque_gains = kalman_gains(
+            one, one, one * pn.torque_drift**2 * dt, one * nz.torque**2, one * nz.torque**2
+        )
         # the beam: kept modes (eta, etad, delta), z = (q_f - q_qs, qd_f)
         self.modes = modes = FlexModes(model.beam, cutoff_hz=pn.flex_cutoff / dt, damping=pn.flex_damping)
         r = modes.count
@@ -155,9 +159,10 @@ class KalmanEstimator:
         floating frame's ``u = (a_n, alpha)`` (m/s^2, rad/s^2).
 
         ``phidd = A_0 + B tau + d + G f_2`` (paper eq. 9) with the wrench ``f_2`` that keeps the chain
-        closed (so that ``d`` moves the estimate only along motions the chain can make), ``R_hat phidd = c`` (Gauss's principle), ``c = Jd_2 phid_2 - S Jd_1 phid_1 + thetad^2 l
-        (cos, sin, 0)``, ``S = [[1, 0, -l sin], [0, 1, l cos], [0, 0, 1]]`` (gripper 2 moves with
-        gripper 1 as one rigid beam; ``R_hat = [S J_1, -J_2]``)."""
+        closed (so that ``d`` moves the estimate only along motions the chain can make),
+        ``R_hat phidd = c`` (Gauss's principle), ``c = Jd_2 phid_2 - S Jd_1 phid_1 + thetad^2 l (cos,
+        sin, 0)``, ``S = [[1, 0, -l sin], [0, 1, l cos], [0, 0, 1]]`` (gripper 2 moves with gripper 1
+        as one rigid beam; ``R_hat = [S J_1, -J_2]``)."""
         model = self.model
         M, N, RT = model.inverse_dynamics(phi, dphi, q_f, dq_f)
         B = self._B

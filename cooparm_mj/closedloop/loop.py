@@ -161,7 +161,8 @@ def prepare(scenario: Scenario, *, controller: str | None = None) -> Prepared:
 def build_loop(scenario: Scenario, *, controller: str | None = None, seed: int = 0, plant_hook=None, prepared=None):
     """Plant, observer, estimator (the scenario's ``[estimator]``, made for this observer), controller,
     its :class:`~controllers.laws.ControlContext` (its model, gains, control step, torque limits and
-    options) and the reference of ``scenario`` (not yet run), and the time (s from the start of settling) at which the plant diverged while it settled, or None.
+    options) and the reference of ``scenario`` (not yet run), and the time (s from the start of
+    settling) at which the plant diverged while it settled, or None.
     ``controller``: a controller spec (:mod:`controllers.laws.registry`) or factory; default the
     scenario's. ``prepared``: :func:`prepare`'s result, if already made.
 

@@ -29,8 +29,9 @@ static sag, default 0.3), and tables:
   :func:`controllers.trajectory.resample_waypoints`);
 * ``[observer]``: ``delay_ticks`` and per-channel noise standard deviations;
 * ``[estimator]``: ``kind`` (``"kalman"``, ``"none"`` or ``"package.module:factory"``,
-  :mod:`controllers.estimation`; default ``"none"``, the raw projection) and the estimator's options (for ``"kalman"`` the
-  :class:`~controllers.estimation.ProcessNoise` fields, ``docs/estimation.md``);
+  :mod:`controllers.estimation`; default ``"none"``, the raw projection) and the estimator's
+  options (for ``"kalman"`` the :class:`~controllers.estimation.ProcessNoise` fields,
+  ``docs/estimation.md``);
 * ``[model]``: ``ModelScaling`` factors, to make the controller's model wrong on purpose;
 * ``[beam]``, ``[arms]``, ``[plant]``: overrides of the preset's system parameters.
 
@@ -51,7 +52,7 @@ import numpy as np
 
 from controllers import trajectory as traj_mod
 from controllers.config import check_integer, check_keys, check_number, check_vector, read_toml
-from controllers.estimation import NoiseSpec, ProcessNoise, DEFAULT_ESTIMATOR, resolve_estimator
+from controllers.estimation import DEFAULT_ESTIMATOR, NoiseSpec, ProcessNoise, resolve_estimator
 from controllers.laws import Gains, resolve
 from controllers.laws.surface import check_options
 from controllers.model.closed_chain import ModelScaling

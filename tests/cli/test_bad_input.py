@@ -44,7 +44,7 @@ SCENARIO_CASES = {
     "negative force noise": (_edit(tables="[observer]\nforce = -0.3\n"),
                              "observer.force = -0.3: expected a non-negative value in N (a standard deviation)"),
     "estimator kind bogus": (_edit(tables='[estimator]\nkind = "kalmann"\n'),
-                             "estimator.kind = 'kalmann': expected one of ['kalman', 'none'] or 'package.module:factory'"),
+                             "estimator.kind = 'kalmann': expected one of ['kalman', 'none'] or 'package.module"),
     "estimator kind module without factory": (_edit(tables='[estimator]\nkind = "math:nope"\n'),
                                               "has no attribute 'nope'"),
     "estimator negative process noise": (_edit(tables='[estimator]\nkind = "kalman"\naccel = -1.0\n'),

@@ -29,9 +29,7 @@ from cooparm_mj.plant.params import load_preset
 DT = 1e-3
 PARAMS = load_preset("paper")
 # the noisy carry's sensors (cooparm_mj/closedloop/scenarios/noisy-carry.toml)
-NOISE = NoiseSpec(
-    joint_angle=1e-5, joint_rate=1e-3, force=0.3, torque=0.03, vertex_position=5e-6, vertex_velocity=5e-4
-)
+NOISE = NoiseSpec(joint_angle=1e-5, joint_rate=1e-3, force=0.3, torque=0.03, vertex_position=5e-6, vertex_velocity=5e-4)
 
 
 def _context(model, noise=NOISE, delay=1, options=None):
@@ -212,7 +210,11 @@ def test_bad_input_one_line_errors(model):
 
 def _errors(model):
     out = []
-    for call in (lambda: NoiseSpec(torque=-1.0), lambda: resolve_estimator(""), lambda: ProcessNoise(accel=float("nan"))):
+    for call in (
+        lambda: NoiseSpec(torque=-1.0),
+        lambda: resolve_estimator(""),
+        lambda: ProcessNoise(accel=float("nan")),
+    ):
         try:
             call()
         except ConfigError as exc:

@@ -1,0 +1,54 @@
+"""Finding an estimator by name: the built-in ones (:data:`ESTIMATORS`, ``"kalman"`` and ``"none"``)
+and ``"package.module:factory"`` references, one path for both (the contract:
+:mod:`controllers.estimation.base`)."""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+from typing import Any
+
+from controllers.errors import ConfigError
+from controllers.estimation.base import Estimator, EstimatorContext, RawProjection
+from controllers.estimation.kalman import KalmanEstimator
+
+__all__ = ["DEFAULT_ESTIMATOR", "ESTIMATORS", "make_estimator", "resolve_estimator"]
+
+# The estimator used when none is named: the raw projection. The Kalman estimator is tuned for a
+# delay of at most one tick; with the benchmark's two ticks it destabilises the boundary-layer laws
+# (docs/estimation.md, "Limits"), so a scenario asks for it (``[estimator] kind = "kalman"``).
+DEFAULT_ESTIMATOR = "none"
+ESTIMATORS: dict[str, Callable[[EstimatorContext], Estimator]] = {"kalman": KalmanEstimator, "none": RawProjection}
+_EXPECTED = f"expected one of {sorted(ESTIMATORS)} or 'package.module:factory'"
+
+
+def resolve_estimator(spec: str) -> Callable[[EstimatorContext], Estimator]:
+    """The factory ``spec`` names; a one-line ConfigError naming the spec and what was expected
+    when it names nothing."""
+    if not isinstance(spec, str) or not spec:
+        raise ConfigError(f"estimator.kind = {spec!r}: {_EXPECTED}")
+    if spec in ESTIMATORS:
+        return ESTIMATORS[spec]
+    module_name, sep, attr = spec.rpartition(":")
+    if not sep or not module_name or not attr:
+        raise ConfigError(f"estimator.kind = {spec!r}: {_EXPECTED}")
+    try:
+        obj: Any = importlib.import_module(module_name)
+    except ImportError as exc:
+        raise ConfigError(f"estimator.kind = {spec!r}: cannot import module {module_name!r} ({exc})") from None
+    for part in attr.split("."):
+        if not hasattr(obj, part):
+            raise ConfigError(f"estimator.kind = {spec!r}: module {module_name!r} has no attribute {attr!r}")
+        obj = getattr(obj, part)
+    if not callable(obj):
+        raise ConfigError(f"estimator.kind = {spec!r}: {attr!r} is not callable; expected an estimator factory")
+    return obj
+
+
+def make_estimator(spec: str, context: EstimatorContext) -> Estimator:
+    """The estimator ``spec`` names, made for ``context``; it must have ``update`` and ``reset``."""
+    est = resolve_estimator(spec)(context)
+    for method in ("update", "reset"):
+        if not callable(getattr(est, method, None)):
+            raise ConfigError(f"estimator.kind = {spec!r}: its factory returned {est!r}, which has no {method}()")
+    return est
