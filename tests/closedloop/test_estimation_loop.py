@@ -66,3 +66,12 @@ def test_dm_control_task_uses_the_same_estimator():
     ts = quiet.reset()
     assert isinstance(quiet.task.estimator, RawProjection)
     assert np.array_equal(ts.observation["joint_angles"], quiet.task.measurement.phi)
+
+
+def test_evaluate_hands_its_estimator_to_every_run():
+    from cooparm_mj.experiments.evaluate import _tasks, load_benchmark, run_benchmark_task
+
+    tasks = _tasks(load_benchmark(), "ct", "kalman")
+    assert {t["estimator"] for t in tasks} == {"kalman"}
+    row = run_benchmark_task({**tasks[0], "estimator": "no-such-estimator"})
+    assert row["status"] == "failed" and "estimator.kind = 'no-such-estimator'" in row["reason"]
