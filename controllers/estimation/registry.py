@@ -15,8 +15,9 @@ from controllers.estimation.kalman import KalmanEstimator
 __all__ = ["DEFAULT_ESTIMATOR", "ESTIMATORS", "make_estimator", "resolve_estimator"]
 
 # The estimator used when none is named: the raw projection. The Kalman estimator is tuned for a
-# delay of at most one tick; with the benchmark's two ticks it destabilises the boundary-layer laws
-# (docs/estimation.md, "Limits"), so a scenario asks for it (``[estimator] kind = "kalman"``).
+# delay of one tick; at two ticks it destabilises smc-sat and smc-torque under a 20-25 % model error
+# and makes the paper's laws track worse even with the nominal model (docs/estimation.md, "Limits"),
+# so a scenario asks for it (``[estimator] kind = "kalman"``).
 DEFAULT_ESTIMATOR = "none"
 ESTIMATORS: dict[str, Callable[[EstimatorContext], Estimator]] = {"kalman": KalmanEstimator, "none": RawProjection}
 _EXPECTED = f"expected one of {sorted(ESTIMATORS)} or 'package.module:factory'"
