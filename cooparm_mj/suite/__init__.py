@@ -8,7 +8,9 @@ random goal and stop), ``hold`` (stay still against random pushes).
 ``task_kwargs`` go to the task factory: ``random`` (seed), ``time_limit`` (s), ``control_timestep``
 (s, an integer multiple of the preset's physics step; default the preset's ``plant.control_timestep``:
 1 ms for ``paper`` and ``soft``, 20 ms for ``fast``, whose coarse plant is for learning), the observer's ``noise`` and
-``delay_ticks``, ``model_scaling``, and each task's own options. ``environment_kwargs`` go to
+``delay_ticks``, the state ``estimator`` between the observer and the measurement (``"none"``, the
+default, or ``"kalman"``: :mod:`controllers.estimation`, the class the project loop uses) and its
+``estimator_options``, ``model_scaling``, and each task's own options. ``environment_kwargs`` go to
 ``control.Environment`` (e.g. ``flat_observation=True``).
 
 Rendering: ``env.physics.render()`` needs an OpenGL backend. When ``MUJOCO_GL`` is unset and there is
