@@ -67,6 +67,15 @@ class RawProjection:
             raise ConfigError(f"estimator.{key}: the estimator 'none' takes no options; expected only 'kind'")
 
     def update(self, meas: Measurement, tau_prev: np.ndarray | None) -> Measurement:
+        """The measurement as it is.
+
+        Args:
+            meas: the observer's measurement.
+            tau_prev: the torque applied over the previous tick (unused).
+
+        Returns:
+            ``meas`` itself.
+        """
         return meas
 
     def reset(self) -> None:

@@ -283,9 +283,17 @@ class KalmanEstimator:
         return out
 
     def update(self, meas: Measurement, tau_prev: np.ndarray | None) -> Measurement:
-        """One tick: ``meas`` (``delay_ticks`` old; before the observer's buffer has filled, its
-        oldest sample) and the torque (6,) N m applied over the previous tick (None at the first).
-        Returns the estimate at the current tick (module docstring)."""
+        """One tick (module docstring).
+
+        Args:
+            meas: the observer's measurement, ``delay_ticks`` old (before the observer's buffer has
+                filled, its oldest sample).
+            tau_prev: the torque (6,) N m applied over the previous tick; None at the first tick.
+
+        Returns:
+            The estimate at the current tick: a ``Measurement`` of the same fields, ``f1`` None
+            when ``meas.f1`` is.
+        """
         k = self._tick
         self._tick += 1
         if tau_prev is not None and k > 0:

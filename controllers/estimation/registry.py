@@ -24,8 +24,17 @@ _EXPECTED = f"expected one of {sorted(ESTIMATORS)} or 'package.module:factory'"
 
 
 def resolve_estimator(spec: str) -> Callable[[EstimatorContext], Estimator]:
-    """The factory ``spec`` names; a one-line ConfigError naming the spec and what was expected
-    when it names nothing."""
+    """The estimator factory that ``spec`` names, without making anything.
+
+    Args:
+        spec: a built-in name (:data:`ESTIMATORS`) or ``"package.module:factory"``.
+
+    Returns:
+        The factory, a callable taking an :class:`~controllers.estimation.base.EstimatorContext`.
+
+    Raises:
+        ConfigError: one line naming the spec and what was expected, when it names nothing.
+    """
     if not isinstance(spec, str) or not spec:
         raise ConfigError(f"estimator.kind = {spec!r}: {_EXPECTED}")
     if spec in ESTIMATORS:
@@ -47,7 +56,20 @@ def resolve_estimator(spec: str) -> Callable[[EstimatorContext], Estimator]:
 
 
 def make_estimator(spec: str, context: EstimatorContext) -> Estimator:
-    """The estimator ``spec`` names, made for ``context``; it must have ``update`` and ``reset``."""
+    """The estimator ``spec`` names, made for ``context``.
+
+    Args:
+        spec: as for :func:`resolve_estimator`.
+        context: what the estimator learns once (model, control step, delay, noise, projection,
+            options).
+
+    Returns:
+        The estimator (it has ``update(meas, tau_prev)`` and ``reset()``).
+
+    Raises:
+        ConfigError: ``spec`` names nothing, an option is refused, or the factory's result lacks
+            ``update`` or ``reset``.
+    """
     est = resolve_estimator(spec)(context)
     for method in ("update", "reset"):
         if not callable(getattr(est, method, None)):

@@ -209,8 +209,18 @@ class Scenario:
         return traj_mod.carry(pts, durs, dwell=spec.get("dwell", 0.0))
 
     def with_estimator(self, kind: str) -> Scenario:
-        """A copy whose ``[estimator]`` is ``kind`` (``"none"`` drops the options, which only an
-        estimator takes); a ConfigError when ``kind`` names no estimator."""
+        """A copy with another state estimator.
+
+        Args:
+            kind: ``"kalman"``, ``"none"`` (drops the options, which only an estimator takes) or
+                ``"package.module:factory"``.
+
+        Returns:
+            The scenario with ``[estimator] kind = kind``.
+
+        Raises:
+            ConfigError: ``kind`` names no estimator.
+        """
         table = {"kind": kind} if kind == "none" else {**self.estimator, "kind": kind}
         return self.replace(estimator=table)
 

@@ -44,7 +44,14 @@ class _Timed:
 
 def timed_kalman(context: EstimatorContext) -> _Timed:
     """An estimator factory (``"cooparm_mj.experiments.estimation:timed_kalman"``): the Kalman
-    estimator, each update timed."""
+    estimator, each update timed into :data:`TIMES`.
+
+    Args:
+        context: the estimator's context.
+
+    Returns:
+        The timed estimator.
+    """
     return _Timed(context)
 
 
@@ -66,8 +73,17 @@ def _position_rms(run) -> float:
 
 
 def estimation_rows(scenario: Scenario, laws: list[str], *, seed: int = 0, options: dict[str, Any] | None = None):
-    """One :class:`EstimationRow` per law (module docstring); ``options`` are the estimator's (the
-    scenario's ``[estimator]`` options by default). Yields them as they are measured."""
+    """The three runs per law of the module docstring, measured one law after the other.
+
+    Args:
+        scenario: a noisy scenario (its ``[observer]`` noise is what the raw and estimated runs see).
+        laws: controller specs.
+        seed: the observer's noise seed.
+        options: the estimator's options (default the scenario's ``[estimator]`` options).
+
+    Returns:
+        A generator of :class:`EstimationRow`, one per law, yielded as each is measured.
+    """
     opts = scenario.estimator_options if options is None else dict(options)
     clean = scenario.replace(observer={"delay_ticks": scenario.delay_ticks}, estimator={"kind": "none"})
     raw = scenario.replace(estimator={"kind": "none"})

@@ -127,10 +127,17 @@ class Observer:
         return self.beam.n
 
     def estimator_context(self, model: ClosedChainModel, control_dt: float, options=None) -> EstimatorContext:
-        """What an estimator of this observer's measurements is given
-        (:class:`controllers.estimation.EstimatorContext`): ``model``, the control step (s), this
-        observer's delay and noise figures, its projection of the vertex deflections on ``q_f``
-        and the estimator's ``options`` (a scenario's ``[estimator]`` table without ``kind``)."""
+        """What an estimator of this observer's measurements is given.
+
+        Args:
+            model: the controller's model.
+            control_dt: the control step, s (one tick of the delay).
+            options: the estimator's options (a scenario's ``[estimator]`` table without ``kind``).
+
+        Returns:
+            A :class:`controllers.estimation.EstimatorContext` with this observer's delay, noise
+            figures (zeros when it adds none) and projection of the vertex deflections on ``q_f``.
+        """
         noise = self.noise if self.noise is not None else NoiseSpec()
         return EstimatorContext(
             model, float(control_dt), self.delay_ticks, noise, self.projector.pinv.copy(), dict(options or {})
