@@ -17,7 +17,7 @@ from cooparm_mj.experiments.estimation import estimation_rows
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--scenario", default="noisy-carry")
+    ap.add_argument("--scenario", default="noisy-carry", help="a named scenario or a scenario TOML file")
     ap.add_argument("--laws", default="smc,smc-sat,smc-torque,ct,pd")
     ap.add_argument("--duration", type=float, help="simulated time, s (default: the scenario's)")
     ap.add_argument("--seed", type=int, default=0)
@@ -26,7 +26,10 @@ def main() -> None:
     )
     args = ap.parse_args()
     options = {k: float(v) for k, v in (item.split("=", 1) for item in args.set)} or None
-    scenario = load_scenario(args.scenario)
+    if args.scenario.endswith(".toml"):
+        scenario = load_scenario(path=args.scenario)
+    else:
+        scenario = load_scenario(args.scenario)
     if args.duration is not None:
         scenario = scenario.replace(duration=args.duration)
     print(
