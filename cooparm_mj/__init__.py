@@ -45,13 +45,12 @@ _select_headless_gl()
 from controllers.errors import ConfigError, CooparmError  # noqa: E402
 from controllers.laws import ControlContext, Controller, ControlOutput, Gains, Measurement, register  # noqa: E402
 from cooparm_mj.closedloop.run import Run, run_scenario, simulate  # noqa: E402
-from cooparm_mj.closedloop.scenario import SCENARIOS, Scenario, load_scenario, scenario_from_mapping  # noqa: E402
+from cooparm_mj.closedloop.scenario import Scenario, load_scenario, scenario_from_mapping, scenario_names  # noqa: E402
 from cooparm_mj.provenance import package_version as _package_version  # noqa: E402
 
 __version__ = _package_version()
 
 __all__ = [
-    "SCENARIOS",
     "ConfigError",
     "ControlContext",
     "ControlOutput",
@@ -66,5 +65,6 @@ __all__ = [
     "register",
     "run_scenario",
     "scenario_from_mapping",
+    "scenario_names",
     "simulate",
 ]

@@ -28,10 +28,13 @@ from quickstart import LOCK, ROOT, bin_dir, make_venv, pip_install
 REQUIRED = (
     "cooparm_mj/models/arms.xml",
     "cooparm_mj/models/cooparm_paper.xml",
-    "cooparm_mj/plant/presets/paper.toml",
-    "cooparm_mj/closedloop/scenarios/paper.toml",
-    "cooparm_mj/experiments/mismatch_cases.toml",
-    "cooparm_mj/experiments/benchmark_v1.toml",
+    "cooparm_mj/configs/plants/paper.toml",
+    "cooparm_mj/configs/plants/steel_beam.toml",
+    "cooparm_mj/configs/scenarios/paper.toml",
+    "cooparm_mj/configs/experiments/mismatch_cases.toml",
+    "cooparm_mj/configs/experiments/mismatch_table.toml",
+    "cooparm_mj/configs/experiments/benchmark_v1.toml",
+    "cooparm_mj/configs/experiments/sweep_workspace.toml",
 )
 ARTEFACTS = ("run.rrd", "metrics.json", "timeseries.npz", "config.toml", "tracking.png", "flex_rates.png")
 

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from cooparm_mj.plant.params import load_config, load_preset
+from cooparm_mj.plant.params import load_preset
 
 
 @pytest.fixture(scope="session")
@@ -11,9 +11,7 @@ def paper():
 
 @pytest.fixture(scope="session")
 def steel():
-    from pathlib import Path
-
-    return load_config(Path(__file__).resolve().parent.parent / "configs" / "steel_beam.toml")
+    return load_preset("steel_beam")
 
 
 @pytest.fixture

@@ -45,7 +45,7 @@ import itertools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 import scipy.linalg
@@ -59,12 +59,20 @@ __all__ = [
     "DesignState",
     "DesignedGains",
     "GainDesign",
+    "GainDesigner",
+    "GainProblem",
+    "PaperDesign",
     "ScalingBox",
     "TorqueDesign",
+    "TorqueSpaceDesign",
     "design_gamma",
     "design_states",
     "design_torque_gain",
     "designed_gains",
+    "finish_gains",
+    "gain_design",
+    "layer_bandwidths",
+    "register_gain_design",
     "sample_scalings",
     "sliding_terms",
 ]
@@ -467,8 +475,160 @@ class DesignedGains(NamedTuple):
     info: dict
 
 
+class GainProblem(NamedTuple):
+    """What a gain design is given besides the ``[gains]`` table: the controller's nominal ``model``,
+    the reference ``traj`` sampled at ``t_grid`` (s), the law's boundary ``layer`` (``"joint"`` or
+    ``"vector"``), the uncertainty ``box`` (None: :class:`ScalingBox`'s default) and ``with_bound``
+    (False: compute only what the gains need, the bound may be NaN)."""
+
+    model: ClosedChainModel
+    traj: Callable[[float], Sample]
+    t_grid: Sequence[float]
+    layer: str = "joint"
+    box: ScalingBox | None = None
+    with_bound: bool = True
+
+
+@runtime_checkable
+class GainDesigner(Protocol):
+    """The gain design a law declares (its factory's or class's ``gain_design`` attribute: an object
+    with this protocol, the name it was registered under with :func:`register_gain_design`, or None
+    for a law with no switching gain to design).
+
+    ``name`` (str) is recorded in the run's design info (``kind``); ``resolve(cfg, problem)`` turns a
+    scenario's ``[gains]`` table ``cfg`` (it may hold ``gamma = "design"``, ``layer_bandwidth`` and
+    ``torque_layer_bandwidth``, 1/s) into :class:`DesignedGains`: the gains, the law's guaranteed
+    joint bound (6,) rad with them and the design's numbers. :class:`PaperDesign` and
+    :class:`TorqueSpaceDesign` are the built-in ones, registered the same way a user's would be."""
+
+    name: str
+
+    def resolve(self, cfg: dict, problem: GainProblem) -> DesignedGains: ...
+
+
+def layer_bandwidths(cfg: dict, own: str | None = None) -> tuple[float | None, str]:
+    """Pop ``layer_bandwidth`` and ``torque_layer_bandwidth`` from ``cfg``; return the bandwidth
+    (1/s, or None) that applies to a law whose own key is ``own`` (``"torque_layer_bandwidth"``
+    replaces the shared one when given) and the setting it came from, for messages."""
+    bandwidth = cfg.pop("layer_bandwidth", None)
+    mine = cfg.pop("torque_layer_bandwidth", None)
+    if own == "torque_layer_bandwidth" and mine is not None:
+        return mine, f"gains.{own}"
+    return bandwidth, "gains.layer_bandwidth"
+
+
+def finish_gains(cfg: dict, joint: np.ndarray | None, info: dict) -> DesignedGains:
+    """:class:`DesignedGains` from a resolved table ``cfg`` (arrays allowed), the law's joint bound
+    (None: ``Phi / Lambda`` of the gains, :meth:`Gains.error_bound`) and the design's ``info``."""
+    gains = Gains(**{k: (tuple(np.atleast_1d(v).tolist()) if not np.isscalar(v) else v) for k, v in cfg.items()})
+    if joint is None:
+        joint = gains.error_bound()
+    info["gamma"] = list(gains.gamma)
+    return DesignedGains(gains, np.asarray(joint, dtype=float), info)
+
+
+def _paper_layer(cfg: dict, bandwidth: float | None) -> None:
+    """``Phi = Gamma / bandwidth``: the layer whose loop has its pole at ``bandwidth`` (1/s)."""
+    if bandwidth is not None:
+        cfg["layer_width"] = np.broadcast_to(np.asarray(cfg.get("gamma", 10.0), dtype=float), (6,)) / bandwidth
+
+
+class PaperDesign:
+    """The paper's acceleration-space design (:func:`design_gamma` for the law's ``layer``), with
+    ``Phi = Gamma / layer_bandwidth`` and the bound ``Phi / Lambda``."""
+
+    name = "paper"
+
+    def resolve(self, cfg: dict, problem: GainProblem) -> DesignedGains:
+        cfg = dict(cfg)
+        bandwidth, _ = layer_bandwidths(cfg)
+        info: dict = {"kind": self.name}
+        if cfg.get("gamma") == "design":
+            lam = cfg.get("lam", 20.0)
+            d = design_gamma(problem.model, problem.traj, problem.t_grid, box=problem.box, lam=lam, layer=problem.layer)
+            cfg["gamma"] = d.gamma
+            info.update(E_plus=d.E_plus, C_minus=d.C_minus, rho=d.rho, layer=problem.layer, n_samples=d.n_samples)
+        _paper_layer(cfg, bandwidth)
+        return finish_gains(cfg, None, info)
+
+
+class TorqueSpaceDesign:
+    """The torque-space law's design (:func:`design_torque_gain`), with the layer of
+    :meth:`TorqueDesign.layer_width` (``torque_layer_bandwidth`` replaces ``layer_bandwidth`` for it)
+    and the bound :meth:`TorqueDesign.bound`."""
+
+    name = "torque"
+
+    def resolve(self, cfg: dict, problem: GainProblem) -> DesignedGains:
+        cfg = dict(cfg)
+        bandwidth, bandwidth_key = layer_bandwidths(cfg, "torque_layer_bandwidth")
+        lam = cfg.get("lam", 20.0)
+        info: dict = {"kind": self.name}
+        if not problem.with_bound and cfg.get("gamma") != "design" and bandwidth is None:
+            return finish_gains(cfg, np.full(6, math.nan), info)  # nothing the gains need
+        td = design_torque_gain(problem.model, problem.traj, problem.t_grid, box=problem.box, lam=lam)
+        if cfg.get("gamma", 10.0) != "design":
+            td = td._replace(gamma=np.broadcast_to(np.asarray(cfg.get("gamma", 10.0), dtype=float), (6,)).copy())
+        cfg["gamma"] = td.gamma
+        if bandwidth is not None:
+            cfg["layer_width"] = td.layer_width(bandwidth, cfg.get("kd", 40.0), key=bandwidth_key)
+        phi = np.broadcast_to(np.asarray(cfg.get("layer_width", 0.1), dtype=float), (6,))
+        info.update(
+            delta_plus_Nm=td.delta_plus.tolist(), mdot_max=td.mdot_max, n_samples=td.n_samples, layer_ratio=td.layer_ratio
+        )
+        if not problem.with_bound:
+            return finish_gains(cfg, np.full(6, math.nan), info)
+        b = td.bound(phi, lam, cfg.get("kd", 40.0))
+        info.update(ratio_min=td.ratio_min, M_eig_min=td.M_eig_min, beta=b.beta, V_star=b.V_star, r_bar=b.r_bar.tolist())
+        return finish_gains(cfg, b.joint, info)
+
+
+_DESIGNS: dict[str, GainDesigner] = {}
+
+
+def register_gain_design(name: str, designer: GainDesigner, *, replace: bool = False) -> None:
+    """Make ``designer`` (a :class:`GainDesigner`) known as ``name``, so that a law may declare
+    ``gain_design = name``; the built-in ``"paper"`` and ``"torque"`` register here too.
+
+    Raises:
+        ConfigError: a bad name, an object without ``name`` and ``resolve``, or a name taken
+            (without ``replace``).
+    """
+    if not (isinstance(name, str) and name):
+        raise ConfigError(f"gain design name {name!r}: expected a non-empty string")
+    if not isinstance(designer, GainDesigner) or not callable(designer.resolve):
+        raise ConfigError(f"gain design {name!r}: {designer!r} has no name and resolve(cfg, problem)")
+    if name in _DESIGNS and not replace and _DESIGNS[name] is not designer:
+        raise ConfigError(f"gain design {name!r} is registered already (pass replace=True to redefine it)")
+    _DESIGNS[name] = designer
+
+
+def gain_design(spec: str | GainDesigner | None, *, owner: str = "controller") -> GainDesigner | None:
+    """The designer ``spec`` names: a registered name, a :class:`GainDesigner` itself, or None.
+
+    Raises:
+        ConfigError: an unknown name or an object without the protocol, naming ``owner``.
+    """
+    if spec is None:
+        return None
+    if isinstance(spec, str):
+        if spec not in _DESIGNS:
+            raise ConfigError(f"{owner}: gain_design = {spec!r}: expected one of {sorted(_DESIGNS)}, a GainDesigner or None")
+        return _DESIGNS[spec]
+    if isinstance(spec, GainDesigner) and callable(spec.resolve):
+        return spec
+    raise ConfigError(
+        f"{owner}: gain_design = {spec!r}: expected a registered name {sorted(_DESIGNS)}, an object with name and "
+        "resolve(cfg, problem), or None"
+    )
+
+
+register_gain_design("paper", PaperDesign())
+register_gain_design("torque", TorqueSpaceDesign())
+
+
 def designed_gains(
-    kind: str | None,
+    kind: str | GainDesigner | None,
     model: ClosedChainModel,
     traj: Callable[[float], Sample],
     t_grid: Sequence[float],
@@ -478,66 +638,24 @@ def designed_gains(
     box: ScalingBox | None = None,
     with_bound: bool = True,
 ) -> DesignedGains:
-    """Resolve a scenario's ``[gains]`` table ``cfg`` for a law whose switching gain is designed as
-    ``kind``: ``"paper"`` (:func:`design_gamma` for ``layer``; bound ``Phi / Lambda``), ``"torque"``
-    (:func:`design_torque_gain`; bound :meth:`TorqueDesign.bound`) or ``None`` (no switching gain:
-    ``gamma = "design"`` leaves the default). ``cfg`` may hold ``gamma = "design"`` and
-    ``layer_bandwidth`` (1/s): ``Phi = Gamma / bandwidth`` for the paper's law, ``Phi_i = K_i /
-    ((bandwidth - kd) layer_ratio m_i)`` for the torque-space law (:meth:`TorqueDesign.layer_width`:
-    in both, ``bandwidth`` is the fastest pole of the loop inside the layer). ``torque_layer_bandwidth``
-    (1/s), when given, replaces ``layer_bandwidth`` for the torque-space law alone (the paper's law
-    and the laws without a switching gain ignore it), so that the two laws' layers can be set apart. Without
-    ``with_bound`` the torque-space law's bound is not computed (``joint_bound`` NaN) and nothing is
-    designed that the gains do not need (the loop, which runs with gains designed elsewhere)."""
+    """Resolve a scenario's ``[gains]`` table ``cfg`` for a law whose switching gain is designed by
+    ``kind``: a :class:`GainDesigner` or the name of a registered one (``"paper"``: :class:`PaperDesign`,
+    bound ``Phi / Lambda``; ``"torque"``: :class:`TorqueSpaceDesign`, bound :meth:`TorqueDesign.bound`),
+    or ``None`` (no switching gain: ``gamma = "design"`` leaves the default). ``cfg`` may hold
+    ``gamma = "design"`` and ``layer_bandwidth`` (1/s): ``Phi = Gamma / bandwidth`` for the paper's
+    law, ``Phi_i = K_i / ((bandwidth - kd) layer_ratio m_i)`` for the torque-space law
+    (:meth:`TorqueDesign.layer_width`: in both, ``bandwidth`` is the fastest pole of the loop inside
+    the layer). ``torque_layer_bandwidth`` (1/s), when given, replaces ``layer_bandwidth`` for the
+    torque-space law alone (the paper's law and the laws without a switching gain ignore it), so that
+    the two laws' layers can be set apart. Without ``with_bound`` the torque-space law's bound is not
+    computed (``joint_bound`` NaN) and nothing is designed that the gains do not need (the loop, which
+    runs with gains designed elsewhere)."""
+    designer = gain_design(kind, owner="designed_gains")
+    if designer is not None:
+        return designer.resolve(cfg, GainProblem(model, traj, t_grid, layer, box, with_bound))
     cfg = dict(cfg)
-    bandwidth = cfg.pop("layer_bandwidth", None)
-    torque_bandwidth = cfg.pop("torque_layer_bandwidth", None)
-    bandwidth_key = "gains.layer_bandwidth"
-    if kind == "torque" and torque_bandwidth is not None:
-        bandwidth, bandwidth_key = torque_bandwidth, "gains.torque_layer_bandwidth"
-    lam = cfg.get("lam", 20.0)
-    info: dict = {"kind": kind}
-    if kind == "torque" and not with_bound and cfg.get("gamma") != "design" and bandwidth is None:
-        joint = np.full(6, math.nan)
-    elif kind == "torque":
-        td = design_torque_gain(model, traj, t_grid, box=box, lam=lam)
-        if cfg.get("gamma", 10.0) != "design":
-            td = td._replace(gamma=np.broadcast_to(np.asarray(cfg.get("gamma", 10.0), dtype=float), (6,)).copy())
-        cfg["gamma"] = td.gamma
-        if bandwidth is not None:
-            cfg["layer_width"] = td.layer_width(bandwidth, cfg.get("kd", 40.0), key=bandwidth_key)
-        phi = np.broadcast_to(np.asarray(cfg.get("layer_width", 0.1), dtype=float), (6,))
-        info.update(
-            delta_plus_Nm=td.delta_plus.tolist(),
-            mdot_max=td.mdot_max,
-            n_samples=td.n_samples,
-            layer_ratio=td.layer_ratio,
-        )
-    if kind == "torque" and with_bound:
-        b = td.bound(phi, lam, cfg.get("kd", 40.0))
-        info.update(
-            ratio_min=td.ratio_min,
-            M_eig_min=td.M_eig_min,
-            beta=b.beta,
-            V_star=b.V_star,
-            r_bar=b.r_bar.tolist(),
-        )
-        joint = b.joint
-    elif kind == "torque" and not with_bound:
-        joint = np.full(6, math.nan)
-    else:
-        if cfg.get("gamma") == "design":
-            if kind is None:
-                cfg.pop("gamma")
-            else:
-                d = design_gamma(model, traj, t_grid, box=box, lam=lam, layer=layer)
-                cfg["gamma"] = d.gamma
-                info.update(E_plus=d.E_plus, C_minus=d.C_minus, rho=d.rho, layer=layer, n_samples=d.n_samples)
-        if bandwidth is not None:
-            cfg["layer_width"] = np.broadcast_to(np.asarray(cfg.get("gamma", 10.0), dtype=float), (6,)) / bandwidth
-        joint = None
-    gains = Gains(**{k: (tuple(np.atleast_1d(v).tolist()) if not np.isscalar(v) else v) for k, v in cfg.items()})
-    if joint is None:
-        joint = gains.error_bound()
-    info["gamma"] = list(gains.gamma)
-    return DesignedGains(gains, np.asarray(joint, dtype=float), info)
+    bandwidth, _ = layer_bandwidths(cfg)
+    if cfg.get("gamma") == "design":
+        cfg.pop("gamma")
+    _paper_layer(cfg, bandwidth)
+    return finish_gains(cfg, None, {"kind": None})

@@ -31,6 +31,7 @@ import numpy as np
 
 from controllers.errors import ConfigError
 from controllers.laws.contract import ControlContext, Controller, ControllerFactory
+from controllers.laws.design import GainDesigner, gain_design
 from controllers.laws.gains import Gains, joint_vector
 from controllers.model.closed_chain import ClosedChainModel
 
@@ -130,19 +131,26 @@ def resolve(spec: str | ControllerFactory) -> tuple[str, ControllerFactory]:
     raise ConfigError(f"controller {spec!r} is unknown; expected one of {available()} or 'package.module:factory'")
 
 
-def gain_design_of(spec: str | ControllerFactory) -> str | None:
+def gain_design_of(spec: str | ControllerFactory) -> GainDesigner | None:
     """How ``gamma = "design"`` is resolved for the controller ``spec`` names: its factory's (or the
-    factory's class's) ``gain_design`` attribute, ``"paper"`` (the paper's acceleration-space design),
-    ``"torque"`` (the torque-space law's) or ``None`` (no switching gain to design: ``gamma`` keeps its
-    default, and the law is judged against the torque-space law's bound). A factory without the
-    attribute (a user's) is ``None``: set ``gain_design = "paper"`` on it to receive the paper's
-    designed gain."""
+    factory's class's) ``gain_design`` attribute, a :class:`~controllers.laws.design.GainDesigner`
+    (an object with ``name`` and ``resolve(cfg, problem)``, e.g. a user's own) or the name of a
+    registered one (``"paper"``: the paper's acceleration-space design, ``"torque"``: the torque-space
+    law's, or one added with :func:`~controllers.laws.design.register_gain_design`), or ``None`` (no
+    switching gain to design: ``gamma`` keeps its default, and the law is judged against the
+    torque-space law's bound). A factory without the attribute (a user's) is ``None``: set
+    ``gain_design = "paper"`` on it to receive the paper's designed gain.
+
+    Returns:
+        The designer, or None.
+
+    Raises:
+        ConfigError: the spec names nothing, or its ``gain_design`` is neither None, a registered
+            name nor a designer.
+    """
     _, factory = resolve(spec)
     owner = getattr(factory, "__self__", factory)  # a classmethod factory: its class
-    kind = getattr(owner, "gain_design", None)
-    if kind not in ("paper", "torque", None):
-        raise ConfigError(f"controller {spec!r}: gain_design = {kind!r}: expected 'paper', 'torque' or None")
-    return kind
+    return gain_design(getattr(owner, "gain_design", None), owner=f"controller {spec!r}")
 
 
 def canonical(spec: str) -> str:

@@ -9,7 +9,7 @@ import mujoco
 
 from cooparm_mj.bench.harness import BenchRow, median_time
 from cooparm_mj.plant.builder import build_model
-from cooparm_mj.plant.params import PRESETS, load_preset
+from cooparm_mj.plant.params import load_preset
 
 __all__ = ["loop_rows", "model_rows", "plant_rows", "plant_step_costs", "LEGACY_PLANT", "legacy_model"]
 
@@ -17,6 +17,8 @@ __all__ = ["loop_rows", "model_rows", "plant_rows", "plant_step_costs", "LEGACY_
 # release 0.1.0's plant: the 3D rod (box section, twist joints, three slides per vertex) with
 # axially rigid edges and island discovery on, built by today's builder for the side-by-side rows
 LEGACY_PLANT = {"axial": "rigid", "planar": False}
+# the presets the plant rows time (the ones the docs quote), not every preset a user may add
+PLANT_PRESETS = ("paper", "soft", "fast")
 
 
 def legacy_model(params) -> mujoco.MjModel:
@@ -51,7 +53,7 @@ def plant_step_costs(preset: str, *, nstep: int, repeats: int) -> dict[bool, flo
 def plant_rows(quick: bool = False) -> list[BenchRow]:
     """Per preset: today's plant and release 0.1.0's (``LEGACY_PLANT``) in the same run, and the ratio."""
     rows = []
-    for preset in PRESETS:
+    for preset in PLANT_PRESETS:
         dt = load_preset(preset).plant.timestep
         cost = plant_step_costs(preset, nstep=500 if quick else 2000, repeats=3 if quick else 7)
         rows.append(BenchRow(f"plant/{preset}/step", cost[False] * 1e6, "us"))

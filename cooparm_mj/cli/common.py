@@ -1,20 +1,133 @@
-"""Arguments shared by the subcommands that take a system configuration."""
+"""Arguments shared by the subcommands: one flag per kind of file, one meaning per flag.
+
+* ``--scenario FILE|NAME``: a scenario (a name of ``cooparm_mj/configs/scenarios/`` or a scenario file);
+* ``--plant FILE``: a plant file (``[beam]``, ``[arms]``, ``[plant]``; a preset name works too);
+* ``--preset NAME``: a preset (a name of ``cooparm_mj/configs/plants/`` or a plant file).
+
+The older ``--config`` keeps working for this release with one deprecation line on stderr naming the
+new flag. A plant file where a scenario goes (or the reverse) is a one-line error naming the flag.
+"""
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import sys
 from pathlib import Path
 
-from cooparm_mj.plant.params import PRESETS, PlantConfig, load_config
+from controllers.config import check_number
+from controllers.errors import ConfigError
+from cooparm_mj.plant.params import PlantConfig, load_config, load_preset, preset_names
 
-__all__ = ["add_config_args", "params_from_args"]
+__all__ = [
+    "CONTROLLER_HELP",
+    "add_plant_args",
+    "add_progress_arg",
+    "add_scenario_args",
+    "deprecated",
+    "params_from_args",
+    "progress_bar",
+    "scenario_from_args",
+    "scenario_spec",
+]
+
+CONTROLLER_HELP = (
+    "a registered name (smc, smc-sat, smc-torque, ct, pd), package.module:factory, or path/to/file.py:factory "
+    "(a factory of your own in a Python file; default: the scenario's)"
+)
+_PLANT_HELP = "plant file (TOML: [beam], [arms], [plant]; its preset key is its base)"
+
+
+def deprecated(old: str, new: str) -> None:
+    """The one line on stderr for an old spelling that still works in this release."""
+    print(f"cooparm: {old} is deprecated and will be removed; use {new}", file=sys.stderr)
+
+
+def add_plant_args(p: argparse.ArgumentParser, *, scenario: bool = False) -> None:
+    """``--plant FILE``, ``--preset NAME`` (and ``--scenario FILE|NAME`` when ``scenario``: check that
+    scenario's plant) and the deprecated ``--config`` (a plant file)."""
+    p.add_argument("--plant", type=Path, metavar="FILE", help=_PLANT_HELP)
+    p.add_argument(
+        "--preset", metavar="NAME", help=f"preset: {', '.join(preset_names())} or a plant file (default: paper)"
+    )
+    if scenario:
+        p.add_argument("--scenario", metavar="FILE|NAME", help="use this scenario's plant (its preset or plant file)")
+    p.add_argument("--config", type=Path, help=argparse.SUPPRESS)  # deprecated: --plant
 
 
 def params_from_args(args: argparse.Namespace) -> PlantConfig:
-    """The configuration that ``--config`` / ``--preset`` name (default: the paper preset)."""
-    return load_config(args.config, preset=args.preset)
+    """The plant that ``--plant`` / ``--preset`` (or ``--scenario``) name; default the paper preset."""
+    plant = args.plant
+    if args.config is not None:
+        deprecated("--config FILE", "--plant FILE")
+        if plant is not None:
+            raise ConfigError("give --plant FILE (or the deprecated --config), not both")
+        plant = args.config
+    scenario = getattr(args, "scenario", None)
+    if scenario is not None:
+        if plant is not None or args.preset is not None:
+            raise ConfigError("give --scenario or --plant/--preset, not both")
+        from cooparm_mj.closedloop.scenario import load_scenario
+
+        s = load_scenario(scenario)
+        return dataclasses.replace(s.params, name=s.name)
+    if plant is not None:
+        return load_config(plant, preset=args.preset)
+    return load_preset(args.preset or "paper")
 
 
-def add_config_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--config", type=Path, help="TOML file of parameters (laid over its preset)")
-    p.add_argument("--preset", choices=PRESETS, help="named preset (default: paper, or the file's own)")
+def add_scenario_args(p: argparse.ArgumentParser, *, default: str | None = "paper", plant: bool = True) -> None:
+    """``--scenario FILE|NAME``, ``--plant FILE`` (the scenario on that plant) and the deprecated
+    ``--config`` (a scenario file)."""
+    from cooparm_mj.closedloop.scenario import scenario_names
+
+    shown = f" (default {default})" if default else " (default: the file's own)"
+    p.add_argument(
+        "--scenario",
+        metavar="FILE|NAME",
+        help=f"a scenario file or a named scenario: {', '.join(scenario_names())}{shown}",
+    )
+    if plant:
+        p.add_argument(
+            "--plant", type=Path, metavar="FILE", help="put the scenario on this plant file (replaces its preset/plant)"
+        )
+    p.add_argument("--config", type=Path, help=argparse.SUPPRESS)  # deprecated: --scenario FILE
+
+
+def scenario_spec(args: argparse.Namespace) -> str | None:
+    """``--scenario`` or the deprecated ``--config`` (with its deprecation line)."""
+    if args.config is not None:
+        deprecated("--config FILE", "--scenario FILE")
+        if args.scenario is not None:
+            raise ConfigError("give --scenario (or the deprecated --config), not both")
+        return str(args.config)
+    return args.scenario
+
+
+def scenario_from_args(args: argparse.Namespace):
+    """The :class:`~cooparm_mj.closedloop.scenario.Scenario` that ``--scenario`` / ``--plant`` /
+    ``--duration`` name."""
+    from cooparm_mj.closedloop.scenario import load_scenario
+
+    scenario = load_scenario(scenario_spec(args), plant=getattr(args, "plant", None))
+    if getattr(args, "duration", None) is not None:
+        check_number("--duration", args.duration, "s", positive=True)
+        scenario = dataclasses.replace(scenario, duration=args.duration)
+    return scenario
+
+
+def add_progress_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--progress",
+        action="store_true",
+        help="progress bar on stderr even when it is not a terminal (default: only on a terminal)",
+    )
+
+
+def progress_bar(args: argparse.Namespace, total: int, *, unit: str = "run", desc: str | None = None):
+    """A tqdm bar on stderr when stderr is a terminal or ``--progress`` was given, else None."""
+    if not (getattr(args, "progress", False) or sys.stderr.isatty()):
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit=unit, desc=desc, file=sys.stderr, dynamic_ncols=True)

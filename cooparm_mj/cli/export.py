@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from controllers.errors import ConfigError
-from cooparm_mj.cli.common import add_config_args, params_from_args
+from cooparm_mj.cli.common import add_plant_args, params_from_args
 
 __all__ = ["add_parser", "cmd_export"]
 
@@ -34,6 +34,6 @@ def cmd_export(args: argparse.Namespace) -> int:
 
 def add_parser(sub) -> None:
     p = sub.add_parser("export-mjcf", help="write the complete plant model as MJCF")
-    add_config_args(p)
+    add_plant_args(p, scenario=True)
     p.add_argument("--out", type=Path, required=True)
     p.set_defaults(func=cmd_export)

@@ -11,7 +11,7 @@ import argparse
 import json
 
 from controllers.config import check_integer
-from cooparm_mj.cli.common import add_config_args, params_from_args
+from cooparm_mj.cli.common import add_plant_args, add_progress_arg, params_from_args, progress_bar
 from cooparm_mj.plant.params import PlantConfig
 from cooparm_mj.provenance import provenance
 
@@ -193,7 +193,8 @@ def add_parser(sub) -> None:
         "verify",
         help="the plant's beam (and the model's) against beam theory; exit 1 when a judged row is out of tolerance",
     )
-    add_config_args(p)
+    add_plant_args(p, scenario=True)
+    add_progress_arg(p)
     p.add_argument("--json", action="store_true", help="one JSON object with a list 'rows' (or 'beams')")
     p.add_argument("--convergence", action="store_true", help="also the error over segment counts 8, 16, 32")
     p.add_argument("--family", type=int, metavar="N", help="check N beams of the seeded family instead")

@@ -3,12 +3,9 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
-
 from controllers.config import check_integer
 from controllers.laws import resolve
-from cooparm_mj.cli.run import scenario_from_args
-from cooparm_mj.closedloop.scenario import SCENARIOS
+from cooparm_mj.cli.common import CONTROLLER_HELP, add_scenario_args, scenario_from_args
 from cooparm_mj.closedloop.viewer import watch
 
 __all__ = ["add_parser", "cmd_view"]
@@ -30,9 +27,8 @@ def cmd_view(args: argparse.Namespace, *, launch=None) -> int:
 
 def add_parser(sub) -> None:
     p = sub.add_parser("view", help="watch a scenario's closed loop live in MuJoCo's viewer (needs a display)")
-    p.add_argument("--scenario", help=f"named scenario: {', '.join(SCENARIOS)} (default paper)")
-    p.add_argument("--config", type=Path, help="scenario TOML file")
-    p.add_argument("--controller", help="a registered name (smc, smc-sat, ct, pd) or module:factory")
+    add_scenario_args(p)
+    p.add_argument("--controller", help=CONTROLLER_HELP)
     p.add_argument("--duration", type=float, help="simulated time, s (default: the scenario's)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--speed", type=float, default=1.0, help="simulated s per wall s (0.1: ten times slower)")

@@ -5,10 +5,9 @@ recording (:mod:`~cooparm_mj.closedloop.recording`)."""
 
 from cooparm_mj.closedloop.loop import RunResult, run_closed_loop
 from cooparm_mj.closedloop.run import Run, run_scenario, simulate
-from cooparm_mj.closedloop.scenario import SCENARIOS, Scenario, load_scenario, scenario_from_mapping
+from cooparm_mj.closedloop.scenario import Scenario, load_scenario, scenario_from_mapping, scenario_names
 
 __all__ = [
-    "SCENARIOS",
     "Run",
     "RunResult",
     "Scenario",
@@ -16,5 +15,6 @@ __all__ = [
     "run_closed_loop",
     "run_scenario",
     "scenario_from_mapping",
+    "scenario_names",
     "simulate",
 ]

@@ -106,8 +106,9 @@ def _sliding_record(signals: dict[str, np.ndarray], phi_b: np.ndarray, dt: float
 def design_gains(scenario: Scenario, model: ClosedChainModel, controller: str | None = None, *, with_bound=True):
     """The scenario's gains for ``controller`` (default the scenario's), with ``gamma = "design"``
     and ``layer_bandwidth`` resolved (see ``cooparm_mj.closedloop.scenario``) by the law's own
-    design (:func:`controllers.laws.design.designed_gains`: the paper's for ``layer``, the
-    torque-space law's, or none), and the law's guaranteed joint bound. The design samples the
+    design (the :class:`~controllers.laws.design.GainDesigner` its ``gain_design`` declares: the
+    paper's for ``layer``, the torque-space law's, a user's, or none), and the law's guaranteed joint
+    bound. The design samples the
     trajectory every 0.25 s."""
     from controllers.laws.design import designed_gains
 

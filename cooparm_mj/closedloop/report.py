@@ -13,6 +13,9 @@ Definitions (SI units; angles in rad):
 * chattering: total variation of the applied torques per second, sum_j sum_k |tau_j,k+1 - tau_j,k| / T.
 * sliding_condition_fraction: the fraction of ticks with some |r_i| > Phi_i (for ``smc``, Phi = 0)
   at which r_i * r_dot_i < 0 held for every such component (r_dot by backward difference).
+* saturation: ``saturated_ticks``, the ticks at which the applied torque differs from the law's
+  unsaturated one; ``saturated_window_s`` [first, last] time of those ticks (None when none);
+  ``saturated_joints``, the joints clipped at least once, as ``"arm A joint J"``.
 """
 
 from __future__ import annotations
@@ -26,7 +29,7 @@ import numpy as np
 
 from cooparm_mj.closedloop.loop import RunResult
 
-__all__ = ["compute_metrics", "make_figures", "save_timeseries", "write_metrics"]
+__all__ = ["compute_metrics", "joint_label", "make_figures", "saturation", "save_timeseries", "write_metrics"]
 
 
 def _finite(x: float) -> float | None:
@@ -80,7 +83,25 @@ def compute_metrics(result: RunResult, *, scenario: str, seed: int, phi_layer: n
     out["sliding_ticks_outside_layer"] = int(len(ok))
     out["sliding_condition_fraction"] = float(np.mean(ok)) if len(ok) else None
     out["saturated_fraction"] = float(np.mean(s["saturated"]))
+    out.update(saturation(t, s["tau"], s["tau_unsat"]))
     return out
+
+
+def joint_label(i: int) -> str:
+    """Joint ``i`` (0..5) of the stacked vector (arm 1's three, then arm 2's) as ``"arm A joint J"``."""
+    return f"arm {i // 3 + 1} joint {i % 3 + 1}"
+
+
+def saturation(t: np.ndarray, tau: np.ndarray, tau_unsat: np.ndarray) -> dict[str, Any]:
+    """Where the torque limits bit: ``saturated_ticks``, ``saturated_window_s`` ([first, last] s, or
+    None) and ``saturated_joints`` (module docstring). ``tau``, ``tau_unsat``: (n, 6) N m."""
+    clipped = tau != tau_unsat
+    ticks = np.flatnonzero(np.any(clipped, axis=1))
+    return {
+        "saturated_ticks": int(len(ticks)),
+        "saturated_window_s": [float(t[ticks[0]]), float(t[ticks[-1]])] if len(ticks) else None,
+        "saturated_joints": [joint_label(int(i)) for i in np.flatnonzero(np.any(clipped, axis=0))],
+    }
 
 
 def save_timeseries(result: RunResult, path: Path) -> None:

@@ -1,7 +1,8 @@
-"""Closed-loop scenarios: named TOML files in ``cooparm_mj/scenarios/`` (or any file), in the same
-form as the parameter presets.
+"""Closed-loop scenarios: the TOML files in ``cooparm_mj/configs/scenarios/`` (each the scenario of its
+file name, found by discovery: :func:`scenario_names`) or any scenario file.
 
-A scenario file has top-level keys ``preset``, ``duration`` (s), ``control_rate`` (Hz),
+A scenario file has top-level keys ``preset`` (a preset name or a plant file) or ``plant`` (a plant
+file, relative to the scenario file; giving both is an error), ``duration`` (s), ``control_rate`` (Hz),
 ``controller``, ``initial_error`` (beam pose (m, m, rad) by which the plant starts away from the
 reference), ``settle_time`` (s the plant is held still before t = 0 so that the beam starts at its
 static sag, default 0.3), and tables:
@@ -38,9 +39,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import tomllib
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -53,31 +52,12 @@ from controllers.laws.surface import check_options
 from controllers.model.closed_chain import ModelScaling
 from controllers.params import ConfigError
 from cooparm_mj.plant.observer import NoiseSpec
-from cooparm_mj.plant.params import PlantConfig, load_preset, substeps
+from cooparm_mj import configs
+from cooparm_mj.plant.params import PlantConfig, is_plant_file, load_config, load_preset, substeps
 
-__all__ = ["load_scenario", "Scenario", "scenario_from_mapping", "SCENARIOS", "with_overrides"]
+__all__ = ["load_scenario", "Scenario", "scenario_from_mapping", "scenario_names", "with_overrides"]
 
-SCENARIOS = ("paper", "point-to-point", "sinusoid", "soft-carry")
-_TOP_KEYS = {
-    "preset",
-    "duration",
-    "control_rate",
-    "controller",
-    "initial_error",
-    "trajectory",
-    "gains",
-    "observer",
-    "model",
-    "beam",
-    "arms",
-    "plant",
-    "gravity",
-    "f2_source",
-    "f2_blend",
-    "layer",
-    "settle_time",
-    "task",
-}
+_TOP_KEYS = configs.PLANT_KEYS | configs.SCENARIO_KEYS
 _TASK_KEYS = {"amplitude", "speed", "start_offset", "waypoints"}
 _TRAJ_KEYS = {
     "carry": {"kind", "waypoints", "durations", "dwell"},
@@ -324,13 +304,52 @@ def _check_tables(s: Scenario) -> None:
     check_options(s.controller_options, where=where)
 
 
-def scenario_from_mapping(data: dict[str, Any], *, name: str, source: str | None = None) -> Scenario:
+def _plant_of(data: dict[str, Any], *, source: str, folder: Path | None, plant: str | Path | None) -> PlantConfig:
+    """The system parameters a scenario starts from: ``plant`` (a plant file or preset name from the
+    caller, relative to the working directory) or else the file's ``plant`` file or its ``preset``
+    (a name or a plant file); the file's paths relative to ``folder`` (the scenario file's, None: the
+    working directory)."""
+    if plant is not None:
+        return load_preset(plant)
+    if isinstance(data.get("plant"), str) and "preset" in data:
+        raise ConfigError(
+            f"{source}: preset = {data['preset']!r} and plant = {data['plant']!r}: expected one of them, not both"
+        )
+
+    def beside(name: str) -> Path:
+        return Path(name) if folder is None else folder / name
+
+    if isinstance(data.get("plant"), str):
+        if not data["plant"].endswith(".toml"):
+            raise ConfigError(f"{source}: plant = {data['plant']!r}: expected the path of a plant file (.toml)")
+        return load_config(beside(data["plant"]))
+    preset = data.get("preset", "paper")
+    if isinstance(preset, str) and is_plant_file(preset):
+        return load_config(beside(preset))
+    return load_preset(preset)
+
+
+def scenario_from_mapping(
+    data: dict[str, Any],
+    *,
+    name: str,
+    source: str | None = None,
+    folder: str | Path | None = None,
+    plant: str | Path | None = None,
+) -> Scenario:
     """A scenario from the contents of a scenario file (module docstring), e.g. ``tomllib.load``'s
-    result or a dict built in code; ``source`` names it in error messages (default ``name``)."""
+    result or a dict built in code; ``source`` names it in error messages (default ``name``);
+    ``folder`` is where its ``plant`` file path starts (default: the working directory); ``plant``
+    (a plant file or preset name) replaces the file's ``preset`` / ``plant``."""
     source = source or f"scenario {name!r}"
     check_keys(data, _TOP_KEYS, where=source)
-    params = load_preset(data.get("preset", "paper"))
+    if "trajectory" not in data and configs.file_kind(data) == "plant":
+        raise ConfigError(f"{source} is a plant file, not a scenario (no [trajectory]); pass it as --plant FILE")
+    params = _plant_of(data, source=source, folder=None if folder is None else Path(folder), plant=plant)
+    # [beam], [arms], [plant] tables lie over it (a ``plant`` string is the plant file itself)
     overrides = {k: data[k] for k in ("beam", "arms", "plant", "gravity") if k in data}
+    if isinstance(overrides.get("plant"), str):
+        del overrides["plant"]
     if overrides:
         params = params.replace(**overrides)
     params = dataclasses.replace(params, name=name)
@@ -356,17 +375,41 @@ def scenario_from_mapping(data: dict[str, Any], *, name: str, source: str | None
     )
 
 
-def load_scenario(name: str | None = None, *, path: str | Path | None = None) -> Scenario:
-    """A named scenario (``SCENARIOS``) or one from a TOML file."""
+def scenario_names() -> list[str]:
+    """The named scenarios: every TOML file in ``cooparm_mj/configs/scenarios/``, by file name."""
+    return configs.names("scenarios")
+
+
+def load_scenario(
+    name: str | Path | None = None, *, path: str | Path | None = None, plant: str | Path | None = None
+) -> Scenario:
+    """A scenario by name (:func:`scenario_names`) or from a scenario file.
+
+    Args:
+        name: a scenario name or the path of a scenario file (a ``.toml`` name, a path with a
+            separator, or an existing file); default ``paper``.
+        path: the path of a scenario file (the older spelling of a file ``name``).
+        plant: a plant file (or preset name) that replaces the scenario's ``preset`` / ``plant``.
+
+    Raises:
+        ConfigError: an unknown name (listing the known ones), a bad file, or a plant file given
+            where the scenario goes (the message names ``--plant``).
+    """
+    if path is None and name is not None and is_plant_file(name):
+        name, path = None, name
     if path is not None:
         path = Path(path)
         data = read_toml(path, what="scenario file")
-        return scenario_from_mapping(data, name=path.stem, source=str(path))
-    name = name or "paper"
-    if name not in SCENARIOS:
-        raise ConfigError(f"scenario {name!r} is unknown; expected one of {list(SCENARIOS)}")
-    text = resources.files("cooparm_mj.closedloop.scenarios").joinpath(f"{name}.toml").read_text()
-    return scenario_from_mapping(tomllib.loads(text), name=name, source=f"scenario {name!r}")
+        stem, source, folder = path.stem, str(path), path.parent
+    else:
+        stem = name or "paper"
+        if stem not in scenario_names():
+            raise ConfigError(
+                f"scenario {stem!r} is unknown; expected one of {scenario_names()} or a scenario file (.toml)"
+            )
+        data = configs.read("scenarios", stem)
+        source, folder = f"scenario {stem!r}", None
+    return scenario_from_mapping(data, name=stem, source=source, folder=folder, plant=plant)
 
 
 def with_overrides(scenario: Scenario, **changes: Any) -> Scenario:

@@ -31,7 +31,11 @@ def video_unavailable() -> str:
         import imageio  # noqa: F401
         import imageio_ffmpeg  # noqa: F401
     except ImportError as exc:
-        return f"the video encoder is not installed ({exc.name}): pip install 'cooparm[video]'"
+        # through the lock, as the rest of the set-up (a bare pip install would bypass it)
+        return (
+            f"the video encoder is not installed ({exc.name}): install it with "
+            "python3 scripts/quickstart.py run --extras video ... (it installs the extra at the locked versions)"
+        )
     return gl_unavailable()
 
 

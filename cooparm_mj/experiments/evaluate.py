@@ -1,6 +1,6 @@
 """``cooparm evaluate``: a controller scored on a fixed, versioned benchmark set.
 
-A benchmark set (TOML, ``cooparm_mj/experiments/benchmark_v1.toml`` by default) has a ``[benchmark]``
+A benchmark set (TOML, ``cooparm_mj/configs/experiments/benchmark_v1.toml`` by default) has a ``[benchmark]``
 table (``name``, ``version``, ``scenario`` or ``scenario_file``, ``duration`` s, ``seeds``), named
 start poses ``[pose]`` (offsets (m, m, rad) of the task's start in the workspace box,
 :class:`controllers.trajectory.TaskTransform`) and named mismatch cases ``[case.<name>]``
@@ -27,7 +27,6 @@ import math
 import tempfile
 import tomllib
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -36,11 +35,12 @@ import numpy as np
 from controllers.config import check_keys, check_number, check_vector, read_toml
 from controllers.laws.registry import canonical, resolve
 from controllers.params import ConfigError
+from cooparm_mj import configs
 from cooparm_mj.experiments.mismatch import case_from_mapping
 
 __all__ = ["Benchmark", "DEFAULT", "evaluate", "load_benchmark", "markdown", "run_benchmark_task"]
 
-DEFAULT = "benchmark_v1.toml"
+DEFAULT = "benchmark_v1"  # cooparm_mj/configs/experiments/benchmark_v1.toml
 _KEYS = {"name", "version", "scenario", "scenario_file", "duration", "seeds"}
 _COLUMNS = (
     "rms_position_error_m",
@@ -75,8 +75,8 @@ class Benchmark:
 def load_benchmark(path: str | Path | None = None) -> Benchmark:
     """The benchmark set of ``path`` (default: the project's version 1)."""
     if path is None:
-        text = resources.files("cooparm_mj.experiments").joinpath(DEFAULT).read_text()
-        data, source = tomllib.loads(text), DEFAULT
+        text = configs.shipped("experiments", f"{DEFAULT}.toml").read_text()
+        data, source = tomllib.loads(text), f"{DEFAULT}.toml"
     else:
         data, source = read_toml(path, what="benchmark file"), str(path)
         text = Path(path).read_text()

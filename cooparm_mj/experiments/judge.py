@@ -177,7 +177,7 @@ def run_case(
         scenario = with_overrides(scenario, gains=designed["gains"])
         joint_bound, transient = designed["bound_joint_rad"], designed["bound_transient_s"]
         design_info = designed["design"]
-    elif gain_design_of(controller) == "torque":
+    elif gain_design_of(controller) is not None:  # the law's own bound with the gains it runs with
         designed = design_case(apply_task(scenario, case), controller)
         joint_bound, transient = designed["bound_joint_rad"], designed["bound_transient_s"]
     mismatched = apply(scenario, case)

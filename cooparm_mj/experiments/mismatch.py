@@ -47,10 +47,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -207,14 +205,21 @@ def case_from_mapping(name: str, data: Mapping[str, Any]) -> MismatchCase:
 
 
 def _read_toml(path: str | Path | None, default: str) -> tuple[dict[str, Any], str]:
-    if path is None:
-        return tomllib.loads(resources.files("cooparm_mj.experiments").joinpath(default).read_text()), default
+    """A cases file: ``path``, or the shipped ``cooparm_mj/configs/experiments/<name>.toml`` when
+    ``path`` is such a name (None: ``default``)."""
+    from cooparm_mj import configs
+
+    name = default if path is None else str(path)
+    if name in configs.names("experiments"):
+        return configs.read("experiments", name), f"{name}.toml"
     return read_toml(path, what="mismatch file"), str(path)
 
 
 def load_cases(path: str | Path | None = None) -> dict[str, MismatchCase]:
-    """Named cases of a cases file (default: the project's ``cooparm_mj/experiments/mismatch_cases.toml``)."""
-    data, source = _read_toml(path, "mismatch_cases.toml")
+    """Named cases of a cases file, or of the shipped experiments file of that name
+    (``"mismatch_table"``, the README's table); default the project's
+    ``cooparm_mj/configs/experiments/mismatch_cases.toml``."""
+    data, source = _read_toml(path, "mismatch_cases")
     unknown = set(data) - {"case"}
     if unknown:
         raise ConfigError(f"{source}: unknown key {sorted(unknown)[0]!r}; expected tables [case.<name>]")

@@ -5,11 +5,17 @@ the observer (what a controller may know)."""
 
 from cooparm_mj.plant.builder import build_model, build_spec, export_mjcf
 from cooparm_mj.plant.observer import NoiseSpec, Observer
-from cooparm_mj.plant.params import PRESETS, PlantConfig, PlantParams, load_config, load_preset
+from cooparm_mj.plant.params import (
+    PlantConfig,
+    PlantParams,
+    load_config,
+    load_preset,
+    preset_names,
+    register_preset,
+)
 from cooparm_mj.plant.view import Plant, PlantView
 
 __all__ = [
-    "PRESETS",
     "NoiseSpec",
     "Observer",
     "Plant",
@@ -21,4 +27,6 @@ __all__ = [
     "export_mjcf",
     "load_config",
     "load_preset",
+    "preset_names",
+    "register_preset",
 ]

@@ -1,19 +1,21 @@
 """The plant's configuration: the physical system the model knows (``controllers.params``) plus what
 only the MuJoCo plant uses, and the presets and configuration files that set them.
 
-A configuration file (TOML) has an optional top-level ``preset = "soft"`` (its base, default
-``paper``), an optional top-level ``gravity`` (m/s^2 in the plane of motion) and the sections
+A plant file (TOML) has an optional top-level ``preset = "soft"`` (its base: a preset name or
+another plant file, relative to this one; default ``paper``), an optional top-level ``gravity`` (m/s^2 in the plane of motion) and the sections
 ``[beam]``, ``[arms]`` (:mod:`controllers.params`) and ``[plant]`` (:class:`PlantParams`). Every key
 must be a field of its section; anything else is a one-line error naming it.
+
+Presets are plant files too: every TOML file in ``cooparm_mj/configs/plants/`` is the preset of its
+name, and :func:`register_preset` adds one (a file or a :class:`PlantConfig`) the same way; a
+plant file's path goes wherever a preset name does (:func:`load_preset`).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -26,15 +28,17 @@ __all__ = [
     "AxialRows",
     "check_axial_timestep",
     "edge_constraint",
-    "PRESETS",
+    "DEFAULT_BASE",
     "PlantConfig",
     "PlantParams",
+    "is_plant_file",
     "load_config",
     "load_preset",
+    "preset_names",
+    "register_preset",
     "substeps",
 ]
 
-PRESETS = ("paper", "soft", "fast")
 AXIAL = ("physical", "rigid")
 
 
@@ -162,28 +166,121 @@ def substeps(control_timestep: float, timestep: float, *, what: str = "control t
     return n
 
 
-def load_preset(name: str) -> PlantConfig:
-    """The named preset: ``paper`` (Table I, accurate plant), ``soft`` (a thin strip with f1 = 8.4 Hz
-    on a horizontal table) or ``fast`` (coarse plant for learning). Presets are TOML files in
-    ``cooparm_mj/plant/presets/``, in the form of a configuration file."""
-    if name not in PRESETS:
-        raise ConfigError(f"preset {name!r} is unknown; expected one of {list(PRESETS)}")
-    text = resources.files("cooparm_mj.plant.presets").joinpath(f"{name}.toml").read_text()
-    data: dict[str, Any] = tomllib.loads(text)
-    data.pop("preset", None)
-    return apply_sections(PlantConfig(name=name), data, source=f"preset {name!r}")
+# ---------------------------------------------------------------------- presets
+# name -> a plant file (path) or parameters, registered in this process (register_preset); the shipped
+# presets are the TOML files in cooparm_mj/configs/plants/, found by discovery
+_REGISTERED: dict[str, Any] = {}
+DEFAULT_BASE = "paper"  # the base of a plant file without a ``preset`` key
+
+
+def register_preset(name: str, source: str | Path | PlantConfig, *, replace: bool = False) -> None:
+    """Make ``source`` known as the preset ``name`` in this process, the path the shipped presets
+    (every TOML file in ``cooparm_mj/configs/plants/``) take.
+
+    Args:
+        name: the preset's name (non-empty, no path separator, not ending in ``.toml``).
+        source: a plant file (its ``preset`` key, default ``paper``, is its base) or a
+            :class:`PlantConfig`.
+        replace: redefine a name that is registered or shipped already.
+
+    Raises:
+        ConfigError: a bad name, a name taken (without ``replace``), a file that does not exist or a
+            source of another type.
+    """
+    if not (isinstance(name, str) and name and "/" not in name and not name.endswith(".toml")):
+        raise ConfigError(f"preset name {name!r}: expected a non-empty name without '/' or '.toml'")
+    if name in preset_names() and not replace:
+        raise ConfigError(f"preset {name!r} exists already (pass replace=True to redefine it)")
+    if isinstance(source, PlantConfig):
+        _REGISTERED[name] = dataclasses.replace(source, name=name)
+    elif isinstance(source, (str, Path)):
+        path = Path(source).expanduser()
+        if not path.is_file():
+            raise ConfigError(f"preset {name!r}: plant file {str(path)!r} does not exist")
+        _REGISTERED[name] = path.resolve()
+    else:
+        raise ConfigError(f"preset {name!r}: source {source!r}: expected a plant file path or a PlantConfig")
+
+
+def preset_names() -> list[str]:
+    """Every preset name: the shipped plant files' and those registered in this process, sorted."""
+    from cooparm_mj import configs
+
+    return sorted({*configs.names("plants"), *_REGISTERED})
+
+
+def is_plant_file(spec: str | Path) -> bool:
+    """Whether ``spec`` is meant as a file (a ``.toml`` name, a path with a separator, or an existing
+    file) rather than a preset name."""
+    text = str(spec)
+    return text.endswith(".toml") or "/" in text or (not isinstance(spec, str) and Path(spec).exists())
+
+
+def load_preset(name: str | Path, *, _chain: tuple[str, ...] = ()) -> PlantConfig:
+    """The preset ``name`` (:func:`preset_names`: the shipped ``paper`` (Table I, accurate plant),
+    ``soft`` (a thin strip with f1 = 8.4 Hz on a horizontal table), ``fast`` (coarse plant for
+    learning), ``steel_beam``, ``carbon_strip``, ``long_beam``, and any registered with
+    :func:`register_preset`), or a plant file wherever a preset name goes (:func:`load_config`).
+
+    Raises:
+        ConfigError: an unknown name (the message lists the known ones), a bad file, or presets
+            whose ``preset`` keys form a cycle.
+    """
+    from cooparm_mj import configs
+
+    if not isinstance(name, (str, Path)) or not str(name):
+        raise ConfigError(f"preset {name!r}: expected one of {preset_names()} or a plant file (.toml)")
+    if is_plant_file(name):
+        return load_config(name)
+    if name in _chain:
+        raise ConfigError(f"preset {name!r}: the presets' bases form a cycle {' -> '.join((*_chain, name))}")
+    source = _REGISTERED.get(name)
+    if isinstance(source, PlantConfig):
+        return source
+    if source is not None:
+        data, where = read_toml(source, what=f"plant file of preset {name!r}"), f"preset {name!r} ({source})"
+    elif name in configs.names("plants"):
+        data, where = configs.read("plants", name), f"preset {name!r}"
+    else:
+        raise ConfigError(f"preset {name!r} is unknown; expected one of {preset_names()} or a plant file (.toml)")
+    base_name = data.pop("preset", DEFAULT_BASE)
+    # a preset that is its own base (the paper preset, without a preset key) lies over the code's defaults
+    base = PlantConfig(name=name) if base_name == name else _base(base_name, where, (*_chain, name))
+    return dataclasses.replace(apply_sections(base, data, source=where), name=name)
+
+
+def _base(base_name: Any, where: str, chain: tuple[str, ...]) -> PlantConfig:
+    if not isinstance(base_name, str):
+        raise ConfigError(f"{where}: preset = {base_name!r}: expected one of {preset_names()} or a plant file")
+    return load_preset(base_name, _chain=chain)
 
 
 def load_config(path: str | Path | None = None, *, preset: str | None = None) -> PlantConfig:
-    """Parameters from a TOML file laid over a preset (module docstring); the ``preset`` argument,
-    when given, overrides the file's own. Without a file: the preset (default ``paper``)."""
+    """Parameters from a plant file laid over a preset (module docstring); the ``preset`` argument,
+    when given, overrides the file's own. Without a file: the preset (default ``paper``).
+
+    Raises:
+        ConfigError: a missing or bad file, an unknown key, or a scenario file given as a plant file
+            (the message names ``--scenario``).
+    """
     if path is None:
-        return load_preset(preset or "paper")
+        return load_preset(preset or DEFAULT_BASE)
+    from cooparm_mj.configs import SCENARIO_KEYS, file_kind
+
     path = Path(path)
-    data = read_toml(path)
-    base_name = preset or data.pop("preset", "paper")
-    data.pop("preset", None)
-    if not isinstance(base_name, str):
-        raise ConfigError(f"{path}: preset = {base_name!r}: expected one of {list(PRESETS)}")
-    params = apply_sections(load_preset(base_name), data, source=str(path))
+    data = read_toml(path, what="plant file")
+    kind = file_kind(data)
+    if kind != "plant":
+        has = sorted(set(data) & SCENARIO_KEYS) or sorted(data)
+        what = "a scenario file" if kind == "scenario" else "not a plant file"
+        use = "; pass it as --scenario FILE" if kind == "scenario" else ""
+        raise ConfigError(
+            f"{path} is {what} (it has {has[0]!r}), expected a plant file (preset, gravity, [beam], [arms], "
+            f"[plant]){use}"
+        )
+    own = data.pop("preset", DEFAULT_BASE)
+    if isinstance(own, str) and is_plant_file(own):  # a base that is another plant file: beside this one
+        own = str(path.parent / own)
+    base_name = preset or own
+    params = apply_sections(_base(base_name, str(path), ()), data, source=str(path))
     return dataclasses.replace(params, name=path.stem)

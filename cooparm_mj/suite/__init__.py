@@ -3,7 +3,8 @@
 ``load("track", preset="fast", task_kwargs={"random": 0})`` returns a ``dm_control.rl.control.Environment``
 whose physics is the compiled ``cooparm_mj.plant.builder.build_model(params)`` of the preset. Tasks (see
 :mod:`cooparm_mj.suite.tasks`): ``track`` (follow a random reference trajectory), ``carry`` (move to a
-random goal and stop), ``hold`` (stay still against random pushes).
+random goal and stop), ``hold`` (stay still against random pushes); :func:`register_task` adds a task
+of your own through the same path.
 
 ``task_kwargs`` go to the task factory: ``random`` (seed), ``time_limit`` (s), ``control_timestep``
 (s, an integer multiple of the preset's physics step; default the preset's ``plant.control_timestep``:
@@ -39,11 +40,13 @@ _select_headless_gl()
 from dm_control.rl import control  # noqa: E402 - after the GL backend is chosen
 
 from cooparm_mj.suite import cooparm  # noqa: E402
+from cooparm_mj.suite.cooparm import register_task  # noqa: E402
 
+# the built-in tasks; cooparm.SUITE holds every registered one (register_task adds to it)
 TASKS: tuple[str, ...] = tuple(cooparm.SUITE)
 ALL_TASKS: tuple[tuple[str, str], ...] = tuple(("cooparm", name) for name in TASKS)
 
-__all__ = ["ALL_TASKS", "TASKS", "load"]
+__all__ = ["ALL_TASKS", "TASKS", "load", "register_task"]
 
 
 def load(
@@ -53,10 +56,12 @@ def load(
     task_kwargs: dict[str, Any] | None = None,
     environment_kwargs: dict[str, Any] | None = None,
 ) -> control.Environment:
-    """The environment of task ``task_name`` (one of :data:`TASKS`) on preset ``preset`` (one of
-    ``controllers.params.PRESETS``). Unknown names are a ``ValueError`` naming the known ones."""
+    """The environment of task ``task_name`` (one of :data:`TASKS` or one added with
+    :func:`register_task`) on preset ``preset`` (a name of
+    :func:`~cooparm_mj.plant.params.preset_names` or a plant file). Unknown names are a
+    ``ValueError`` naming the known ones."""
     if task_name not in cooparm.SUITE:
-        raise ValueError(f"task {task_name!r} is unknown; expected one of {list(TASKS)}")
+        raise ValueError(f"task {task_name!r} is unknown; expected one of {list(cooparm.SUITE)}")
     cooparm.get_params(preset)  # validates the name before anything is built
     kwargs = dict(task_kwargs or {})
     if "preset" in kwargs:

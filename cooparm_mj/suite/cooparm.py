@@ -24,23 +24,28 @@ from dm_control.utils import containers
 
 from controllers.params import ConfigError
 from cooparm_mj.plant.builder import build_model
-from cooparm_mj.plant.params import PRESETS, PlantConfig, load_preset, substeps
+from cooparm_mj.plant.params import PlantConfig, load_preset, preset_names, substeps
 from cooparm_mj.plant.view import BeamSnapshot, ChordFrame, PlantView
 from cooparm_mj.suite import tasks as _tasks
 
-__all__ = ["DEFAULT_TIME_LIMIT", "get_model", "get_params", "n_sub_steps", "Physics", "SUITE"]
+__all__ = ["DEFAULT_TIME_LIMIT", "get_model", "get_params", "n_sub_steps", "Physics", "register_task", "SUITE"]
 
-DEFAULT_TIME_LIMIT = {"track": 2.0, "carry": 2.0, "hold": 2.0}  # s of simulated time per episode
+# s of simulated time per episode, per task (register_task fills it)
+DEFAULT_TIME_LIMIT: dict[str, float] = {}
 
 SUITE = containers.TaggedTasks()
 
 
 # ------------------------------------------------------------------------------------- model
 def get_params(preset: str) -> PlantConfig:
-    """The named preset's parameters; an unknown name is a ``ValueError`` naming the known ones."""
-    if not isinstance(preset, str) or preset not in PRESETS:
-        raise ValueError(f"preset {preset!r} is unknown; expected one of {list(PRESETS)}")
-    return load_preset(preset)
+    """The parameters of the preset ``preset`` (a name of :func:`~cooparm_mj.plant.params.preset_names`
+    or a plant file); an unknown name is a ``ValueError`` naming the known ones."""
+    try:
+        return load_preset(preset)
+    except ConfigError as exc:
+        if isinstance(preset, str) and preset in preset_names():
+            raise
+        raise ValueError(f"preset {preset!r} is unknown; expected one of {preset_names()} or a plant file") from exc
 
 
 def get_model(params: PlantConfig) -> wrapper.MjModel:
@@ -55,7 +60,7 @@ def n_sub_steps(params: PlantConfig, control_timestep: float) -> int:
 
 
 def _environment(
-    task_cls: type[_tasks.CoopArmTask],
+    task_cls: Any,
     name: str,
     *,
     preset: str,
@@ -84,9 +89,36 @@ def _environment(
     return control.Environment(physics, task, n_sub_steps=nsub, legacy_step=False, **environment_kwargs)
 
 
-def _task_factory(name: str, task_cls: type, doc: str):
-    """Register the environment factory ``name`` for ``task_cls`` (dm_control's suite registry keys
-    factories by ``__name__``)."""
+def register_task(
+    name: str, task_factory: Any = None, *, time_limit: float = 2.0, tags: tuple[str, ...] = ("benchmarking",)
+):
+    """Add the task ``name`` to :data:`SUITE`, the path the built-in tasks take (``track``, ``carry``,
+    ``hold``); usable as a decorator on a :class:`~cooparm_mj.suite.tasks.CoopArmTask` subclass::
+
+        @register_task("lift", time_limit=3.0)
+        class Lift(CoopArmTask): ...
+
+    Args:
+        name: the task's name (``cooparm_mj.suite.load(name, ...)``); a name taken is a ``ValueError``.
+        task_factory: a callable taking ``control_timestep`` (s), ``time_limit`` (s), ``random`` and
+            the task's own keyword options, returning a dm_control ``Task`` (a ``CoopArmTask``
+            subclass is one); None to return a decorator.
+        time_limit: default episode length, s.
+        tags: dm_control suite tags of the environment factory.
+
+    Returns:
+        ``task_factory`` (so that the decorator leaves the class as it was).
+    """
+    if task_factory is None:
+        return lambda factory: register_task(name, factory, time_limit=time_limit, tags=tags)
+    if not (isinstance(name, str) and name):
+        raise ValueError(f"task name {name!r}: expected a non-empty string")
+    if name in SUITE:
+        raise ValueError(f"task {name!r} is registered already; expected a new name")
+    if not callable(task_factory):
+        raise ValueError(f"task {name!r}: factory {task_factory!r} is not callable")
+    if not (isinstance(time_limit, (int, float)) and time_limit > 0):
+        raise ValueError(f"task {name!r}: time_limit = {time_limit!r}: expected a positive number of s")
 
     def factory(
         *,
@@ -98,7 +130,7 @@ def _task_factory(name: str, task_cls: type, doc: str):
         **task_kwargs: Any,
     ) -> control.Environment:
         return _environment(
-            task_cls,
+            task_factory,
             name,
             preset=preset,
             time_limit=time_limit,
@@ -107,14 +139,17 @@ def _task_factory(name: str, task_cls: type, doc: str):
             environment_kwargs=environment_kwargs or {},
         )
 
+    # dm_control's suite registry keys factories by __name__
     factory.__name__ = factory.__qualname__ = name
-    factory.__doc__ = doc
-    return SUITE.add("benchmarking")(factory)
+    factory.__doc__ = task_factory.__doc__
+    DEFAULT_TIME_LIMIT[name] = float(time_limit)
+    SUITE.add(*tags)(factory)
+    return task_factory
 
 
-track = _task_factory("track", _tasks.Track, "Follow a reference beam trajectory drawn per episode (tasks.Track).")
-carry = _task_factory("carry", _tasks.Carry, "Move the beam to a random goal pose and stop it there (tasks.Carry).")
-hold = _task_factory("hold", _tasks.Hold, "Keep the beam still against random pushes (tasks.Hold).")
+register_task("track", _tasks.Track)  # follow a reference beam trajectory drawn per episode
+register_task("carry", _tasks.Carry)  # move the beam to a random goal pose and stop it there
+register_task("hold", _tasks.Hold)  # keep the beam still against random pushes
 
 
 # ----------------------------------------------------------------------------------- physics

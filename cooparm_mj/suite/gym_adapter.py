@@ -23,7 +23,7 @@ import gymnasium
 from gymnasium.wrappers import FlattenObservation
 from shimmy import DmControlCompatibilityV0
 
-from cooparm_mj.plant.params import PRESETS
+from cooparm_mj.plant.params import preset_names
 from cooparm_mj.suite import TASKS, load
 
 __all__ = ["env_id", "make"]
@@ -55,7 +55,7 @@ def env_id(task: str, preset: str) -> str:
 
 
 for _task in TASKS:
-    for _preset in PRESETS:
+    for _preset in preset_names():
         if env_id(_task, _preset) not in gymnasium.registry:
             gymnasium.register(
                 env_id(_task, _preset), entry_point=make, kwargs={"task": _task, "preset": _preset},

@@ -178,11 +178,11 @@ def test_recording_uses_the_loops_model_with_another_basis(tmp_path):
     flexible coordinates instead of 11): the recorder draws the model's beam with the loop's own
     model, so the run completes and records the model's shape."""
     path = tmp_path / "s.toml"
-    from importlib import resources
+    from cooparm_mj import configs
 
-    paper = resources.files("cooparm_mj.closedloop.scenarios").joinpath("paper.toml").read_text()
+    paper = configs.shipped("scenarios", "paper.toml").read_text()
     path.write_text(paper.replace("duration = 6.0", "duration = 0.1") + "\n[model]\nn_knot_intervals = 8\n")
-    res = cooparm("run", "--config", str(path), "--out", str(tmp_path / "out"))
+    res = cooparm("run", "--scenario", str(path), "--out", str(tmp_path / "out"))
     assert res.returncode == 0, res.stderr
     import rerun.chunk as chunk
 

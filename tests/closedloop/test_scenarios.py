@@ -7,7 +7,7 @@ import pytest
 
 from cooparm_mj.closedloop.loop import run_closed_loop
 from cooparm_mj.closedloop.report import compute_metrics
-from cooparm_mj.closedloop.scenario import SCENARIOS, load_scenario, with_overrides
+from cooparm_mj.closedloop.scenario import load_scenario, scenario_names, with_overrides
 
 DEG = math.pi / 180
 
@@ -73,7 +73,7 @@ def test_once_inside_the_layer_the_joint_error_obeys_phi_over_lambda(paper_nomin
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", [n for n in SCENARIOS if n != "paper"])
+@pytest.mark.parametrize("name", [n for n in scenario_names() if n != "paper"])
 def test_other_scenarios_track_within_a_millimetre(name):
     _, m = _run(name, 1.0)
     assert m["status"] == "ok", m["reason"]
@@ -113,13 +113,11 @@ def test_pure_sign_law_runs_to_the_end_and_chatters_more():
 )
 def test_bad_scenario_tables_are_refused_when_the_scenario_is_made(change, needle):
     """Typed tables: each bad value is a one-line ConfigError at load time, before any plant exists."""
-    import tomllib
-    from importlib import resources
-
     from controllers.errors import ConfigError
+    from cooparm_mj import configs
     from cooparm_mj.closedloop.scenario import scenario_from_mapping
 
-    data = tomllib.loads(resources.files("cooparm_mj.closedloop.scenarios").joinpath("paper.toml").read_text())
+    data = configs.read("scenarios", "paper")
     for key, value in change.items():
         data[key] = {**data.get(key, {}), **value} if isinstance(value, dict) else value
     with pytest.raises(ConfigError) as info:

@@ -3,23 +3,21 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
 from controllers.model.bspline_beam import BSplineBeam, DeflectionProjector, project_deflection
-from cooparm_mj.plant.params import load_config, load_preset
+from cooparm_mj.plant.params import load_preset
 
-ROOT = Path(__file__).resolve().parents[2]
 BETA_L = np.array([4.73004, 7.85320, 10.99561])  # clamped-clamped Euler-Bernoulli roots
 
 
 def _beam(name: str, *, gravity: float | None = None, **kw) -> BSplineBeam:
-    """The beam of a preset or of configs/steel_beam.toml; ``gravity`` overrides the preset's (the
+    """The beam of a preset or of the steel_beam preset (cooparm_mj/configs/plants/steel_beam.toml); ``gravity`` overrides the preset's (the
     soft preset moves in a horizontal plane, g = 0, but the model's gravity terms need testing)."""
-    p = load_config(ROOT / "configs" / "steel_beam.toml") if name == "steel" else load_preset(name)
+    p = load_preset("steel_beam" if name == "steel" else name)
     g = p.gravity if gravity is None else gravity
     return BSplineBeam(p.beam.length, p.beam.EI, p.beam.rho_A, gravity=g, **kw)
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import math
 import re
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,13 +19,12 @@ from controllers.model.closed_chain import (
     grasp_pose,
 )
 from controllers.params import ConfigError
-from cooparm_mj.plant.params import load_config, load_preset
+from cooparm_mj.plant.params import load_preset
 
-ROOT = Path(__file__).resolve().parents[2]
 PARAMS = {
     "paper": load_preset("paper"),
     "soft": load_preset("soft"),
-    "steel": load_config(ROOT / "configs" / "steel_beam.toml"),
+    "steel": load_preset("steel_beam"),
 }
 
 

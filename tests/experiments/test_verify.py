@@ -3,14 +3,11 @@ the plant issue; the time step's frequency warping sets the higher modes' tolera
 
 import dataclasses
 import math
-from pathlib import Path
 
 import pytest
 
 from cooparm_mj.experiments import verify
-from cooparm_mj.plant.params import load_config
-
-CONFIGS = Path(__file__).resolve().parents[2] / "configs"
+from cooparm_mj.plant.params import load_preset
 
 
 def _rows(params):
@@ -84,7 +81,7 @@ def test_planar_plant_is_the_3d_plant_in_its_plane(paper, paper_rows):
 @pytest.mark.slow
 def test_carbon_strip_is_within_tolerance_against_the_finite_EA_reference():
     """Issue 13's carbon strip (sag/t 0.055): an axially rigid rod was -5.5 % in sag and +1.4 % in f1."""
-    params = load_config(CONFIGS / "carbon_strip.toml")
+    params = load_preset("carbon_strip")
     rows = {(r.case, r.quantity): r for r in verify.verification_rows(params)}
     assert verify.regime(params).name == "small sag"
     assert all(r.verdict != "FAIL" for r in rows.values())
@@ -95,7 +92,7 @@ def test_carbon_strip_is_within_tolerance_against_the_finite_EA_reference():
 
 @pytest.mark.slow
 def test_long_beam_is_non_linear_and_its_sag_within_3_percent():
-    params = load_config(CONFIGS / "long_beam.toml")
+    params = load_preset("long_beam")
     reg = verify.regime(params)
     assert reg.name == "large sag" and reg.sag_over_thickness > 7
     rows = {(r.case, r.quantity): r for r in verify.verification_rows(params)}

@@ -10,7 +10,7 @@ import pytest
 
 from cooparm_mj.plant.builder import build_spec
 from cooparm_mj.plant.geometry import arm_fk, closed_chain_ik, grasp_poses
-from cooparm_mj.plant.params import PRESETS, load_preset
+from cooparm_mj.plant.params import load_preset, preset_names
 from cooparm_mj.plant.view import Plant, PlantView, hold_torque
 
 MODELS = sorted((Path(__file__).resolve().parents[2] / "models").glob("*.xml"))
@@ -37,7 +37,7 @@ def test_mjcf_file_steps_one_second_without_warnings(path):
     assert np.all(np.isfinite(data.qpos))
 
 
-@pytest.mark.parametrize("preset", PRESETS)
+@pytest.mark.parametrize("preset", preset_names())
 def test_preset_steps_one_second_without_warnings(preset):
     plant = Plant(load_preset(preset))
     _hold_step(plant.model, plant.data, int(round(1.0 / plant.model.opt.timestep)))

@@ -11,7 +11,7 @@ from dm_env import test_utils
 
 from cooparm_mj import suite
 from cooparm_mj.plant.builder import holding_torques
-from cooparm_mj.plant.params import PRESETS
+from cooparm_mj.plant.params import preset_names
 from cooparm_mj.plant.view import PlantView
 from cooparm_mj.suite import policies
 
@@ -270,7 +270,7 @@ def test_observed_reference_is_the_reference_at_the_sensed_time(task):
 def test_unknown_task_or_preset():
     with pytest.raises(ValueError, match=r"task 'swing' is unknown.*\['track', 'carry', 'hold'\]"):
         suite.load("swing")
-    with pytest.raises(ValueError, match=rf"preset 'slow' is unknown.*{list(PRESETS)!r}".replace("[", r"\[")):
+    with pytest.raises(ValueError, match=rf"preset 'slow' is unknown.*{preset_names()!r}".replace("[", r"\[")):
         suite.load("track", preset="slow")
     with pytest.raises(ValueError, match="trajectory 'spiral' is unknown"):
         _env("track", trajectory="spiral")
