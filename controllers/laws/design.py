@@ -574,12 +574,17 @@ class TorqueSpaceDesign:
             cfg["layer_width"] = td.layer_width(bandwidth, cfg.get("kd", 40.0), key=bandwidth_key)
         phi = np.broadcast_to(np.asarray(cfg.get("layer_width", 0.1), dtype=float), (6,))
         info.update(
-            delta_plus_Nm=td.delta_plus.tolist(), mdot_max=td.mdot_max, n_samples=td.n_samples, layer_ratio=td.layer_ratio
+            delta_plus_Nm=td.delta_plus.tolist(),
+            mdot_max=td.mdot_max,
+            n_samples=td.n_samples,
+            layer_ratio=td.layer_ratio,
         )
         if not problem.with_bound:
             return finish_gains(cfg, np.full(6, math.nan), info)
         b = td.bound(phi, lam, cfg.get("kd", 40.0))
-        info.update(ratio_min=td.ratio_min, M_eig_min=td.M_eig_min, beta=b.beta, V_star=b.V_star, r_bar=b.r_bar.tolist())
+        info.update(
+            ratio_min=td.ratio_min, M_eig_min=td.M_eig_min, beta=b.beta, V_star=b.V_star, r_bar=b.r_bar.tolist()
+        )
         return finish_gains(cfg, b.joint, info)
 
 
@@ -613,7 +618,9 @@ def gain_design(spec: str | GainDesigner | None, *, owner: str = "controller") -
         return None
     if isinstance(spec, str):
         if spec not in _DESIGNS:
-            raise ConfigError(f"{owner}: gain_design = {spec!r}: expected one of {sorted(_DESIGNS)}, a GainDesigner or None")
+            raise ConfigError(
+                f"{owner}: gain_design = {spec!r}: expected one of {sorted(_DESIGNS)}, a GainDesigner or None"
+            )
         return _DESIGNS[spec]
     if isinstance(spec, GainDesigner) and callable(spec.resolve):
         return spec

@@ -39,6 +39,7 @@ __all__ = [
     "ENTRY_POINT_GROUP",
     "available",
     "canonical",
+    "display_name",
     "gain_design_of",
     "make",
     "make_controller",
@@ -151,6 +152,12 @@ def gain_design_of(spec: str | ControllerFactory) -> GainDesigner | None:
     _, factory = resolve(spec)
     owner = getattr(factory, "__self__", factory)  # a classmethod factory: its class
     return gain_design(getattr(owner, "gain_design", None), owner=f"controller {spec!r}")
+
+
+def display_name(spec: str) -> str:
+    """The short name a table shows for ``spec``: a registered name as it is, a reference
+    (``"path/to/my_law.py:make"``, ``"pkg.laws:make"``) by its factory's name (``"make"``)."""
+    return spec.rpartition(":")[2] if isinstance(spec, str) and ":" in spec else str(spec)
 
 
 def canonical(spec: str) -> str:

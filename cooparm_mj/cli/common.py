@@ -59,9 +59,9 @@ def params_from_args(args: argparse.Namespace) -> PlantConfig:
     """The plant that ``--plant`` / ``--preset`` (or ``--scenario``) name; default the paper preset."""
     plant = args.plant
     if args.config is not None:
-        deprecated("--config FILE", "--plant FILE")
         if plant is not None:
             raise ConfigError("give --plant FILE (or the deprecated --config), not both")
+        deprecated("--config FILE", "--plant FILE")
         plant = args.config
     scenario = getattr(args, "scenario", None)
     if scenario is not None:
@@ -97,9 +97,9 @@ def add_scenario_args(p: argparse.ArgumentParser, *, default: str | None = "pape
 def scenario_spec(args: argparse.Namespace) -> str | None:
     """``--scenario`` or the deprecated ``--config`` (with its deprecation line)."""
     if args.config is not None:
-        deprecated("--config FILE", "--scenario FILE")
         if args.scenario is not None:
             raise ConfigError("give --scenario (or the deprecated --config), not both")
+        deprecated("--config FILE", "--scenario FILE")
         return str(args.config)
     return args.scenario
 

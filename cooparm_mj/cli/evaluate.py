@@ -1,5 +1,9 @@
 """``cooparm evaluate``: controllers scored on the versioned benchmark set (see
-:mod:`cooparm_mj.experiments.evaluate`)."""
+:mod:`cooparm_mj.experiments.evaluate`).
+
+``--scenario FILE|NAME`` and ``--plant FILE`` put the benchmark's runs on another scenario or on a
+plant file of your own (both are recorded in ``evaluation.json``); errors print in mm and degrees.
+"""
 
 from __future__ import annotations
 
@@ -9,6 +13,7 @@ from pathlib import Path
 
 from controllers.config import check_integer
 from controllers.laws import resolve
+from cooparm_mj.cli.common import CONTROLLER_HELP, add_progress_arg, progress_bar
 from cooparm_mj.experiments.evaluate import evaluate, load_benchmark
 
 __all__ = ["add_parser", "cmd_evaluate"]
@@ -20,20 +25,29 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         resolve(c)
     check_integer("--workers", args.workers, minimum=1)
     bench = load_benchmark(args.benchmark)
+    if args.scenario is not None or args.plant is not None:
+        from cooparm_mj.closedloop.scenario import load_scenario
+
+        load_scenario(args.scenario or bench.scenario, plant=args.plant)  # a one-line error now
+        bench = bench.on(scenario=args.scenario, plant=args.plant)
     n = len(bench.poses) * len(bench.cases) * len(bench.seeds)
+    on = f" on {bench.plant}" if bench.plant else ""
     print(
-        f"benchmark {bench.name} v{bench.version}: {len(bench.poses)} poses x {len(bench.cases)} cases x "
-        f"{len(bench.seeds)} seeds = {n} runs per controller",
+        f"benchmark {bench.name} v{bench.version} (scenario {bench.scenario}{on}): {len(bench.poses)} poses x "
+        f"{len(bench.cases)} cases x {len(bench.seeds)} seeds = {n} runs per controller",
         file=sys.stderr,
     )
-    count = [0]
+    bar = progress_bar(args, n * len(controllers), desc="evaluate")
 
     def show(row) -> None:
-        count[0] += 1
-        where = f"{row['controller']} {row['pose']} {row['case']} seed {row['seed']}"
-        print(f"[{count[0]}/{n * len(controllers)}] {where}: {row['status']}", file=sys.stderr, flush=True)
+        if bar is not None:
+            bar.update(1)
 
-    record = evaluate(controllers, Path(args.out), benchmark=bench, workers=args.workers, progress=show)
+    try:
+        record = evaluate(controllers, Path(args.out), benchmark=bench, workers=args.workers, progress=show)
+    finally:
+        if bar is not None:
+            bar.close()
     print((Path(args.out) / "evaluation.md").read_text())
     print(f"wrote {args.out}/: evaluation.json, evaluation.md")
     return 0 if all(e["verdict"] == "pass" for e in record["controllers"].values()) else 1
@@ -46,10 +60,12 @@ def add_parser(sub) -> None:
     p.add_argument(
         "--controller",
         action="append",
-        help="a registered name (smc, smc-sat, smc-torque, ct, pd), package.module:factory or file.py:factory; "
-        "repeat for several (default smc-sat)",
+        help=CONTROLLER_HELP.replace("default: the scenario's", "repeat for several; default smc-sat"),
     )
-    p.add_argument("--benchmark", type=Path, help="benchmark file (default: the project's, version 1)")
+    p.add_argument("--benchmark", type=Path, metavar="FILE", help="benchmark file (default: the project's, version 1)")
+    p.add_argument("--scenario", metavar="FILE|NAME", help="run the benchmark on this scenario (default: the set's)")
+    p.add_argument("--plant", type=Path, metavar="FILE", help="run the benchmark on this plant file (your own beam)")
     p.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
     p.add_argument("--out", type=Path, default=Path("runs/evaluate"))
+    add_progress_arg(p)
     p.set_defaults(func=cmd_evaluate)

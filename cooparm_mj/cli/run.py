@@ -68,7 +68,9 @@ def summary_lines(m: dict, verdict: dict | None) -> list[str]:
     """The run's summary: the bound's verdict, the saturation, the status, then the figures."""
     lines = [_bound_line(verdict, m.get("controller", "the law")), _saturation_line(m)]
     status = m.get("status")
-    lines.append(f"status: {status}" + (f" ({m.get('reason')})" if status in ("diverged", "interrupted", "error") else ""))
+    lines.append(
+        f"status: {status}" + (f" ({m.get('reason')})" if status in ("diverged", "interrupted", "error") else "")
+    )
     lines.append(f"controller {m.get('controller')}, scenario {m.get('scenario')}")
     width = max(len(label) for _, label, *_ in _FIGURES)
     for key, label, scale, unit in _FIGURES:
@@ -154,7 +156,7 @@ def add_parser(sub) -> None:
         "run",
         help="one closed-loop run of a scenario (Rerun recording, metrics, figures)",
         description="One closed-loop run of a scenario. Examples: cooparm run --scenario soft-carry; "
-        "cooparm run --scenario my_scenario.toml (with plant = \"my_beam.toml\" in it); "
+        'cooparm run --scenario my_scenario.toml (with plant = "my_beam.toml" in it); '
         "cooparm run --controller my_law.py:make",
     )
     add_scenario_args(p)

@@ -3,6 +3,9 @@
 Exit status 0 when every judged row is within its tolerance, 1 when one is not (the table says
 which), 2 on bad input. ``--family N --seed S`` checks N beams of the seeded family
 (:mod:`cooparm_mj.experiments.beam_family`) at the configuration's resolution and step instead.
+
+The plant is ``--plant FILE`` (a plant file), ``--preset NAME`` or the plant of ``--scenario
+FILE|NAME``; the older ``--config FILE`` still works for this release (one deprecation line).
 """
 
 from __future__ import annotations
@@ -82,7 +85,7 @@ def _print_verification(params: PlantConfig, result: dict) -> None:
     print(_summary_line(rows))
 
 
-def _family(params: PlantConfig, n: int, seed: int) -> dict:
+def _family(params: PlantConfig, n: int, seed: int, bar=None) -> dict:
     from cooparm_mj.experiments import verify
     from cooparm_mj.experiments.beam_family import beam_family
 
@@ -99,6 +102,8 @@ def _family(params: PlantConfig, n: int, seed: int) -> dict:
                 "rows": [r.as_dict() for r in rows],
             }
         )
+        if bar is not None:
+            bar.update(1)
     return {
         "family": {"n": n, "seed": seed, "base": params.name},
         "plant": {k: getattr(params.plant, k) for k in ("segments", "timestep", "axial", "planar")},
@@ -158,7 +163,12 @@ def cmd_verify(args: argparse.Namespace) -> int:
     if args.family is not None:
         check_integer("--family", args.family, minimum=1, what="the number of beams")
         check_integer("--seed", args.seed, minimum=0, what="the family's seed")
-        result = _family(params, args.family, args.seed)
+        bar = progress_bar(args, args.family, unit="beam", desc="verify --family")
+        try:
+            result = _family(params, args.family, args.seed, bar)
+        finally:
+            if bar is not None:
+                bar.close()
         show = _print_family
     else:
         result = _verification(params, args.convergence)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+
 from controllers.config import check_integer
 from controllers.laws import resolve
 from cooparm_mj.cli.common import CONTROLLER_HELP, add_scenario_args, scenario_from_args

@@ -51,8 +51,8 @@ from controllers.laws import Gains, resolve
 from controllers.laws.surface import check_options
 from controllers.model.closed_chain import ModelScaling
 from controllers.params import ConfigError
-from cooparm_mj.plant.observer import NoiseSpec
 from cooparm_mj import configs
+from cooparm_mj.plant.observer import NoiseSpec
 from cooparm_mj.plant.params import PlantConfig, is_plant_file, load_config, load_preset, substeps
 
 __all__ = ["load_scenario", "Scenario", "scenario_from_mapping", "scenario_names", "with_overrides"]

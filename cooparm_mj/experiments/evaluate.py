@@ -21,6 +21,7 @@ otherwise (2 on bad input).
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import math
@@ -33,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from controllers.config import check_keys, check_number, check_vector, read_toml
-from controllers.laws.registry import canonical, resolve
+from controllers.laws.registry import canonical, display_name, resolve
 from controllers.params import ConfigError
 from cooparm_mj import configs
 from cooparm_mj.experiments.mismatch import case_from_mapping
@@ -67,9 +68,35 @@ class Benchmark:
     cases: dict[str, Any]
     source: str
     sha256: str
+    plant: str | None = None  # a plant file (absolute path) that replaces the scenario's plant
+    replaced: tuple[str, ...] = ()  # what :meth:`on` replaced: "scenario", "plant"
 
     def identity(self) -> dict[str, Any]:
-        return {"name": self.name, "version": self.version, "source": self.source, "sha256": self.sha256}
+        """What the evaluation ran: the set's name, version, file and hash, and the scenario and plant
+        when they replace the set's own."""
+        out = {"name": self.name, "version": self.version, "source": self.source, "sha256": self.sha256}
+        if "scenario" in self.replaced:
+            out.update(scenario=self.scenario, scenario_file=self.scenario_file)
+        if "plant" in self.replaced:
+            out["plant"] = self.plant
+        return out
+
+    def on(self, *, scenario: str | Path | None = None, plant: str | Path | None = None) -> Benchmark:
+        """This set with its scenario (a name or a scenario file) and/or its plant (a plant file)
+        replaced; both are recorded in :meth:`identity`."""
+        from cooparm_mj.plant.params import is_plant_file
+
+        changes: dict[str, Any] = {}
+        if scenario is not None:
+            is_file = is_plant_file(scenario)
+            changes.update(
+                scenario=Path(scenario).stem if is_file else str(scenario),
+                scenario_file=str(Path(scenario).resolve()) if is_file else None,
+            )
+        if plant is not None:
+            changes["plant"] = str(Path(plant).resolve())
+        replaced = (*self.replaced, *(k for k in ("scenario", "plant") if k in changes and k not in self.replaced))
+        return dataclasses.replace(self, **changes, replaced=replaced)
 
 
 def load_benchmark(path: str | Path | None = None) -> Benchmark:
@@ -143,6 +170,7 @@ def _tasks(bench: Benchmark, controller: str) -> list[dict[str, Any]]:
                         "expect": case.expect,
                         "scenario": bench.scenario,
                         "scenario_file": bench.scenario_file,
+                        "plant": bench.plant,
                         "duration": bench.duration,
                     }
                 )
@@ -163,7 +191,7 @@ def run_benchmark_task(task: dict[str, Any]) -> dict[str, Any]:
     from cooparm_mj.experiments.sweep.tasks import _exc_line
 
     try:
-        scenario = load_scenario(task["scenario"], path=task.get("scenario_file"))
+        scenario = load_scenario(task["scenario"], path=task.get("scenario_file"), plant=task.get("plant"))
         case = MismatchCase(f"{task['pose']}/{task['case']}", task["params"], expect=task["expect"])
         with tempfile.TemporaryDirectory(prefix="cooparm-evaluate-") as out:
             m = run_case(
@@ -286,9 +314,9 @@ def markdown(record: dict[str, Any]) -> str:
         "",
         head,
     ]
-    out += [line(c, e["all"]) for c, e in record["controllers"].items()]
+    out += [line(display_name(c), e["all"]) for c, e in record["controllers"].items()]
     out += ["", "| controller | verdict |", "|---|---|"]
-    out += [f"| {c} | {e['verdict']} |" for c, e in record["controllers"].items()]
+    out += [f"| {display_name(c)} | {e['verdict']} |" for c, e in record["controllers"].items()]
     for c, e in record["controllers"].items():
         out += ["", f"## {c}", "", head.replace("| controller |", "| case |", 1)]
         out += [line(name, s) for name, s in e["per_case"].items()]

@@ -2,7 +2,8 @@
 only the MuJoCo plant uses, and the presets and configuration files that set them.
 
 A plant file (TOML) has an optional top-level ``preset = "soft"`` (its base: a preset name or
-another plant file, relative to this one; default ``paper``), an optional top-level ``gravity`` (m/s^2 in the plane of motion) and the sections
+another plant file, relative to this one; default ``paper``), an optional top-level ``gravity``
+(m/s^2 in the plane of motion) and the sections
 ``[beam]``, ``[arms]`` (:mod:`controllers.params`) and ``[plant]`` (:class:`PlantParams`). Every key
 must be a field of its section; anything else is a one-line error naming it.
 

@@ -11,10 +11,10 @@ from pathlib import Path
 
 import pytest
 
-from cooparm_mj import cli
+from cooparm_mj import cli, configs
 from cooparm_mj.closedloop import loop
 
-SCENARIO = (Path(cli.__file__).resolve().parent.parent / "closedloop" / "scenarios" / "point-to-point.toml").read_text()
+SCENARIO = configs.shipped("scenarios", "point-to-point.toml").read_text()
 
 
 def _edit(*pairs: tuple[str, str], tables: str = "") -> str:
@@ -69,7 +69,7 @@ SCENARIO_CASES = {
     "trajectory t0 true": (_edit(('kind = "quintic"', 'kind = "quintic"\nt0 = true')), "trajectory.t0 = True"),
     "trajectory missing goal": (_edit(("goal = [0.25, 2.15, 0.349066]\n", "")), "missing the key 'goal'"),
     "trajectory not a table": ("trajectory = 3\n", "trajectory = 3: expected a table"),
-    "no trajectory": ('preset = "paper"\n', "missing table [trajectory]"),
+    "no trajectory": ('preset = "paper"\nduration = 1.0\n', "missing table [trajectory]"),
     "controller unknown": (_edit(('controller = "smc-sat"', 'controller = "foo"')), "controller 'foo' is unknown"),
     "controller number": (_edit(('controller = "smc-sat"', "controller = 3")), "controller 3: expected a name"),
     "preset unknown": (_edit(('preset = "paper"', 'preset = "bogus"')), "preset 'bogus' is unknown"),
@@ -113,7 +113,7 @@ def test_a_bad_scenario_is_one_line_and_status_2_before_any_work(name, tmp_path,
     path = tmp_path / "bad.toml"
     path.write_text(text)
     out = tmp_path / "out"
-    line = _one_line(capsys, ["run", "--config", path, "--out", out, "--duration", "2.0"])
+    line = _one_line(capsys, ["run", "--scenario", path, "--out", out, "--duration", "2.0"])
     assert needle in line, line
     assert not out.exists()  # nothing written, not even the folder
 
@@ -135,7 +135,8 @@ def test_a_config_that_is_no_toml_file_is_one_line(command, kind, tmp_path, caps
     (tmp_path / "broken.toml").write_text("x = = 1\n")
     path, needle = _bad_files(tmp_path)[kind]
     out = tmp_path / ("out.xml" if command == "export-mjcf" else "out")
-    argv = [command, "--config", path] + (["--out", out] if command != "verify" else [])
+    flag = {"run": "--scenario", "sweep": "--sweep"}.get(command, "--plant")
+    argv = [command, flag, path] + (["--out", out] if command != "verify" else [])
     assert needle in _one_line(capsys, argv)
     assert not out.exists()
 
@@ -152,7 +153,7 @@ def test_an_unreadable_config_is_one_line(tmp_path, capsys, monkeypatch):
         return real(self, *args, **kwargs)
 
     monkeypatch.setattr(Path, "read_text", denied)
-    assert "cannot be read: Permission denied" in _one_line(capsys, ["verify", "--config", path])
+    assert "cannot be read: Permission denied" in _one_line(capsys, ["verify", "--plant", path])
 
 
 SWEEP_FILES = {
@@ -179,7 +180,7 @@ def test_a_bad_sweep_file_is_one_line_before_the_folder_is_made(name, tmp_path, 
     path = tmp_path / "sweep.toml"
     path.write_text(text)
     out = tmp_path / "out"
-    assert needle in _one_line(capsys, ["sweep", "--config", path, "--out", out])
+    assert needle in _one_line(capsys, ["sweep", "--sweep", path, "--out", out])
     assert not out.exists()
 
 

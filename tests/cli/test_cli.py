@@ -36,7 +36,7 @@ def test_bad_config_is_one_line_and_status_2(name, tmp_path):
     text, field = BAD_CONFIGS[name]
     path = tmp_path / "bad.toml"
     path.write_text(text)
-    res = cooparm("verify", "--config", str(path))
+    res = cooparm("verify", "--plant", str(path))
     assert res.returncode == 2
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in res.stderr
@@ -44,7 +44,7 @@ def test_bad_config_is_one_line_and_status_2(name, tmp_path):
 
 
 def test_missing_file_is_one_line_and_status_2(tmp_path):
-    res = cooparm("verify", "--config", str(tmp_path / "nope.toml"))
+    res = cooparm("verify", "--plant", str(tmp_path / "nope.toml"))
     assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1
     assert "nope.toml" in res.stderr
 
@@ -62,7 +62,7 @@ def test_verify_exits_1_when_a_judged_row_fails(tmp_path):
     """Release 0.1.0's axially rigid rod stretches 5x too little: the verdict fails, status 1."""
     path = tmp_path / "rigid.toml"
     path.write_text('[plant]\naxial = "rigid"\n')
-    res = cooparm("verify", "--config", str(path))
+    res = cooparm("verify", "--plant", str(path))
     assert res.returncode == 1, res.stderr
     last = res.stdout.strip().splitlines()[-1]
     assert last.startswith("verdict: FAIL") and "axial stretch" in last

@@ -151,7 +151,7 @@ def test_control_rate_must_divide_the_physics_step(tmp_path):
         'preset = "paper"\ncontrol_rate = 1500.0\n[trajectory]\nkind = "quintic"\n'
         "start = [0.0, 2.0, 0.0]\ngoal = [0.1, 2.0, 0.0]\nduration = 1.0\n"
     )
-    res = cooparm("run", "--config", str(path), "--out", str(tmp_path / "o"), "--no-log")
+    res = cooparm("run", "--scenario", str(path), "--out", str(tmp_path / "o"), "--no-log")
     assert res.returncode == 2 and "not a multiple of the physics timestep" in res.stderr
 
 
@@ -161,7 +161,7 @@ def test_trajectory_out_of_reach_is_refused(tmp_path):
         'preset = "paper"\n[trajectory]\nkind = "quintic"\nstart = [0.0, 2.0, 0.0]\n'
         "goal = [0.0, 3.5, 0.0]\nduration = 1.0\n"
     )
-    res = cooparm("run", "--config", str(path), "--out", str(tmp_path / "o"), "--no-log")
+    res = cooparm("run", "--scenario", str(path), "--out", str(tmp_path / "o"), "--no-log")
     assert res.returncode == 2 and "out of reach" in res.stderr
     assert len(res.stderr.strip().splitlines()) == 1
 

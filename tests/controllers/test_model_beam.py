@@ -15,7 +15,7 @@ BETA_L = np.array([4.73004, 7.85320, 10.99561])  # clamped-clamped Euler-Bernoul
 
 
 def _beam(name: str, *, gravity: float | None = None, **kw) -> BSplineBeam:
-    """The beam of a preset or of the steel_beam preset (cooparm_mj/configs/plants/steel_beam.toml); ``gravity`` overrides the preset's (the
+    """The beam of a preset or of the steel_beam preset; ``gravity`` overrides the preset's (the
     soft preset moves in a horizontal plane, g = 0, but the model's gravity terms need testing)."""
     p = load_preset("steel_beam" if name == "steel" else name)
     g = p.gravity if gravity is None else gravity

@@ -142,7 +142,7 @@ def test_bad_sweep_file_is_one_line_and_status_2(ranges, needle, tmp_path):
     cfg = tmp_path / "s.toml"
     cfg.write_text(f"[sweep]\nsamples = 2\n[ranges]\n{ranges}\n")
     res = subprocess.run(
-        [sys.executable, "-m", "cooparm_mj.cli", "sweep", "--config", str(cfg), "--out", str(tmp_path / "o")],
+        [sys.executable, "-m", "cooparm_mj.cli", "sweep", "--sweep", str(cfg), "--out", str(tmp_path / "o")],
         capture_output=True,
         text=True,
         timeout=120,

@@ -3,7 +3,8 @@
 A sweep file (TOML) has a ``[sweep]`` table and the space of :mod:`cooparm_mj.experiments.mismatch`::
 
     [sweep]
-    scenario = "point-to-point"   # a named scenario, or scenario_file = "path.toml"
+    scenario = "point-to-point"   # a named scenario, or scenario_file = "path.toml" (relative to this file)
+    plant = "my_beam.toml"        # optional: every run on this plant file (relative to this file)
     duration = 1.0                # s simulated per run
     seed = 0                      # sample i draws from SeedSequence(seed).spawn(...)[i]
     samples = 32
@@ -146,14 +147,15 @@ def run_sweep(
     address: str | None = None,
     task_fn: Callable[[dict[str, Any]], dict[str, Any]] = run_task,
     plots: bool = True,
-    progress: bool = False,
+    progress: bool | Callable[[dict[str, Any]], None] = False,
 ) -> dict[str, Any]:
     """Run (or resume) the sweep into ``out_dir``; returns the summary. Bad input raises ConfigError
-    before any run starts."""
+    before any run starts. ``progress``: True prints a line per finished run on stderr; a callable is
+    called with each finished row instead (e.g. to advance a progress bar)."""
     _check_backend(backend, workers, address)
     out_dir = Path(out_dir)
-    _scenario({"scenario": config.scenario, "scenario_file": config.scenario_file, "duration": config.duration,
-               "gains": None})  # fmt: skip
+    _scenario({"scenario": config.scenario, "scenario_file": config.scenario_file, "plant": config.plant,
+               "duration": config.duration, "gains": None})  # fmt: skip
     gains = _sweep_gains(config)  # the scenario and the gains, refused before anything is written
     done_rows = _open_table(config, out_dir, resume=resume)
     sid = sweep_table.sweep_id(config.identity())
@@ -165,7 +167,7 @@ def run_sweep(
     work_dir = str(work.absolute()) if backend == "local" or not address else None
     tasks = [{**t, "work_dir": work_dir} for t in make_tasks(config, gains) if sweep_table.key(t) not in have]
     writer = sweep_table.TableWriter(out_dir / sweep_table.TABLE)
-    show = _progress_printer(len(tasks)) if progress else None
+    show = progress if callable(progress) else _progress_printer(len(tasks)) if progress else None
 
     def emit(row: dict[str, Any]) -> None:
         writer.write({"sweep": sid, **row})

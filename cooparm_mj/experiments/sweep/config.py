@@ -16,6 +16,7 @@ __all__ = ["DEFAULT_RANGES", "load_sweep_config", "SweepConfig"]
 _SWEEP_KEYS = {
     "scenario",
     "scenario_file",
+    "plant",
     "duration",
     "seed",
     "samples",
@@ -36,6 +37,7 @@ class SweepConfig:
     space: SweepSpace
     scenario: str = "point-to-point"
     scenario_file: str | None = None
+    plant: str | None = None  # a plant file (absolute path) every run's scenario is put on
     duration: float = 1.0
     seed: int = 0
     samples: int = 16
@@ -61,6 +63,8 @@ class SweepConfig:
                 resolve(c)
             except ConfigError as exc:
                 raise ConfigError(f"sweep.controllers: {exc}") from None
+        if self.plant is not None and not isinstance(self.plant, str):
+            raise ConfigError(f"sweep.plant = {self.plant!r}: expected the path of a plant file")
         if self.gains not in ("designed", "scenario"):
             raise ConfigError(f"sweep.gains = {self.gains!r}: expected 'designed' or 'scenario'")
 
@@ -70,7 +74,9 @@ class SweepConfig:
         timeout, so that a sweep can be extended by samples or controllers."""
         from cooparm_mj.provenance import package_version
 
+        plant = {} if self.plant is None else {"plant": self.plant}  # absent: an earlier sweep's identity
         return {
+            **plant,
             "cooparm": package_version(),
             "scenario": self.scenario,
             "scenario_file": self.scenario_file,
@@ -94,6 +100,8 @@ def load_sweep_config(path: Path | None = None, **overrides: Any) -> SweepConfig
         raise ConfigError(f"{source}: sweep = {data['sweep']!r}: expected a table [sweep]")
     top = dict(data.get("sweep", {}))
     check_keys(top, _SWEEP_KEYS, where=source, prefix="sweep.")
+    if isinstance(top.get("plant"), str):  # a plant file named in the sweep file: relative to it
+        top["plant"] = str((Path(source).parent / top["plant"]).resolve())
     top.update({k: v for k, v in overrides.items() if v is not None})
     if "controllers" in top:
         if not isinstance(top["controllers"], (list, tuple)):

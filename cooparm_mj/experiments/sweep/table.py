@@ -220,20 +220,28 @@ def _where(rows: list[dict[str, Any]], name: str, lo: float, hi: float, bins: in
     }
 
 
+# the summary table's units: errors in mm and degrees, as the docs quote them
+_SCALE = {ERRORS[0]: (1e3, "mm"), ERRORS[1]: (180.0 / np.pi, "deg")}
+
+
 def format_summary(summary: dict[str, Any]) -> str:
-    lines = [
-        f"{'controller':<10} {'runs':>5} {'meet':>5} {'rate':>6} {'failed':>6}  "
-        f"{'pos RMS p50/p95/max [m]':>30}  {'theta RMS p50/p95/max [rad]':>30}"
-    ]
+    """The summary as a table: per controller (a reference shown by its factory's name) the runs,
+    those that meet their bound, the rate, the failures and the RMS error quantiles in mm and deg."""
+    from controllers.laws.registry import display_name
+
+    labels = {ctrl: display_name(ctrl) for ctrl in summary}
+    width = max([10, *(len(v) for v in labels.values())])
+    head = [f"{title} RMS p50/p95/max [{_SCALE[err][1]}]" for err, title in zip(ERRORS, ("pos", "theta"), strict=True)]
+    lines = [f"{'controller':<{width}} {'runs':>5} {'meet':>5} {'rate':>6} {'failed':>6}  {head[0]:>28}  {head[1]:>30}"]
     for ctrl, e in summary.items():
 
         def q(err, e=e):
-            d = e[err]
-            return "/".join("-" if d[k] is None else f"{d[k]:.2e}" for k in ("q50", "q95", "q100"))
+            d, scale = e[err], _SCALE[err][0]
+            return "/".join("-" if d[k] is None else f"{d[k] * scale:.3g}" for k in ("q50", "q95", "q100"))
 
         lines.append(
-            f"{ctrl:<10} {e['runs']:>5} {e['meets_bound']:>5} {e['success_rate']:>6.2f} "
-            f"{e['failed']:>6}  {q(ERRORS[0]):>30}  {q(ERRORS[1]):>30}"
+            f"{labels[ctrl]:<{width}} {e['runs']:>5} {e['meets_bound']:>5} {e['success_rate']:>6.2f} "
+            f"{e['failed']:>6}  {q(ERRORS[0]):>28}  {q(ERRORS[1]):>30}"
         )
     where = [(ctrl, name, w) for ctrl, e in summary.items() for name, w in e.get("where", {}).items()]
     if where:
@@ -241,7 +249,8 @@ def format_summary(summary: dict[str, Any]) -> str:
         for ctrl, name, w in where:
             slices = " ".join(f"{m}/{n}" for m, n in zip(w["meets_bound"], w["runs"], strict=True))
             misses = "no miss" if w["miss_min"] is None else f"misses at {w['miss_min']:.3g} to {w['miss_max']:.3g}"
-            lines.append(f"  {ctrl:<10} {name:<12} [{w['edges'][0]:.3g}, {w['edges'][-1]:.3g}]  {slices}  ({misses})")
+            span = f"[{w['edges'][0]:.3g}, {w['edges'][-1]:.3g}]"
+            lines.append(f"  {labels[ctrl]:<{width}} {name:<12} {span}  {slices}  ({misses})")
     return "\n".join(lines)
 
 

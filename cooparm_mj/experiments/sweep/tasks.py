@@ -35,6 +35,7 @@ def make_tasks(config: SweepConfig, gains: dict[str, Any] | str | None) -> list[
                     "params": dict(case.values),
                     "scenario": config.scenario,
                     "scenario_file": config.scenario_file,
+                    "plant": config.plant,
                     "duration": config.duration,
                     "gains": gains,
                 }
@@ -45,7 +46,7 @@ def make_tasks(config: SweepConfig, gains: dict[str, Any] | str | None) -> list[
 def _scenario(task: dict[str, Any]):
     from cooparm_mj.closedloop.scenario import load_scenario, with_overrides
 
-    scenario = load_scenario(task["scenario"], path=task.get("scenario_file"))
+    scenario = load_scenario(task["scenario"], path=task.get("scenario_file"), plant=task.get("plant"))
     scenario = with_overrides(scenario, duration=task["duration"])
     return with_overrides(scenario, gains=task["gains"]) if isinstance(task["gains"], dict) else scenario
 
