@@ -1,4 +1,5 @@
-"""The ``cooparm`` command line: ``run``, ``view``, ``sweep``, ``evaluate``, ``verify``, ``bench``, ``export-mjcf``.
+"""The ``cooparm`` command line: ``run``, ``view``, ``sweep``, ``evaluate``, ``verify``, ``mismatch``, ``compare``,
+``evaluate-env``, ``bench``, ``export-mjcf``.
 
 One module per subcommand (``add_parser(sub)`` and its ``cmd_*``), the top layer of the package:
 each calls the library (``cooparm_mj.closedloop``, ``cooparm_mj.experiments``, ``cooparm_mj.bench``).
@@ -12,17 +13,20 @@ import argparse
 import sys
 
 from controllers.errors import CooparmError
-from cooparm_mj.cli import bench, evaluate, export, run, sweep, verify, view
+from cooparm_mj.cli import bench, compare, evaluate, evaluate_env, export, mismatch, run, sweep, verify, view
 from cooparm_mj.provenance import package_version
 
 __all__ = ["build_parser", "main"]
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="cooparm", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="cooparm",
+        description="Two planar three-link arms carrying a flexible beam under sliding-mode control, in MuJoCo.",
+    )
     parser.add_argument("--version", action="version", version=f"cooparm {package_version()}")
     sub = parser.add_subparsers(dest="command", required=True)
-    for module in (verify, bench, export, run, view, sweep, evaluate):
+    for module in (verify, bench, export, run, view, sweep, evaluate, mismatch, compare, evaluate_env):
         module.add_parser(sub)
     return parser
 

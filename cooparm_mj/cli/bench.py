@@ -21,7 +21,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
             raise ConfigError(
                 f"--only {args.only!r}: unknown group {unknown[0]!r}; expected one of {list(bench.BENCHMARKS)}"
             )
-    rows = bench.run_benchmarks(only, quick=args.quick)
+    rows = bench.run_benchmarks(only, quick=args.quick, preset=args.preset)
     if args.json:
         from cooparm_mj.provenance import provenance
 
@@ -35,6 +35,10 @@ def cmd_bench(args: argparse.Namespace) -> int:
 def add_parser(sub) -> None:
     p = sub.add_parser("bench", help="benchmarks: medians after warm-up")
     p.add_argument("--json", action="store_true")
-    p.add_argument("--only", help="comma-separated benchmark groups")
+    p.add_argument(
+        "--only",
+        help="comma-separated benchmark groups: plant, model, loop, env (the default set), law-cost, plant-levers",
+    )
+    p.add_argument("--preset", metavar="NAME|FILE", help="preset or plant file of plant-levers (default paper)")
     p.add_argument("--quick", action="store_true", help="fewer repeats (for smoke tests)")
     p.set_defaults(func=cmd_bench)

@@ -37,6 +37,8 @@ __all__ = [
     "EpisodeStats",
     "evaluate",
     "Evaluation",
+    "format_row",
+    "TABLE_HEADER",
     "make_policy",
     "run_episode",
     "scenario_gains",
@@ -44,11 +46,11 @@ __all__ = [
     "zero_policy",
 ]
 
-BASELINE_POLICIES = ("zero", "smc-sat", "ct", "pd")  # what scripts/evaluate_policies.py scores
+BASELINE_POLICIES = ("zero", "smc-sat", "ct", "pd")  # what `cooparm evaluate-env` scores by default
 
 Policy = Callable[[dm_env.TimeStep], np.ndarray]
 
-# What the closed-loop scenarios use (cooparm_mj/closedloop/scenarios/*.toml): the wrist wrench drawn
+# What the closed-loop scenarios use (cooparm_mj/configs/scenarios/*.toml): the wrist wrench drawn
 # 10 % toward the least-norm load distribution, and the vector boundary layer.
 SCENARIO_OPTIONS = {"f2_source": "measured", "f2_blend": 0.1, "layer": "vector"}
 
@@ -161,3 +163,17 @@ def evaluate(
     out = Evaluation({k: float(np.mean([r[k] for r in runs])) for k in runs[0]})
     out["episodes"] = episodes
     return out
+
+
+# the table of `cooparm evaluate-env`: one row per (task, policy), errors in mm
+TABLE_HEADER = f"{'task':<6} {'policy':<10} {'return':>9} {'return/step':>11} {'rms err mm':>10} {'max err mm':>10}"
+
+
+def format_row(task: str, policy: str, r: Evaluation) -> str:
+    """One row of :data:`TABLE_HEADER` for the evaluation ``r`` (a reference shown by its factory)."""
+    from controllers.laws.registry import display_name
+
+    return (
+        f"{task:<6} {display_name(policy):<10} {r['return']:9.1f} {r['mean_reward']:11.3f} "
+        f"{1e3 * r['rms_error']:10.2f} {1e3 * r['max_error']:10.2f}"
+    )
