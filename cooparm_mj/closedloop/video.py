@@ -88,7 +88,8 @@ class VideoRecorder:
         self._next += 1.0 / self.fps
         r = self._renderer
         r.update_scene(plant.data, camera=self._cam)
-        draw_overlay(r.scene, plant.view.beam_snapshot(), q_r_d, self.length, self.magnify, append=True)
+        snap, rod = plant.view.beam_snapshot(), float(plant.model.flex_radius[0])
+        draw_overlay(r.scene, snap, q_r_d, self.length, self.magnify, append=True, rod_radius=rod)
         self._writer.append_data(self._caption(r.render(), t))
         self.frames += 1
 

@@ -124,7 +124,8 @@ def watch(
             now = clock()
         if now - state["last"] >= FRAME_PERIOD:
             with handle.lock():
-                draw_overlay(handle.user_scn, plant.view.beam_snapshot(), q_r_d, length, magnify)
+                rod = float(plant.model.flex_radius[0])
+                draw_overlay(handle.user_scn, plant.view.beam_snapshot(), q_r_d, length, magnify, rod_radius=rod)
             handle.sync()
             state["last"] = now
             state["frames"] += 1
