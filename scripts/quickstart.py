@@ -1,12 +1,14 @@
 #!/usr/bin/env python3
 """Set everything up in ./.venv (only python3 needed), then run the main job or the tests.
 
-    python3 scripts/quickstart.py run [--out DIR] [RUN ARGS]   # the main job: the paper scenario (cooparm run)
-    python3 scripts/quickstart.py test [PYTEST ARGS]            # the whole test suite
+    python3 scripts/quickstart.py run [--extras a,b] [--out DIR] [RUN ARGS]   # the paper scenario (cooparm run)
+    python3 scripts/quickstart.py test [PYTEST ARGS]                           # the whole test suite
 
 Set-up is idempotent: the virtual environment is created once, and the project is installed into it
 (editable) with the exact versions of ``requirements.lock`` each time, which is quick when nothing
-changed. ``run`` installs what running needs; ``test`` adds the extras ``dev`` (pytest, ruff),
+changed. Each step prints one line (and pip's own progress). ``run`` installs what running needs,
+plus the extras ``--extras`` names (e.g. ``--extras video`` for ``cooparm run --video``), at the
+locked versions; ``test`` adds the extras ``dev`` (pytest, ruff),
 ``ray`` (the tests exercise the Ray backend of ``cooparm sweep``), ``rl`` (the Gymnasium adapter's
 ``check_env`` test) and ``video`` (the MP4 test). The lock also pins the build
 backend (setuptools), through ``PIP_CONSTRAINT``. ``scripts/lock.py`` regenerates the lock.
@@ -38,40 +40,66 @@ def make_venv(env: Path) -> Path:
     return python
 
 
-def pip_install(python: Path, *requirements: str, lock: Path | None = LOCK) -> None:
+def pip_install(python: Path, *requirements: str, lock: Path | None = LOCK, quiet: bool = False) -> None:
     """``pip install`` into the environment of ``python``, constrained to ``lock`` (None: the newest
-    versions that pyproject.toml allows). The constraint reaches build environments too."""
+    versions that pyproject.toml allows). The constraint reaches build environments too. Without
+    ``quiet`` pip shows what it installs (one line per package, a bar per download)."""
     env = {**os.environ}
     if lock is not None:
         env["PIP_CONSTRAINT"] = str(lock)
-    cmd = [str(python), "-m", "pip", "install", "--quiet", "--disable-pip-version-check", *requirements]
+    flags = ["--quiet"] if quiet else ["--progress-bar", "on" if sys.stdout.isatty() else "off"]
+    cmd = [str(python), "-m", "pip", "install", *flags, "--disable-pip-version-check", *requirements]
     subprocess.run(cmd, check=True, env=env)
 
 
 def setup(extras: str = "") -> Path:
     """The project (editable, with ``extras``) in ./.venv at the locked versions; returns its bin/."""
     python = make_venv(VENV)
+    what = f" with the extras {extras}" if extras else ""
+    print(f"installing the project{what} into {VENV} at the versions of {LOCK.name}", flush=True)
     pip_install(python, "-e", f"{ROOT}[{extras}]" if extras else str(ROOT))
+    print("set-up done", flush=True)
     return bin_dir(VENV)
+
+
+def known_extras() -> list[str]:
+    """The optional-dependency groups pyproject.toml declares."""
+    import tomllib
+
+    return sorted(tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["optional-dependencies"])
+
+
+def _take(rest: list[str], flag: str) -> tuple[str | None, list[str]]:
+    """The value of ``flag`` in ``rest`` and ``rest`` without them (SystemExit 2 when it has none)."""
+    if flag not in rest:
+        return None, rest
+    i = rest.index(flag)
+    if i + 1 == len(rest):
+        print(f"quickstart.py run: {flag} needs a value", file=sys.stderr)
+        raise SystemExit(2)
+    return rest[i + 1], rest[:i] + rest[i + 2 :]
 
 
 def main(argv: list[str]) -> int:
     if not argv or argv[0] not in ("run", "test"):
         print(__doc__)
         return 2
-    bindir = setup("dev,ray,rl,video" if argv[0] == "test" else "")
     env = {**os.environ, "MPLBACKEND": "Agg"}
     if argv[0] == "test":
+        bindir = setup("dev,ray,rl,video")
+        print(f"running the tests: pytest {' '.join(argv[1:])}".rstrip(), flush=True)
         return subprocess.call([str(bindir / "python"), "-m", "pytest", *argv[1:]], cwd=ROOT, env=env)
-    out = "runs/paper"
-    rest = argv[1:]
-    if "--out" in rest:
-        i = rest.index("--out")
-        if i + 1 == len(rest):
-            print("quickstart.py run: --out needs a folder", file=sys.stderr)
-            return 2
-        out = rest[i + 1]
-        rest = rest[:i] + rest[i + 2 :]
+    extras, rest = _take(argv[1:], "--extras")
+    out, rest = _take(rest, "--out")
+    wanted = [e for e in (extras or "").split(",") if e]
+    unknown = [e for e in wanted if e not in known_extras()]
+    if unknown:
+        print(f"quickstart.py run: --extras {extras!r}: unknown extra {unknown[0]!r}; expected some of "
+              f"{known_extras()}", file=sys.stderr)  # fmt: skip
+        return 2
+    bindir = setup(",".join(wanted))
+    out = out or "runs/paper"
+    print(f"running: cooparm run --out {out} {' '.join(rest)}".rstrip(), flush=True)
     return subprocess.call([str(bindir / "cooparm"), "run", "--out", out, *rest], cwd=ROOT, env=env)
 
 

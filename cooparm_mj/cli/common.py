@@ -39,7 +39,8 @@ _PLANT_HELP = "plant file (TOML: [beam], [arms], [plant]; its preset key is its 
 
 
 def deprecated(old: str, new: str) -> None:
-    """The one line on stderr for an old spelling that still works in this release."""
+    """The one line on stderr for an old spelling that still works in this release (printed once the
+    input it came with has been read, so that bad input stays one line)."""
     print(f"cooparm: {old} is deprecated and will be removed; use {new}", file=sys.stderr)
 
 
@@ -61,7 +62,6 @@ def params_from_args(args: argparse.Namespace) -> PlantConfig:
     if args.config is not None:
         if plant is not None:
             raise ConfigError("give --plant FILE (or the deprecated --config), not both")
-        deprecated("--config FILE", "--plant FILE")
         plant = args.config
     scenario = getattr(args, "scenario", None)
     if scenario is not None:
@@ -71,14 +71,17 @@ def params_from_args(args: argparse.Namespace) -> PlantConfig:
 
         s = load_scenario(scenario)
         return dataclasses.replace(s.params, name=s.name)
-    if plant is not None:
-        return load_config(plant, preset=args.preset)
-    return load_preset(args.preset or "paper")
+    params = load_config(plant, preset=args.preset) if plant is not None else load_preset(args.preset or "paper")
+    if args.config is not None:
+        deprecated("--config FILE", "--plant FILE")
+    return params
 
 
-def add_scenario_args(p: argparse.ArgumentParser, *, default: str | None = "paper", plant: bool = True) -> None:
-    """``--scenario FILE|NAME``, ``--plant FILE`` (the scenario on that plant) and the deprecated
-    ``--config`` (a scenario file)."""
+def add_scenario_args(
+    p: argparse.ArgumentParser, *, default: str | None = "paper", plant: bool = True, old: bool = True
+) -> None:
+    """``--scenario FILE|NAME``, ``--plant FILE`` (the scenario on that plant) and, with ``old``, the
+    deprecated ``--config`` (a scenario file)."""
     from cooparm_mj.closedloop.scenario import scenario_names
 
     shown = f" (default {default})" if default else " (default: the file's own)"
@@ -91,15 +94,16 @@ def add_scenario_args(p: argparse.ArgumentParser, *, default: str | None = "pape
         p.add_argument(
             "--plant", type=Path, metavar="FILE", help="put the scenario on this plant file (replaces its preset/plant)"
         )
-    p.add_argument("--config", type=Path, help=argparse.SUPPRESS)  # deprecated: --scenario FILE
+    if old:
+        p.add_argument("--config", type=Path, help=argparse.SUPPRESS)  # deprecated: --scenario FILE
 
 
 def scenario_spec(args: argparse.Namespace) -> str | None:
-    """``--scenario`` or the deprecated ``--config`` (with its deprecation line)."""
-    if args.config is not None:
+    """``--scenario`` or the deprecated ``--config`` (:func:`scenario_from_args` prints its
+    deprecation line once the file has been read)."""
+    if getattr(args, "config", None) is not None:
         if args.scenario is not None:
             raise ConfigError("give --scenario (or the deprecated --config), not both")
-        deprecated("--config FILE", "--scenario FILE")
         return str(args.config)
     return args.scenario
 
@@ -113,6 +117,8 @@ def scenario_from_args(args: argparse.Namespace):
     if getattr(args, "duration", None) is not None:
         check_number("--duration", args.duration, "s", positive=True)
         scenario = dataclasses.replace(scenario, duration=args.duration)
+    if getattr(args, "config", None) is not None:
+        deprecated("--config FILE", "--scenario FILE")
     return scenario
 
 

@@ -42,7 +42,7 @@ def add_parser(sub) -> None:
         "mismatch",
         help="controller x model-mismatch table on a scenario (each law's gain designed once, then made wrong)",
     )
-    add_scenario_args(p)
+    add_scenario_args(p, old=False)
     p.add_argument("--duration", type=float, help="simulated time per run, s (default: the scenario's)")
     p.add_argument(
         "--cases",
