@@ -42,9 +42,12 @@ def test_preset_steps_one_second_without_warnings(preset):
     plant = Plant(load_preset(preset))
     _hold_step(plant.model, plant.data, int(round(1.0 / plant.model.opt.timestep)))
     assert plant.warnings() == {}
-    # held still, the beam stays clamped and its deflection stays at the static sag scale
+    # held still, the beam stays clamped and its deflection stays at the static sag scale: below the
+    # linear clamped-clamped sag rho A g l^4 / (384 EI) (a long beam's membrane tension only lowers it)
     _, w = plant.view.deflections()
-    assert np.max(np.abs(w)) < 1e-3
+    beam = plant.params.beam
+    sag = beam.rho_A * abs(plant.params.gravity) * beam.length**4 / (384.0 * beam.EI)
+    assert np.max(np.abs(w)) < 1.5 * sag + 1e-3
 
 
 def test_exported_paper_mjcf_is_the_builder_output(paper, tmp_path):

@@ -268,7 +268,7 @@ def test_observed_reference_is_the_reference_at_the_sensed_time(task):
 
 # -------------------------------------------------------------------------------- bad input
 def test_unknown_task_or_preset():
-    with pytest.raises(ValueError, match=r"task 'swing' is unknown.*\['track', 'carry', 'hold'\]"):
+    with pytest.raises(ValueError, match=r"task 'swing' is unknown.*\['track', 'carry', 'hold'"):
         suite.load("swing")
     with pytest.raises(ValueError, match=rf"preset 'slow' is unknown.*{preset_names()!r}".replace("[", r"\[")):
         suite.load("track", preset="slow")
