@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 
+from controllers.laws.registry import display_name
 from cooparm_mj.cli import main
 from cooparm_mj.experiments.evaluate import load_benchmark
 
@@ -55,7 +56,8 @@ def test_every_run_accounted_for_and_verdicts_agree(evaluated):
         met = sum(r["meets_bound"] for r in rows)
         assert entry["all"]["runs"] == 2 and entry["all"]["meets_bound"] == met
         assert (entry["verdict"] == "pass") == (met == 2)
-        assert f"| {ctrl} | {met} / 2 |" in md
+        assert f"| {display_name(ctrl)} | {met} / 2 |" in md  # a reference by its factory's name
+        assert f"## {ctrl}" in md  # and in full above its own tables
     # where C = B B_hat^-1 is indefinite the paper's law has no gain: said per case, with the reason
     sat = {r["pose"]: r for r in record["controllers"]["smc-sat"]["runs"]}
     assert sat["corner"]["status"] == "no_gain" and not sat["corner"]["meets_bound"]
