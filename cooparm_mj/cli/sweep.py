@@ -15,6 +15,7 @@ import signal
 import sys
 from pathlib import Path
 
+from controllers.errors import ConfigError
 from cooparm_mj.cli.common import add_progress_arg, deprecated, progress_bar
 from cooparm_mj.experiments.sweep import load_sweep_config, run_sweep
 from cooparm_mj.experiments.sweep import table as sweep_table
@@ -66,8 +67,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     signal.signal(signal.SIGTERM, _terminate)
     path = args.sweep
     if args.config is not None:
+        if path is not None:
+            raise ConfigError("give --sweep FILE (or the deprecated --config), not both")
         deprecated("--config FILE", "--sweep FILE")
-        path = path or args.config
+        path = args.config
     config = load_sweep_config(
         path,
         samples=args.samples,

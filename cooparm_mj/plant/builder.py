@@ -391,7 +391,7 @@ def export_mjcf(params: PlantConfig, path) -> None:
         "models/arms.xml (arms; every number's source is commented there) and cooparm_mj.plant.builder.add_rod "
         "(beam: vertex spacing l/(N-1), vertex mass rho*A*h, stub mass rho*A*h on each gripper, "
         "planar: x/z slides and a round section of the box's in-plane I, or the box section w/2, t/2 in 3D; "
-        "edge equality at the beam's E*A; E and poisson from cooparm_mj/plant/presets/*.toml: Table I with the "
+        "edge equality at the beam's E*A; E and poisson from cooparm_mj/configs/plants/*.toml: Table I with the "
         "density corrected, docs/physics.md). Do not edit by hand: regenerate. -->\n"
     )
     Path(path).write_text(header + spec.to_xml())
