@@ -286,6 +286,13 @@ def _fmt(x: float | None, scale: float = 1.0, digits: int = 3) -> str:
     return "–" if x is None else f"{x * scale:.{digits}g}"
 
 
+def _replaced_line(b: dict[str, Any]) -> list[str]:
+    """What the evaluation ran on instead of the set's own scenario or plant (none: no line)."""
+    parts = [f"scenario {b['scenario']}"] if "scenario" in b else []
+    parts += [f"plant {b['plant']}"] if "plant" in b else []
+    return [f"Run on {' and '.join(parts)} instead of the set's.", ""] if parts else []
+
+
 def markdown(record: dict[str, Any]) -> str:
     """The evaluation as Markdown: one aggregate row per controller, then per controller a row per
     case and per pose (run-level detail is in ``evaluation.json``)."""
@@ -312,6 +319,7 @@ def markdown(record: dict[str, Any]) -> str:
         "",
         f"Benchmark {b['source']} (sha256 {b['sha256'][:12]}), cooparm {p.get('cooparm')}, commit {commit}.",
         "",
+        *_replaced_line(b),
         head,
     ]
     out += [line(display_name(c), e["all"]) for c, e in record["controllers"].items()]

@@ -250,7 +250,7 @@ def format_summary(summary: dict[str, Any]) -> str:
             slices = " ".join(f"{m}/{n}" for m, n in zip(w["meets_bound"], w["runs"], strict=True))
             misses = "no miss" if w["miss_min"] is None else f"misses at {w['miss_min']:.3g} to {w['miss_max']:.3g}"
             span = f"[{w['edges'][0]:.3g}, {w['edges'][-1]:.3g}]"
-            lines.append(f"  {labels[ctrl]:<{width}} {name:<12} {span}  {slices}  ({misses})")
+            lines.append(f"  {labels[ctrl]:<{width}} {name:<12} {span:<12} {slices}  ({misses})")
     return "\n".join(lines)
 
 
