@@ -2,10 +2,14 @@
 
     import cooparm_mj as ca
 
-    scenario = ca.load_scenario("paper").replace(duration=1.0)   # a name, path=..., or ca.scenario_from_mapping
+    scenario = ca.load_scenario("paper").replace(duration=1.0)   # a name or a file, or ca.scenario_from_mapping
     run = ca.simulate(scenario, controller="smc-sat")             # or "my_pkg.laws:make", or a factory
     print(run.metrics["status"], run.metrics["rms_position_error_m"])
     run.save("runs/mine")                                         # metrics.json, timeseries.npz, figures
+
+Every shipped TOML file is in :mod:`cooparm_mj.configs` (``plants/``: the presets, ``scenarios/``,
+``experiments/``), found by discovery; :func:`register_preset` adds a preset of your own, and a plant
+file goes wherever a preset name does.
 
 Layers, bottom to top: :mod:`cooparm_mj.plant` (the MuJoCo plant, its accessors and the observer),
 :mod:`cooparm_mj.closedloop` (scenarios, the loop, metrics, figures, Rerun recording),
@@ -46,6 +50,7 @@ from controllers.errors import ConfigError, CooparmError  # noqa: E402
 from controllers.laws import ControlContext, Controller, ControlOutput, Gains, Measurement, register  # noqa: E402
 from cooparm_mj.closedloop.run import Run, run_scenario, simulate  # noqa: E402
 from cooparm_mj.closedloop.scenario import Scenario, load_scenario, scenario_from_mapping, scenario_names  # noqa: E402
+from cooparm_mj.plant.params import load_preset, preset_names, register_preset  # noqa: E402
 from cooparm_mj.provenance import package_version as _package_version  # noqa: E402
 
 __version__ = _package_version()
@@ -61,8 +66,11 @@ __all__ = [
     "Run",
     "Scenario",
     "__version__",
+    "load_preset",
     "load_scenario",
+    "preset_names",
     "register",
+    "register_preset",
     "run_scenario",
     "scenario_from_mapping",
     "scenario_names",

@@ -12,11 +12,16 @@ built-in laws register below through the same path a user's would:
 * ``ct``: computed torque on the same model (:mod:`controllers.laws.computed_torque`);
 * ``pd``: PD with gravity compensation, no beam model (:mod:`controllers.laws.pd`).
 
-The switching-gain design over an uncertainty box is :mod:`controllers.laws.design`.
+The switching-gain design over an uncertainty box is :mod:`controllers.laws.design`. A law declares
+how ``gamma = "design"`` is resolved for it with its ``gain_design`` attribute: a
+:class:`~controllers.laws.design.GainDesigner` (``name`` and ``resolve(cfg, problem)``), the name of
+one registered with :func:`~controllers.laws.design.register_gain_design` (the built-in ``"paper"``
+and ``"torque"`` are), or None.
 """
 
 from controllers.laws.computed_torque import ComputedTorque
 from controllers.laws.contract import ControlContext, Controller, ControllerFactory, ControlOutput, Measurement
+from controllers.laws.design import GainDesigner, PaperDesign, TorqueSpaceDesign, register_gain_design
 from controllers.laws.gains import Gains
 from controllers.laws.pd import PDGravity
 from controllers.laws.registry import available, gain_design_of, make, make_controller, register, resolve
@@ -35,18 +40,22 @@ __all__ = [
     "ControlOutput",
     "Controller",
     "ControllerFactory",
+    "GainDesigner",
     "Gains",
     "LawBase",
     "Measurement",
     "PDGravity",
+    "PaperDesign",
     "SlidingMode",
     "SlidingModeSat",
     "SlidingModeTorque",
+    "TorqueSpaceDesign",
     "available",
     "gain_design_of",
     "make",
     "make_controller",
     "register",
+    "register_gain_design",
     "resolve",
     "sliding_condition_held",
 ]

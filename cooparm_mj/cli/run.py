@@ -66,8 +66,12 @@ def _saturation_line(m: dict) -> str:
 
 def summary_lines(m: dict, verdict: dict | None) -> list[str]:
     """The run's summary: the bound's verdict, the saturation, the status, then the figures."""
-    lines = [_bound_line(verdict, m.get("controller", "the law")), _saturation_line(m)]
     status = m.get("status")
+    if status in ("ok", "torque_saturated"):
+        first = _bound_line(verdict, m.get("controller", "the law"))
+    else:
+        first = f"tracking bound: not judged (the run ended {status}: {m.get('reason')})"
+    lines = [first, _saturation_line(m)]
     lines.append(
         f"status: {status}" + (f" ({m.get('reason')})" if status in ("diverged", "interrupted", "error") else "")
     )

@@ -48,12 +48,12 @@ def _scenario_overrides(args: argparse.Namespace) -> dict:
     """``--scenario`` as the sweep's scenario (a name) or scenario file (an absolute path), ``--plant``
     as an absolute path, so that every worker finds them from any directory."""
     from cooparm_mj.closedloop.scenario import load_scenario
-    from cooparm_mj.plant.params import is_plant_file, load_config
+    from cooparm_mj.plant.params import load_config, names_a_file
 
     out: dict = {}
     if args.scenario is not None:
         load_scenario(args.scenario)  # a one-line error now, not one per run
-        if is_plant_file(args.scenario):
+        if names_a_file(args.scenario):
             out.update(scenario=Path(args.scenario).stem, scenario_file=str(Path(args.scenario).resolve()))
         else:
             out.update(scenario=args.scenario, scenario_file=None)

@@ -53,7 +53,7 @@ from controllers.model.closed_chain import ModelScaling
 from controllers.params import ConfigError
 from cooparm_mj import configs
 from cooparm_mj.plant.observer import NoiseSpec
-from cooparm_mj.plant.params import PlantConfig, is_plant_file, load_config, load_preset, substeps
+from cooparm_mj.plant.params import PlantConfig, load_config, load_preset, names_a_file, substeps
 
 __all__ = ["load_scenario", "Scenario", "scenario_from_mapping", "scenario_names", "with_overrides"]
 
@@ -324,7 +324,7 @@ def _plant_of(data: dict[str, Any], *, source: str, folder: Path | None, plant: 
             raise ConfigError(f"{source}: plant = {data['plant']!r}: expected the path of a plant file (.toml)")
         return load_config(beside(data["plant"]))
     preset = data.get("preset", "paper")
-    if isinstance(preset, str) and is_plant_file(preset):
+    if isinstance(preset, str) and names_a_file(preset):
         return load_config(beside(preset))
     return load_preset(preset)
 
@@ -395,7 +395,7 @@ def load_scenario(
         ConfigError: an unknown name (listing the known ones), a bad file, or a plant file given
             where the scenario goes (the message names ``--plant``).
     """
-    if path is None and name is not None and is_plant_file(name):
+    if path is None and name is not None and names_a_file(name):
         name, path = None, name
     if path is not None:
         path = Path(path)

@@ -84,11 +84,11 @@ class Benchmark:
     def on(self, *, scenario: str | Path | None = None, plant: str | Path | None = None) -> Benchmark:
         """This set with its scenario (a name or a scenario file) and/or its plant (a plant file)
         replaced; both are recorded in :meth:`identity`."""
-        from cooparm_mj.plant.params import is_plant_file
+        from cooparm_mj.plant.params import names_a_file
 
         changes: dict[str, Any] = {}
         if scenario is not None:
-            is_file = is_plant_file(scenario)
+            is_file = names_a_file(scenario)
             changes.update(
                 scenario=Path(scenario).stem if is_file else str(scenario),
                 scenario_file=str(Path(scenario).resolve()) if is_file else None,

@@ -84,7 +84,7 @@ def mismatch_table(
     from cooparm_mj.experiments.judge import designed_gains
     from cooparm_mj.experiments.mismatch import load_cases
     from cooparm_mj.experiments.sweep import run_local
-    from cooparm_mj.plant.params import is_plant_file
+    from cooparm_mj.plant.params import names_a_file
 
     for c in controllers:
         resolve(c)
@@ -92,7 +92,7 @@ def mismatch_table(
     nominal = base.replace(duration=duration or base.duration)
     # each law's own design, once, on the nominal model; a law without one gets the scenario's law's
     gains = {c: designed_gains(nominal, c if gain_design_of(c) is not None else None) for c in controllers}
-    where = lambda p: str(Path(p).resolve()) if p is not None and is_plant_file(p) else p  # noqa: E731
+    where = lambda p: str(Path(p).resolve()) if p is not None and names_a_file(p) else p  # noqa: E731
     names = list(load_cases(cases))
     tasks = [
         {

@@ -32,7 +32,7 @@ __all__ = [
     "DEFAULT_BASE",
     "PlantConfig",
     "PlantParams",
-    "is_plant_file",
+    "names_a_file",
     "load_config",
     "load_preset",
     "preset_names",
@@ -210,9 +210,9 @@ def preset_names() -> list[str]:
     return sorted({*configs.names("plants"), *_REGISTERED})
 
 
-def is_plant_file(spec: str | Path) -> bool:
+def names_a_file(spec: str | Path) -> bool:
     """Whether ``spec`` is meant as a file (a ``.toml`` name, a path with a separator, or an existing
-    file) rather than a preset name."""
+    path) rather than a name (of a preset, a scenario or a shipped experiments file)."""
     text = str(spec)
     return text.endswith(".toml") or "/" in text or (not isinstance(spec, str) and Path(spec).exists())
 
@@ -231,7 +231,7 @@ def load_preset(name: str | Path, *, _chain: tuple[str, ...] = ()) -> PlantConfi
 
     if not isinstance(name, (str, Path)) or not str(name):
         raise ConfigError(f"preset {name!r}: expected one of {preset_names()} or a plant file (.toml)")
-    if is_plant_file(name):
+    if names_a_file(name):
         return load_config(name)
     if name in _chain:
         raise ConfigError(f"preset {name!r}: the presets' bases form a cycle {' -> '.join((*_chain, name))}")
@@ -280,7 +280,7 @@ def load_config(path: str | Path | None = None, *, preset: str | None = None) ->
             f"[plant]){use}"
         )
     own = data.pop("preset", DEFAULT_BASE)
-    if isinstance(own, str) and is_plant_file(own):  # a base that is another plant file: beside this one
+    if isinstance(own, str) and names_a_file(own):  # a base that is another plant file: beside this one
         own = str(path.parent / own)
     base_name = preset or own
     params = apply_sections(_base(base_name, str(path), ()), data, source=str(path))
