@@ -62,7 +62,11 @@ def add_parser(sub) -> None:
         action="append",
         help=CONTROLLER_HELP.replace("default: the scenario's", "repeat for several; default smc-sat"),
     )
-    p.add_argument("--benchmark", type=Path, metavar="FILE", help="benchmark file (default: the project's, version 1)")
+    p.add_argument(
+        "--benchmark",
+        metavar="FILE|NAME",
+        help="benchmark file or a shipped one (default: benchmark_v1, the project's)",
+    )
     p.add_argument("--scenario", metavar="FILE|NAME", help="run the benchmark on this scenario (default: the set's)")
     p.add_argument("--plant", type=Path, metavar="FILE", help="run the benchmark on this plant file (your own beam)")
     p.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")

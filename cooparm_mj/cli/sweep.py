@@ -108,7 +108,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 def add_parser(sub) -> None:
     p = sub.add_parser("sweep", help="Monte Carlo robustness sweep over model mismatch (local pool or Ray)")
-    p.add_argument("--sweep", type=Path, metavar="FILE", help="sweep TOML file (default: the sliding-mode design box)")
+    p.add_argument(
+        "--sweep",
+        metavar="FILE|NAME",
+        help="sweep file, or a shipped one: sweep_wide, sweep_workspace (default: the sliding-mode design box)",
+    )
     p.add_argument("--scenario", metavar="FILE|NAME", help="the scenario of every run (default: the sweep file's)")
     p.add_argument("--plant", type=Path, metavar="FILE", help="put every run on this plant file (your own beam)")
     p.add_argument("--config", type=Path, help=argparse.SUPPRESS)  # deprecated: --sweep FILE

@@ -100,10 +100,14 @@ class Benchmark:
 
 
 def load_benchmark(path: str | Path | None = None) -> Benchmark:
-    """The benchmark set of ``path`` (default: the project's version 1)."""
-    if path is None:
-        text = configs.shipped("experiments", f"{DEFAULT}.toml").read_text()
-        data, source = tomllib.loads(text), f"{DEFAULT}.toml"
+    """The benchmark set of ``path``: a benchmark file or the name of a shipped one
+    (``cooparm_mj/configs/experiments/``; default the project's version 1, ``benchmark_v1``)."""
+    from cooparm_mj.plant.params import names_a_file
+
+    if path is None or (not names_a_file(path) and str(path) in configs.names("experiments")):
+        name = DEFAULT if path is None else str(path)
+        text = configs.shipped("experiments", f"{name}.toml").read_text()
+        data, source = tomllib.loads(text), f"{name}.toml"
     else:
         data, source = read_toml(path, what="benchmark file"), str(path)
         text = Path(path).read_text()

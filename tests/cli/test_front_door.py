@@ -258,3 +258,14 @@ def test_evaluate_records_the_plant_it_ran_on(own):
     assert on.identity()["plant"] == str(own["plant"].resolve()) and on.identity()["scenario"] == "my_scenario"
     task = _tasks(on, "smc-sat")[0]
     assert load_scenario(task["scenario"], path=task["scenario_file"], plant=task["plant"]).params.beam.length == 0.6
+
+
+@pytest.mark.parametrize("name", configs.names("experiments"))
+def test_every_shipped_experiments_file_loads_by_its_name(name):
+    from cooparm_mj.experiments.evaluate import load_benchmark
+    from cooparm_mj.experiments.mismatch import load_cases
+    from cooparm_mj.experiments.sweep import load_sweep_config
+
+    data = configs.read("experiments", name)
+    loader = load_benchmark if "benchmark" in data else load_sweep_config if "sweep" in data else load_cases
+    assert loader(name) and configs.file_kind(data) == "other"

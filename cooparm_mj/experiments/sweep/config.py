@@ -88,11 +88,18 @@ class SweepConfig:
         }
 
 
-def load_sweep_config(path: Path | None = None, **overrides: Any) -> SweepConfig:
-    """A :class:`SweepConfig` from a sweep file (or the defaults) with non-``None`` ``overrides``."""
+def load_sweep_config(path: str | Path | None = None, **overrides: Any) -> SweepConfig:
+    """A :class:`SweepConfig` from a sweep file, or the shipped one of that name
+    (``cooparm_mj/configs/experiments/``: ``sweep_wide``, ``sweep_workspace``), or the defaults, with
+    the non-``None`` ``overrides``."""
+    from cooparm_mj import configs
+    from cooparm_mj.plant.params import names_a_file
+
     data: dict[str, Any] = {}
     source = "sweep defaults"
-    if path is not None:
+    if path is not None and not names_a_file(path) and str(path) in configs.names("experiments"):
+        source, data = f"{path}.toml", configs.read("experiments", str(path))
+    elif path is not None:
         source = str(path)
         data = read_toml(path, what="sweep file")
     check_keys(data, ("sweep", "base", "ranges"), where=source)
