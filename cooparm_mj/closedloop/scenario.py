@@ -30,7 +30,12 @@ static sag, default 0.3), and tables:
   :func:`controllers.trajectory.resample_waypoints`);
 * ``[observer]``: ``delay_ticks`` and per-channel noise standard deviations;
 * ``[model]``: ``ModelScaling`` factors, to make the controller's model wrong on purpose;
-* ``[beam]``, ``[arms]``, ``[plant]``: overrides of the preset's system parameters.
+* ``[beam]``, ``[arms]``, ``[plant]``: overrides of the preset's (or plant file's) system parameters
+  (a ``[plant]`` table; the string ``plant = "my_beam.toml"`` names the plant file itself).
+
+A user's own beam: a plant file ``my_beam.toml`` (checked with ``cooparm verify --plant
+my_beam.toml``) and a scenario with ``plant = "my_beam.toml"`` (``cooparm run --scenario
+my_scenario.toml``); ``load_scenario(name, plant=...)`` (``--plant FILE``) puts any scenario on it.
 
 Unknown keys are errors naming the key and what was expected.
 """
