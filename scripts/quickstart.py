@@ -3,6 +3,7 @@
 
     python3 scripts/quickstart.py run [--extras a,b] [--out DIR] [RUN ARGS]   # the paper scenario (cooparm run)
     python3 scripts/quickstart.py test [PYTEST ARGS]                           # the whole test suite
+    python3 scripts/quickstart.py docs                                         # the documentation site into site/
 
 Set-up is idempotent: the virtual environment is created once, and the project is installed into it
 (editable) with the exact versions of ``requirements.lock`` each time, which is quick when nothing
@@ -10,7 +11,9 @@ changed. Each step prints one line (and pip's own progress). ``run`` installs wh
 plus the extras ``--extras`` names (e.g. ``--extras video`` for ``cooparm run --video``), at the
 locked versions; ``test`` adds the extras ``dev`` (pytest, ruff),
 ``ray`` (the tests exercise the Ray backend of ``cooparm sweep``), ``rl`` (the Gymnasium adapter's
-``check_env`` test) and ``video`` (the MP4 test). The lock also pins the build
+``check_env`` test) and ``video`` (the MP4 test); ``docs`` installs the extra ``docs`` (MkDocs,
+mkdocstrings) and builds the site from ``docs/`` and ``mkdocs.yml`` into ``site/`` with
+``mkdocs build --strict``, so that any warning fails it. The lock also pins the build
 backend (setuptools), through ``PIP_CONSTRAINT``. ``scripts/lock.py`` regenerates the lock.
 """
 
@@ -81,9 +84,16 @@ def _take(rest: list[str], flag: str) -> tuple[str | None, list[str]]:
 
 
 def main(argv: list[str]) -> int:
-    if not argv or argv[0] not in ("run", "test"):
+    if not argv or argv[0] not in ("run", "test", "docs"):
         print(__doc__)
         return 2
+    if argv[0] == "docs":
+        if argv[1:]:
+            print(f"quickstart.py docs: takes no arguments, got {' '.join(argv[1:])}", file=sys.stderr)
+            return 2
+        bindir = setup("docs")
+        mkdocs = [str(bindir / "mkdocs"), "build", "--strict", "--site-dir", str(ROOT / "site")]
+        return subprocess.call(mkdocs, cwd=ROOT, env={**os.environ, "NO_MKDOCS_2_WARNING": "1"})
     env = {**os.environ, "MPLBACKEND": "Agg"}
     if argv[0] == "test":
         bindir = setup("dev,ray,rl,video")

@@ -10,8 +10,8 @@ static sag, default 0.3), and tables:
 * ``[trajectory]``: ``kind = "carry"`` (``waypoints``, ``durations``, ``dwell``), ``"quintic"``
   (``start``, ``goal``, ``duration``, ``t0``) or ``"sinusoid"`` (``centre``, ``amplitude``,
   ``frequency``, ``phase``, ``ramp``); beam poses are absolute (m, m, rad);
-* ``[gains]``: the controller's gains (``controllers.laws.smc.Gains``: ``lam``, ``gamma``, ``phi``, ``kp``,
-  ``kd``); ``gamma = "design"`` designs the switching gain for the scenario's trajectory over the
+* ``[gains]``: the controller's gains (``controllers.laws.gains.Gains``: ``lam``, ``gamma``, ``layer_width``,
+  ``kp``, ``kd``, ...); ``gamma = "design"`` designs the switching gain for the scenario's trajectory over the
   uncertainty box of ``controllers.laws.design.ScalingBox`` (+-30 % on link masses, inertias, EI, rho A
   and a payload up to 0.5 kg) the way the controller asks (``gain_design``: the paper's condition for
   its ``layer``, the torque-space law's own, or none), and ``layer_bandwidth`` (1/s) sets
@@ -20,8 +20,13 @@ static sag, default 0.3), and tables:
   m_i)`` for the torque-space law (``controllers.laws.design.TorqueDesign.layer_width``; it must
   exceed ``kd``); ``torque_layer_bandwidth`` (1/s, default ``layer_bandwidth``) sets the torque-space
   law's alone;
-* ``f2_source``, ``f2_blend``: how the controller uses the wrist wrench, ``layer``: ``"joint"`` or
-  ``"vector"`` boundary layer (``controllers.laws.smc.Controller``);
+* ``f2_source``, ``f2_blend``: how the built-in laws handle the wrist wrench (default
+  ``"regulated"``: the contract's load distribution, :mod:`controllers.laws.loads`; ``"measured"``
+  with ``f2_blend`` is the paper's law), ``layer``: ``"joint"`` or ``"vector"`` boundary layer
+  (:meth:`controllers.laws.surface.LawBase.boundary_layer`);
+* ``[internal_force]``: the squeeze every controller's wrench helper regulates
+  (:class:`controllers.laws.loads.InternalForceSpec`: ``setpoint`` (N, N, N m), ``ki`` (1/s),
+  ``integral_limit``, ``feedback``); default zero internal force, integral feedback;
 * ``[task]``: the task made from the trajectory (:class:`controllers.trajectory.TaskTransform`):
   ``amplitude`` (factor on the excursion about the start pose), ``speed`` (factor on the speed),
   ``start_offset`` (m, m, rad: the start pose moved within the workspace box, the excursion
@@ -53,6 +58,7 @@ import numpy as np
 from controllers import trajectory as traj_mod
 from controllers.config import check_integer, check_keys, check_number, check_vector, read_toml
 from controllers.laws import Gains, resolve
+from controllers.laws.loads import InternalForceSpec
 from controllers.laws.surface import check_options
 from controllers.model.closed_chain import ModelScaling
 from controllers.params import ConfigError
@@ -88,6 +94,7 @@ class Scenario:
     controller_options: dict[str, Any] = field(default_factory=dict)
     settle_time: float = 0.3
     task: dict[str, Any] = field(default_factory=dict)
+    internal_force: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         check_number("scenario.duration", self.duration, "s", positive=True)
@@ -100,6 +107,11 @@ class Scenario:
         _check_tables(self)
         self.trajectory()  # validates the trajectory table
         resolve(self.controller)  # a name, entry point or importable reference
+
+    @property
+    def internal_force_spec(self) -> InternalForceSpec:
+        """The ``[internal_force]`` table as the controller's :class:`~controllers.laws.loads.InternalForceSpec`."""
+        return InternalForceSpec.from_table(self.internal_force)
 
     @property
     def control_dt(self) -> float:
@@ -307,6 +319,7 @@ def _check_tables(s: Scenario) -> None:
     with _as_table(where, "ModelScaling", "model"):
         ModelScaling(**s.model)
     check_options(s.controller_options, where=where)
+    InternalForceSpec.from_table(s.internal_force, where=where)
 
 
 def _plant_of(data: dict[str, Any], *, source: str, folder: Path | None, plant: str | Path | None) -> PlantConfig:
@@ -342,10 +355,22 @@ def scenario_from_mapping(
     folder: str | Path | None = None,
     plant: str | Path | None = None,
 ) -> Scenario:
-    """A scenario from the contents of a scenario file (module docstring), e.g. ``tomllib.load``'s
-    result or a dict built in code; ``source`` names it in error messages (default ``name``);
-    ``folder`` is where its ``plant`` file path starts (default: the working directory); ``plant``
-    (a plant file or preset name) replaces the file's ``preset`` / ``plant``."""
+    """A scenario from the contents of a scenario file (module docstring).
+
+    Args:
+        data: E.g. ``tomllib.load``'s result or a dict built in code.
+        name: The scenario's name.
+        source: What error messages call it (default ``scenario 'NAME'``).
+        folder: Where its ``plant = "file.toml"`` path starts (default: the working directory).
+        plant: A plant file or preset name that replaces the file's ``preset`` / ``plant``.
+
+    Returns:
+        The scenario, checked.
+
+    Raises:
+        ConfigError: Any unknown key or bad value, naming it, ``preset`` and ``plant`` both given,
+            or a plant file's contents (the message names ``--plant``).
+    """
     source = source or f"scenario {name!r}"
     check_keys(data, _TOP_KEYS, where=source)
     if "trajectory" not in data and configs.file_kind(data) == "plant":
@@ -360,7 +385,7 @@ def scenario_from_mapping(
     params = dataclasses.replace(params, name=name)
     if "trajectory" not in data:
         raise ConfigError(f"{source}: missing table [trajectory]")
-    for key in ("gains", "observer", "model", "trajectory", "task"):
+    for key in ("gains", "observer", "model", "trajectory", "task", "internal_force"):
         if key in data and not isinstance(data[key], dict):
             raise ConfigError(f"{source}: {key} = {data[key]!r}: expected a table")
     return Scenario(
@@ -377,11 +402,16 @@ def scenario_from_mapping(
         controller_options={k: data[k] for k in ("f2_source", "f2_blend", "layer") if k in data},
         settle_time=data.get("settle_time", 0.3),
         task=dict(data.get("task", {})),
+        internal_force=dict(data.get("internal_force", {})),
     )
 
 
 def scenario_names() -> list[str]:
-    """The named scenarios: every TOML file in ``cooparm_mj/configs/scenarios/``, by file name."""
+    """The named scenarios.
+
+    Returns:
+        The file names (without ``.toml``) of every TOML file in ``cooparm_mj/configs/scenarios/``.
+    """
     return configs.names("scenarios")
 
 
@@ -391,13 +421,16 @@ def load_scenario(
     """A scenario by name (:func:`scenario_names`) or from a scenario file.
 
     Args:
-        name: a scenario name or the path of a scenario file (a ``.toml`` name, a path with a
+        name: A scenario name or the path of a scenario file (a ``.toml`` name, a path with a
             separator, or an existing file); default ``paper``.
-        path: the path of a scenario file (the older spelling of a file ``name``).
-        plant: a plant file (or preset name) that replaces the scenario's ``preset`` / ``plant``.
+        path: The path of a scenario file (the older spelling of a file ``name``).
+        plant: A plant file (or preset name) that replaces the scenario's ``preset`` / ``plant``.
+
+    Returns:
+        The scenario, checked.
 
     Raises:
-        ConfigError: an unknown name (listing the known ones), a bad file, or a plant file given
+        ConfigError: An unknown name (listing the known ones), a bad file, or a plant file given
             where the scenario goes (the message names ``--plant``).
     """
     if path is None and name is not None and names_a_file(name):

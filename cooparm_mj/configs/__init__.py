@@ -36,6 +36,7 @@ SCENARIO_KEYS = frozenset(
         "layer",
         "settle_time",
         "task",
+        "internal_force",
     }
 )
 

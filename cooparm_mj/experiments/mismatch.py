@@ -216,9 +216,19 @@ def _read_toml(path: str | Path | None, default: str) -> tuple[dict[str, Any], s
 
 
 def load_cases(path: str | Path | None = None) -> dict[str, MismatchCase]:
-    """Named cases of a cases file, or of the shipped experiments file of that name
-    (``"mismatch_table"``, the README's table); default the project's
-    ``cooparm_mj/configs/experiments/mismatch_cases.toml``."""
+    """Named cases of a mismatch-cases file, or of the shipped experiments file of that name.
+
+    Args:
+        path: The file, or a shipped file's name (``"mismatch_table"``, the README's table;
+            ``"mismatch_cases"``); default the project's ``mismatch_cases``
+            (``cooparm_mj/configs/experiments/mismatch_cases.toml``).
+
+    Returns:
+        The cases by name, in the file's order.
+
+    Raises:
+        ConfigError: A file that is missing or not TOML, or a bad key or value, naming it.
+    """
     data, source = _read_toml(path, "mismatch_cases")
     unknown = set(data) - {"case"}
     if unknown:

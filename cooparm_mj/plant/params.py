@@ -175,17 +175,18 @@ DEFAULT_BASE = "paper"  # the base of a plant file without a ``preset`` key
 
 
 def register_preset(name: str, source: str | Path | PlantConfig, *, replace: bool = False) -> None:
-    """Make ``source`` known as the preset ``name`` in this process, the path the shipped presets
-    (every TOML file in ``cooparm_mj/configs/plants/``) take.
+    """Make ``source`` known as the preset ``name`` in this process.
+
+    The shipped presets (every TOML file in ``cooparm_mj/configs/plants/``) are found the same way.
 
     Args:
-        name: the preset's name (non-empty, no path separator, not ending in ``.toml``).
-        source: a plant file (its ``preset`` key, default ``paper``, is its base) or a
+        name: The preset's name (non-empty, no path separator, not ending in ``.toml``).
+        source: A plant file (its ``preset`` key, default ``paper``, is its base) or a
             :class:`PlantConfig`.
-        replace: redefine a name that is registered or shipped already.
+        replace: Redefine a name that is registered or shipped already.
 
     Raises:
-        ConfigError: a bad name, a name taken (without ``replace``), a file that does not exist or a
+        ConfigError: A bad name, a name taken (without ``replace``), a file that does not exist or a
             source of another type.
     """
     if not (isinstance(name, str) and name and "/" not in name and not name.endswith(".toml")):
@@ -204,29 +205,51 @@ def register_preset(name: str, source: str | Path | PlantConfig, *, replace: boo
 
 
 def preset_names() -> list[str]:
-    """Every preset name: the shipped plant files' and those registered in this process, sorted."""
+    """Every preset name.
+
+    Returns:
+        The shipped plant files' names and those registered in this process, sorted.
+    """
     from cooparm_mj import configs
 
     return sorted({*configs.names("plants"), *_REGISTERED})
 
 
 def names_a_file(spec: str | Path) -> bool:
-    """Whether ``spec`` is meant as a file (a ``.toml`` name, a path with a separator, or an existing
-    path) rather than a name (of a preset, a scenario or a shipped experiments file)."""
+    """Whether ``spec`` is meant as a file rather than a name (of a preset, a scenario or a shipped
+    experiments file).
+
+    Args:
+        spec: A name or a path.
+
+    Returns:
+        True for a ``.toml`` name, a path with a separator, or an existing path.
+    """
     text = str(spec)
     return text.endswith(".toml") or "/" in text or (not isinstance(spec, str) and Path(spec).exists())
 
 
-def load_preset(name: str | Path, *, _chain: tuple[str, ...] = ()) -> PlantConfig:
-    """The preset ``name`` (:func:`preset_names`: the shipped ``paper`` (Table I, accurate plant),
-    ``soft`` (a thin strip with f1 = 8.4 Hz on a horizontal table), ``fast`` (coarse plant for
-    learning), ``steel_beam``, ``carbon_strip``, ``long_beam``, and any registered with
-    :func:`register_preset`), or a plant file wherever a preset name goes (:func:`load_config`).
+def load_preset(name: str | Path) -> PlantConfig:
+    """The named preset, or a plant file wherever a preset name goes (:func:`load_config`).
+
+    The shipped presets: ``paper`` (Table I, accurate plant), ``soft`` (a thin strip with f1 = 8.4 Hz
+    on a horizontal table), ``fast`` (coarse plant for learning), ``steel_beam``, ``carbon_strip``,
+    ``long_beam``; and any registered with :func:`register_preset`.
+
+    Args:
+        name: One of :func:`preset_names`, or a plant file.
+
+    Returns:
+        The plant's configuration.
 
     Raises:
-        ConfigError: an unknown name (the message lists the known ones), a bad file, or presets
+        ConfigError: An unknown name (the message lists the known ones), a bad file, or presets
             whose ``preset`` keys form a cycle.
     """
+    return _load_preset(name, ())
+
+
+def _load_preset(name: str | Path, _chain: tuple[str, ...]) -> PlantConfig:
     from cooparm_mj import configs
 
     if not isinstance(name, (str, Path)) or not str(name):
@@ -253,16 +276,23 @@ def load_preset(name: str | Path, *, _chain: tuple[str, ...] = ()) -> PlantConfi
 def _base(base_name: Any, where: str, chain: tuple[str, ...]) -> PlantConfig:
     if not isinstance(base_name, str):
         raise ConfigError(f"{where}: preset = {base_name!r}: expected one of {preset_names()} or a plant file")
-    return load_preset(base_name, _chain=chain)
+    return _load_preset(base_name, chain)
 
 
 def load_config(path: str | Path | None = None, *, preset: str | None = None) -> PlantConfig:
-    """Parameters from a plant file laid over a preset (module docstring); the ``preset`` argument,
-    when given, overrides the file's own. Without a file: the preset (default ``paper``).
+    """Parameters from a plant file laid over a preset (module docstring).
+
+    Args:
+        path: A plant file; without one, the preset.
+        preset: The base preset (a name or a plant file); overrides the file's own (default ``paper``).
+
+    Returns:
+        The plant's configuration, named after the file.
 
     Raises:
-        ConfigError: a missing or bad file, an unknown key, or a scenario file given as a plant file
-            (the message names ``--scenario``).
+        ConfigError: A file that is missing, a folder or not TOML, an unknown preset, a bad key or
+            value, naming it, or a scenario file given as a plant file (the message names
+            ``--scenario``).
     """
     if path is None:
         return load_preset(preset or DEFAULT_BASE)

@@ -89,9 +89,19 @@ class SweepConfig:
 
 
 def load_sweep_config(path: str | Path | None = None, **overrides: Any) -> SweepConfig:
-    """A :class:`SweepConfig` from a sweep file, or the shipped one of that name
-    (``cooparm_mj/configs/experiments/``: ``sweep_wide``, ``sweep_workspace``), or the defaults, with
-    the non-``None`` ``overrides``."""
+    """A :class:`SweepConfig` from a sweep file, a shipped one, or the defaults.
+
+    Args:
+        path: The sweep file, or the name of a shipped one (``cooparm_mj/configs/experiments/``:
+            ``sweep_wide``, ``sweep_workspace``); None for the defaults (the sliding-mode design box).
+        **overrides: ``SweepConfig`` fields to replace; ``None`` values are ignored.
+
+    Returns:
+        The sweep's configuration, checked.
+
+    Raises:
+        ConfigError: A file that is missing or not TOML, or a bad key or value, naming it.
+    """
     from cooparm_mj import configs
     from cooparm_mj.plant.params import names_a_file
 
