@@ -595,6 +595,11 @@ def register_gain_design(name: str, designer: GainDesigner, *, replace: bool = F
     """Make ``designer`` (a :class:`GainDesigner`) known as ``name``, so that a law may declare
     ``gain_design = name``; the built-in ``"paper"`` and ``"torque"`` register here too.
 
+    Args:
+        name: The name a law's ``gain_design`` may give.
+        designer: An object with ``name`` and ``resolve(cfg, problem)``.
+        replace: Redefine a name that is registered already.
+
     Raises:
         ConfigError: a bad name, an object without ``name`` and ``resolve``, or a name taken
             (without ``replace``).

@@ -5,8 +5,8 @@
 environment steps over bare plant stepping, same run) run by default; ``law-cost`` (µs per control
 tick of each built-in law, :mod:`~cooparm_mj.bench.law_cost`) and ``plant-levers`` (what each plant
 lever buys in speed at fixed fidelity, :mod:`~cooparm_mj.bench.plant_levers`) on request
-(``--only``). A group that takes a ``preset`` keyword gets ``cooparm bench --preset``. Rows are
-medians after a warm-up.
+(``--only``). A group that takes a ``preset`` or ``repeat`` keyword gets ``cooparm bench --preset``
+/ ``--repeat``. Rows are medians after a warm-up.
 """
 
 from __future__ import annotations
@@ -33,12 +33,15 @@ BENCHMARKS: dict[str, Callable[..., list[BenchRow]]] = {
 DEFAULT_GROUPS = ("plant", "model", "loop", "env")  # what `cooparm bench` runs without --only
 
 
-def run_benchmarks(names: list[str] | None = None, *, quick: bool = False, preset: str | None = None) -> list[BenchRow]:
+def run_benchmarks(
+    names: list[str] | None = None, *, quick: bool = False, preset: str | None = None, repeat: int | None = None
+) -> list[BenchRow]:
     """The rows of the groups ``names`` (:data:`DEFAULT_GROUPS` when None), in :data:`BENCHMARKS`
-    order; ``preset`` goes to the groups that take one."""
+    order; ``preset`` and ``repeat`` (when given) go to the groups that take them."""
     rows: list[BenchRow] = []
+    given = {k: v for k, v in (("preset", preset), ("repeat", repeat)) if v is not None}
     for name, fn in BENCHMARKS.items():
         if name in (DEFAULT_GROUPS if names is None else names):
-            takes = preset is not None and "preset" in inspect.signature(fn).parameters
-            rows.extend(fn(quick, preset=preset) if takes else fn(quick))
+            takes = inspect.signature(fn).parameters
+            rows.extend(fn(quick, **{k: v for k, v in given.items() if k in takes}))
     return rows

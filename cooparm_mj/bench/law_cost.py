@@ -19,9 +19,9 @@ __all__ = ["LAWS", "law_cost_rows"]
 LAWS = ("smc", "smc-sat", "smc-torque", "ct", "pd")
 
 
-def law_cost_rows(quick: bool = False) -> list[BenchRow]:
-    """``law-cost/<law>/median`` and ``law-cost/<law>/iqr`` (µs per tick): 3000 states x 5 passes
-    (``quick``: 200 x 1)."""
+def law_cost_rows(quick: bool = False, *, repeat: int | None = None) -> list[BenchRow]:
+    """``law-cost/<law>/median`` and ``law-cost/<law>/iqr`` (µs per tick): 3000 states x ``repeat``
+    interleaved passes (default 5; ``quick``: 200 states x 1)."""
     from controllers.laws import Measurement, make_controller
     from controllers.model.closed_chain import ClosedChainModel
     from controllers.trajectory import beam_to_joint
@@ -29,6 +29,7 @@ def law_cost_rows(quick: bool = False) -> list[BenchRow]:
     from cooparm_mj.closedloop.scenario import load_scenario
 
     n, repeats = (200, 1) if quick else (3000, 5)
+    repeats = repeats if repeat is None else repeat
     scenario = load_scenario("paper")
     model = ClosedChainModel(scenario.params)
     opts = dict(scenario.controller_options)

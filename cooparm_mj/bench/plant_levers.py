@@ -56,24 +56,26 @@ def _model(params, options):
     return model
 
 
-def plant_lever_rows(quick: bool = False, *, preset: str = "paper") -> list[BenchRow]:
+def plant_lever_rows(quick: bool = False, *, preset: str = "paper", repeat: int | None = None) -> list[BenchRow]:
     """Per variant ``plant-levers/<key>/step`` (µs per step), ``.../real_time_factor`` and
     ``.../vs_0.1.0`` (speed-up), and for each plant variant ``.../err_<quantity>`` (% of the
-    reference); 7 rounds (``quick``: 1 round of 200 steps). ``preset``: a preset name or plant file."""
+    reference); ``repeat`` rounds of 2000 steps (default 7; ``quick``: 1 round of 200 steps).
+    ``preset``: a preset name or plant file."""
     import mujoco
 
     from cooparm_mj.experiments import verify
     from cooparm_mj.plant.params import load_preset
 
     base = load_preset(preset)
-    repeat, nstep = (1, 200) if quick else (7, 2000)
+    rounds, nstep = (1, 200) if quick else (7, 2000)
+    rounds = rounds if repeat is None else repeat
     built = []
     for key, _, plant, options in VARIANTS:
         params = base.replace(plant=plant)
         model = _model(params, options)
         built.append((key, params, options, model, mujoco.MjData(model)))
     walls: dict[str, list[float]] = {key: [] for key, *_ in built}
-    for _ in range(repeat):
+    for _ in range(rounds):
         for key, _, _, model, data in built:
             mujoco.mj_resetData(model, data)
             t0 = time.perf_counter()

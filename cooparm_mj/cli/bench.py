@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
+from controllers.config import check_integer
 from controllers.errors import ConfigError
 
 __all__ = ["add_parser", "cmd_bench"]
@@ -21,7 +22,9 @@ def cmd_bench(args: argparse.Namespace) -> int:
             raise ConfigError(
                 f"--only {args.only!r}: unknown group {unknown[0]!r}; expected one of {list(bench.BENCHMARKS)}"
             )
-    rows = bench.run_benchmarks(only, quick=args.quick, preset=args.preset)
+    if args.repeat is not None:
+        check_integer("--repeat", args.repeat, minimum=1)
+    rows = bench.run_benchmarks(only, quick=args.quick, preset=args.preset, repeat=args.repeat)
     if args.json:
         from cooparm_mj.provenance import provenance
 
@@ -40,5 +43,6 @@ def add_parser(sub) -> None:
         help="comma-separated benchmark groups: plant, model, loop, env (the default set), law-cost, plant-levers",
     )
     p.add_argument("--preset", metavar="NAME|FILE", help="preset or plant file of plant-levers (default paper)")
+    p.add_argument("--repeat", type=int, metavar="N", help="rounds of law-cost and plant-levers (default 5 and 7)")
     p.add_argument("--quick", action="store_true", help="fewer repeats (for smoke tests)")
     p.set_defaults(func=cmd_bench)

@@ -18,6 +18,11 @@ from cooparm_mj.cli.common import add_progress_arg, progress_bar
 __all__ = ["add_parser", "cmd_evaluate_env"]
 
 
+def _names(values: list[str] | None) -> list[str]:
+    """``--tasks a b`` or ``--tasks a,b`` (or both) as one list."""
+    return [n for v in values or () for n in v.split(",") if n]
+
+
 def cmd_evaluate_env(args: argparse.Namespace) -> int:
     from cooparm_mj.suite import cooparm as domain
     from cooparm_mj.suite import policies
@@ -31,11 +36,11 @@ def cmd_evaluate_env(args: argparse.Namespace) -> int:
         domain.get_params(preset)
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
-    tasks = args.tasks.split(",") if args.tasks else list(domain.SUITE)
+    tasks = _names(args.tasks) or list(domain.SUITE)
     unknown = [t for t in tasks if t not in domain.SUITE]
     if unknown:
         raise ConfigError(f"--tasks: task {unknown[0]!r} is unknown; expected some of {list(domain.SUITE)}")
-    names = args.policies.split(",") if args.policies else list(policies.BASELINE_POLICIES)
+    names = _names(args.policies) or list(policies.BASELINE_POLICIES)
     for name in names:
         if name != "zero":
             resolve(name)
@@ -76,10 +81,11 @@ def add_parser(sub) -> None:
         type=float,
         help="s (default: the preset's, 1 ms at paper and soft, 20 ms at fast; the controllers are designed for 1 ms)",
     )
-    p.add_argument("--tasks", help="comma-separated tasks (default: every registered one)")
+    p.add_argument("--tasks", nargs="+", help="tasks, space- or comma-separated (default: every registered one)")
     p.add_argument(
         "--policies",
-        help="comma-separated: 'zero', controller names or references (default: zero,smc-sat,ct,pd)",
+        nargs="+",
+        help="'zero', controller names or references, space- or comma-separated (default: zero smc-sat ct pd)",
     )
     add_progress_arg(p)
     p.set_defaults(func=cmd_evaluate_env)
