@@ -21,6 +21,7 @@ from cooparm_mj.plant.params import PlantConfig, load_config, load_preset, prese
 
 __all__ = [
     "CONTROLLER_HELP",
+    "add_experiment_args",
     "add_plant_args",
     "add_progress_arg",
     "add_scenario_args",
@@ -120,6 +121,17 @@ def scenario_from_args(args: argparse.Namespace):
     if getattr(args, "config", None) is not None:
         deprecated("--config FILE", "--scenario FILE")
     return scenario
+
+
+def add_experiment_args(p: argparse.ArgumentParser, kind: str, *, shipped: str, default: str, runs: str) -> None:
+    """``--KIND FILE|NAME`` (an experiments file, or a shipped one of ``shipped``, default
+    ``default``), and ``--scenario FILE|NAME`` and ``--plant FILE`` that put ``runs`` on another
+    scenario or on a plant file (``sweep``, ``evaluate``)."""
+    p.add_argument(
+        f"--{kind}", metavar="FILE|NAME", help=f"{kind} file, or a shipped one: {shipped} (default: {default})"
+    )
+    p.add_argument("--scenario", metavar="FILE|NAME", help=f"the scenario of {runs} (default: the file's)")
+    p.add_argument("--plant", type=Path, metavar="FILE", help=f"put {runs} on this plant file (your own beam)")
 
 
 def add_progress_arg(p: argparse.ArgumentParser) -> None:

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from controllers.config import check_integer
 from controllers.laws import resolve
-from cooparm_mj.cli.common import CONTROLLER_HELP, add_progress_arg, progress_bar
+from cooparm_mj.cli.common import CONTROLLER_HELP, add_experiment_args, add_progress_arg, progress_bar
 from cooparm_mj.experiments.evaluate import evaluate, load_benchmark
 
 __all__ = ["add_parser", "cmd_evaluate"]
@@ -62,13 +62,7 @@ def add_parser(sub) -> None:
         action="append",
         help=CONTROLLER_HELP.replace("default: the scenario's", "repeat for several; default smc-sat"),
     )
-    p.add_argument(
-        "--benchmark",
-        metavar="FILE|NAME",
-        help="benchmark file or a shipped one (default: benchmark_v1, the project's)",
-    )
-    p.add_argument("--scenario", metavar="FILE|NAME", help="run the benchmark on this scenario (default: the set's)")
-    p.add_argument("--plant", type=Path, metavar="FILE", help="run the benchmark on this plant file (your own beam)")
+    add_experiment_args(p, "benchmark", shipped="benchmark_v1", default="benchmark_v1, the project's", runs="its runs")
     p.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
     p.add_argument("--out", type=Path, default=Path("runs/evaluate"))
     add_progress_arg(p)

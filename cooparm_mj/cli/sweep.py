@@ -16,7 +16,7 @@ import sys
 from pathlib import Path
 
 from controllers.errors import ConfigError
-from cooparm_mj.cli.common import add_progress_arg, deprecated, progress_bar
+from cooparm_mj.cli.common import add_experiment_args, add_progress_arg, deprecated, progress_bar
 from cooparm_mj.experiments.sweep import load_sweep_config, run_sweep
 from cooparm_mj.experiments.sweep import table as sweep_table
 
@@ -108,13 +108,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 def add_parser(sub) -> None:
     p = sub.add_parser("sweep", help="Monte Carlo robustness sweep over model mismatch (local pool or Ray)")
-    p.add_argument(
-        "--sweep",
-        metavar="FILE|NAME",
-        help="sweep file, or a shipped one: sweep_wide, sweep_workspace (default: the sliding-mode design box)",
+    add_experiment_args(
+        p, "sweep", shipped="sweep_wide, sweep_workspace", default="the sliding-mode design box", runs="every run"
     )
-    p.add_argument("--scenario", metavar="FILE|NAME", help="the scenario of every run (default: the sweep file's)")
-    p.add_argument("--plant", type=Path, metavar="FILE", help="put every run on this plant file (your own beam)")
     p.add_argument("--config", type=Path, help=argparse.SUPPRESS)  # deprecated: --sweep FILE
     p.add_argument("--samples", type=int, help="number of samples (default: the file's, or 16)")
     p.add_argument("--seed", type=int, help="sweep seed (default: the file's, or 0)")
