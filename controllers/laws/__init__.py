@@ -19,11 +19,16 @@ built-in laws register below through the same path a user's would:
 Every built-in law takes its wrench from the contract's load distribution
 (:mod:`controllers.laws.loads`), which a user's law uses the same way.
 
-The switching-gain design over an uncertainty box is :mod:`controllers.laws.design`.
+The switching-gain design over an uncertainty box is :mod:`controllers.laws.design`. A law declares
+how ``gamma = "design"`` is resolved for it with its ``gain_design`` attribute: a
+:class:`~controllers.laws.design.GainDesigner` (``name`` and ``resolve(cfg, problem)``), the name of
+one registered with :func:`~controllers.laws.design.register_gain_design` (the built-in ``"paper"``
+and ``"torque"`` are), or None.
 """
 
 from controllers.laws.computed_torque import ComputedTorque
 from controllers.laws.contract import ControlContext, Controller, ControllerFactory, ControlOutput, Measurement
+from controllers.laws.design import GainDesigner, PaperDesign, TorqueSpaceDesign, register_gain_design
 from controllers.laws.gains import Gains
 from controllers.laws.impedance import ObjectImpedance
 from controllers.laws.loads import InternalForceSpec, LoadDistribution
@@ -44,6 +49,7 @@ __all__ = [
     "ControlOutput",
     "Controller",
     "ControllerFactory",
+    "GainDesigner",
     "Gains",
     "InternalForceSpec",
     "LawBase",
@@ -51,15 +57,18 @@ __all__ = [
     "Measurement",
     "ObjectImpedance",
     "PDGravity",
+    "PaperDesign",
     "SlidingMode",
     "SlidingModePaper",
     "SlidingModeSat",
     "SlidingModeTorque",
+    "TorqueSpaceDesign",
     "available",
     "gain_design_of",
     "make",
     "make_controller",
     "register",
+    "register_gain_design",
     "resolve",
     "sliding_condition_held",
 ]

@@ -31,7 +31,11 @@ def video_unavailable() -> str:
         import imageio  # noqa: F401
         import imageio_ffmpeg  # noqa: F401
     except ImportError as exc:
-        return f"the video encoder is not installed ({exc.name}): pip install 'cooparm[video]'"
+        # through the lock, as the rest of the set-up (a bare pip install would bypass it)
+        return (
+            f"the video encoder is not installed ({exc.name}): install it with "
+            "python3 scripts/quickstart.py run --extras video ... (it installs the extra at the locked versions)"
+        )
     return gl_unavailable()
 
 
@@ -84,7 +88,8 @@ class VideoRecorder:
         self._next += 1.0 / self.fps
         r = self._renderer
         r.update_scene(plant.data, camera=self._cam)
-        draw_overlay(r.scene, plant.view.beam_snapshot(), q_r_d, self.length, self.magnify, append=True)
+        snap, rod = plant.view.beam_snapshot(), float(plant.model.flex_radius[0])
+        draw_overlay(r.scene, snap, q_r_d, self.length, self.magnify, append=True, rod_radius=rod)
         self._writer.append_data(self._caption(r.render(), t))
         self.frames += 1
 

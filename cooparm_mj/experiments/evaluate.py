@@ -1,6 +1,6 @@
 """``cooparm evaluate``: a controller scored on a fixed, versioned benchmark set.
 
-A benchmark set (TOML, ``cooparm_mj/experiments/benchmark_v1.toml`` by default) has a ``[benchmark]``
+A benchmark set (TOML, ``cooparm_mj/configs/experiments/benchmark_v1.toml`` by default) has a ``[benchmark]``
 table (``name``, ``version``, ``scenario`` or ``scenario_file``, ``duration`` s, ``seeds``), named
 start poses ``[pose]`` (offsets (m, m, rad) of the task's start in the workspace box,
 :class:`controllers.trajectory.TaskTransform`) and named mismatch cases ``[case.<name>]``
@@ -22,26 +22,27 @@ otherwise (2 on bad input).
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import math
 import tempfile
 import tomllib
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from controllers.config import check_keys, check_number, check_vector, read_toml
-from controllers.laws.registry import canonical, resolve
+from controllers.laws.registry import canonical, display_name, resolve
 from controllers.params import ConfigError
+from cooparm_mj import configs
 from cooparm_mj.experiments.mismatch import case_from_mapping
 
 __all__ = ["Benchmark", "DEFAULT", "evaluate", "load_benchmark", "markdown", "run_benchmark_task"]
 
-DEFAULT = "benchmark_v1.toml"
+DEFAULT = "benchmark_v1"  # cooparm_mj/configs/experiments/benchmark_v1.toml
 _KEYS = {"name", "version", "scenario", "scenario_file", "duration", "seeds"}
 _COLUMNS = (
     "rms_position_error_m",
@@ -70,16 +71,46 @@ class Benchmark:
     cases: dict[str, Any]
     source: str
     sha256: str
+    plant: str | None = None  # a plant file (absolute path) that replaces the scenario's plant
+    replaced: tuple[str, ...] = ()  # what :meth:`on` replaced: "scenario", "plant"
 
     def identity(self) -> dict[str, Any]:
-        return {"name": self.name, "version": self.version, "source": self.source, "sha256": self.sha256}
+        """What the evaluation ran: the set's name, version, file and hash, and the scenario and plant
+        when they replace the set's own."""
+        out = {"name": self.name, "version": self.version, "source": self.source, "sha256": self.sha256}
+        if "scenario" in self.replaced:
+            out.update(scenario=self.scenario, scenario_file=self.scenario_file)
+        if "plant" in self.replaced:
+            out["plant"] = self.plant
+        return out
+
+    def on(self, *, scenario: str | Path | None = None, plant: str | Path | None = None) -> Benchmark:
+        """This set with its scenario (a name or a scenario file) and/or its plant (a plant file)
+        replaced; both are recorded in :meth:`identity`."""
+        from cooparm_mj.plant.params import names_a_file
+
+        changes: dict[str, Any] = {}
+        if scenario is not None:
+            is_file = names_a_file(scenario)
+            changes.update(
+                scenario=Path(scenario).stem if is_file else str(scenario),
+                scenario_file=str(Path(scenario).resolve()) if is_file else None,
+            )
+        if plant is not None:
+            changes["plant"] = str(Path(plant).resolve())
+        replaced = (*self.replaced, *(k for k in ("scenario", "plant") if k in changes and k not in self.replaced))
+        return dataclasses.replace(self, **changes, replaced=replaced)
 
 
 def load_benchmark(path: str | Path | None = None) -> Benchmark:
-    """The benchmark set of ``path`` (default: the project's version 1)."""
-    if path is None:
-        text = resources.files("cooparm_mj.experiments").joinpath(DEFAULT).read_text()
-        data, source = tomllib.loads(text), DEFAULT
+    """The benchmark set of ``path``: a benchmark file or the name of a shipped one
+    (``cooparm_mj/configs/experiments/``; default the project's version 1, ``benchmark_v1``)."""
+    from cooparm_mj.plant.params import names_a_file
+
+    if path is None or (not names_a_file(path) and str(path) in configs.names("experiments")):
+        name = DEFAULT if path is None else str(path)
+        text = configs.shipped("experiments", f"{name}.toml").read_text()
+        data, source = tomllib.loads(text), f"{name}.toml"
     else:
         data, source = read_toml(path, what="benchmark file"), str(path)
         text = Path(path).read_text()
@@ -146,6 +177,7 @@ def _tasks(bench: Benchmark, controller: str, estimator: str | None = None) -> l
                         "expect": case.expect,
                         "scenario": bench.scenario,
                         "scenario_file": bench.scenario_file,
+                        "plant": bench.plant,
                         "duration": bench.duration,
                         "estimator": estimator,
                     }
@@ -167,7 +199,7 @@ def run_benchmark_task(task: dict[str, Any]) -> dict[str, Any]:
     from cooparm_mj.experiments.sweep.tasks import _exc_line
 
     try:
-        scenario = load_scenario(task["scenario"], path=task.get("scenario_file"))
+        scenario = load_scenario(task["scenario"], path=task.get("scenario_file"), plant=task.get("plant"))
         if task.get("estimator") is not None:
             scenario = scenario.with_estimator(task["estimator"])
         case = MismatchCase(f"{task['pose']}/{task['case']}", task["params"], expect=task["expect"])
@@ -278,6 +310,13 @@ def _fmt(x: float | None, scale: float = 1.0, digits: int = 3) -> str:
     return "–" if x is None else f"{x * scale:.{digits}g}"
 
 
+def _replaced_line(b: dict[str, Any]) -> list[str]:
+    """What the evaluation ran on instead of the set's own scenario or plant (none: no line)."""
+    parts = [f"scenario {b['scenario']}"] if "scenario" in b else []
+    parts += [f"plant {b['plant']}"] if "plant" in b else []
+    return [f"Run on {' and '.join(parts)} instead of the set's.", ""] if parts else []
+
+
 def markdown(record: dict[str, Any]) -> str:
     """The evaluation as Markdown: one aggregate row per controller, then per controller a row per
     case and per pose (run-level detail is in ``evaluation.json``)."""
@@ -307,11 +346,12 @@ def markdown(record: dict[str, Any]) -> str:
         f"Benchmark {b['source']} (sha256 {b['sha256'][:12]}), cooparm {p.get('cooparm')}, commit {commit}, "
         f"estimator {record.get('estimator', 'scenario default')}.",
         "",
+        *_replaced_line(b),
         head,
     ]
-    out += [line(c, e["all"]) for c, e in record["controllers"].items()]
+    out += [line(display_name(c), e["all"]) for c, e in record["controllers"].items()]
     out += ["", "| controller | verdict |", "|---|---|"]
-    out += [f"| {c} | {e['verdict']} |" for c, e in record["controllers"].items()]
+    out += [f"| {display_name(c)} | {e['verdict']} |" for c, e in record["controllers"].items()]
     for c, e in record["controllers"].items():
         out += ["", f"## {c}", "", head.replace("| controller |", "| case |", 1)]
         out += [line(name, s) for name, s in e["per_case"].items()]

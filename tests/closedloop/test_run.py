@@ -151,7 +151,7 @@ def test_control_rate_must_divide_the_physics_step(tmp_path):
         'preset = "paper"\ncontrol_rate = 1500.0\n[trajectory]\nkind = "quintic"\n'
         "start = [0.0, 2.0, 0.0]\ngoal = [0.1, 2.0, 0.0]\nduration = 1.0\n"
     )
-    res = cooparm("run", "--config", str(path), "--out", str(tmp_path / "o"), "--no-log")
+    res = cooparm("run", "--scenario", str(path), "--out", str(tmp_path / "o"), "--no-log")
     assert res.returncode == 2 and "not a multiple of the physics timestep" in res.stderr
 
 
@@ -161,7 +161,7 @@ def test_trajectory_out_of_reach_is_refused(tmp_path):
         'preset = "paper"\n[trajectory]\nkind = "quintic"\nstart = [0.0, 2.0, 0.0]\n'
         "goal = [0.0, 3.5, 0.0]\nduration = 1.0\n"
     )
-    res = cooparm("run", "--config", str(path), "--out", str(tmp_path / "o"), "--no-log")
+    res = cooparm("run", "--scenario", str(path), "--out", str(tmp_path / "o"), "--no-log")
     assert res.returncode == 2 and "out of reach" in res.stderr
     assert len(res.stderr.strip().splitlines()) == 1
 
@@ -178,11 +178,11 @@ def test_recording_uses_the_loops_model_with_another_basis(tmp_path):
     flexible coordinates instead of 11): the recorder draws the model's beam with the loop's own
     model, so the run completes and records the model's shape."""
     path = tmp_path / "s.toml"
-    from importlib import resources
+    from cooparm_mj import configs
 
-    paper = resources.files("cooparm_mj.closedloop.scenarios").joinpath("paper.toml").read_text()
+    paper = configs.shipped("scenarios", "paper.toml").read_text()
     path.write_text(paper.replace("duration = 6.0", "duration = 0.1") + "\n[model]\nn_knot_intervals = 8\n")
-    res = cooparm("run", "--config", str(path), "--out", str(tmp_path / "out"))
+    res = cooparm("run", "--scenario", str(path), "--out", str(tmp_path / "out"))
     assert res.returncode == 0, res.stderr
     import rerun.chunk as chunk
 

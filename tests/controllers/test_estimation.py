@@ -28,7 +28,7 @@ from cooparm_mj.plant.params import load_preset
 
 DT = 1e-3
 PARAMS = load_preset("paper")
-# the noisy carry's sensors (cooparm_mj/closedloop/scenarios/noisy-carry.toml)
+# the noisy carry's sensors (cooparm_mj/configs/scenarios/noisy-carry.toml)
 NOISE = NoiseSpec(joint_angle=1e-5, joint_rate=1e-3, force=0.3, torque=0.03, vertex_position=5e-6, vertex_velocity=5e-4)
 
 

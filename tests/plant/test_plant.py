@@ -10,7 +10,7 @@ import pytest
 
 from cooparm_mj.plant.builder import build_spec
 from cooparm_mj.plant.geometry import arm_fk, closed_chain_ik, grasp_poses
-from cooparm_mj.plant.params import PRESETS, load_preset
+from cooparm_mj.plant.params import load_preset, preset_names
 from cooparm_mj.plant.view import Plant, PlantView, hold_torque
 
 MODELS = sorted((Path(__file__).resolve().parents[2] / "models").glob("*.xml"))
@@ -37,14 +37,17 @@ def test_mjcf_file_steps_one_second_without_warnings(path):
     assert np.all(np.isfinite(data.qpos))
 
 
-@pytest.mark.parametrize("preset", PRESETS)
+@pytest.mark.parametrize("preset", preset_names())
 def test_preset_steps_one_second_without_warnings(preset):
     plant = Plant(load_preset(preset))
     _hold_step(plant.model, plant.data, int(round(1.0 / plant.model.opt.timestep)))
     assert plant.warnings() == {}
-    # held still, the beam stays clamped and its deflection stays at the static sag scale
+    # held still, the beam stays clamped and its deflection stays at the static sag scale: below the
+    # linear clamped-clamped sag rho A g l^4 / (384 EI) (a long beam's membrane tension only lowers it)
     _, w = plant.view.deflections()
-    assert np.max(np.abs(w)) < 1e-3
+    beam = plant.params.beam
+    sag = beam.rho_A * abs(plant.params.gravity) * beam.length**4 / (384.0 * beam.EI)
+    assert np.max(np.abs(w)) < 1.5 * sag + 1e-3
 
 
 def test_exported_paper_mjcf_is_the_builder_output(paper, tmp_path):
