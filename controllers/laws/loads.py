@@ -38,7 +38,7 @@ directions where the plant barely answers it: where the beam is soft (the bendin
 clamped beam, held by the joint feedback that keeps the grippers on their reference), a command
 there mostly turns the grippers against that feedback, and a pure integral would wind up on an
 error it cannot remove; with the leak it settles at ``k_i e / leak``, and in the stiff directions
-the steady error is ``leak / k_i`` (3 % by default) of what the integral carries.
+the steady error is ``leak / k_i`` (20 % by default) of what the integral carries.
 :meth:`~LoadDistribution.wrench` builds ``I``
 into the split; :meth:`~LoadDistribution.regulate` adds it to any torque a law computed by other
 means (``tau - R_hat^T g_2``, ``g_2`` arm 2's part of the internal pair with force ``I``), so a
@@ -77,7 +77,7 @@ class InternalForceSpec:
     """
 
     setpoint: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    ki: float = 30.0
+    ki: float = 5.0
     leak: float = 1.0
     integral_limit: float = 100.0
     feedback: bool = True

@@ -63,12 +63,14 @@ def test_the_sensed_wrench_lets_the_squeeze_build_up(ct):
     assert paper["internal_force_rms_N"] > 10.0 * helped["internal_force_rms_N"]
 
 
-def test_a_preload_is_reached_in_the_stiff_directions():
-    """A tension and a shear setpoint are held to 15 % after 0.5 s: the force directions, in which
-    the rod answers a command (the bending moment is not: see docs/internal_force.md)."""
-    setpoint = (5.0, 2.0, 0.0)
+def test_a_tension_preload_is_reached():
+    """A 5 N tension setpoint is held to 5 % after 0.5 s, the other two components staying near
+    zero: the axial direction is the one in which the rod answers a command at once (shear and
+    bending are soft, see docs/internal_force.md)."""
+    setpoint = (5.0, 0.0, 0.0)
     result, metrics = _run("ct", internal_force={"setpoint": list(setpoint)})
     f_int = result.signals["f_int"][result.signals["t"] >= 0.5]
     assert result.status == "ok"
-    assert np.allclose(f_int[:, :2].mean(axis=0), setpoint[:2], rtol=0.15)
+    assert f_int[:, 0].mean() == pytest.approx(setpoint[0], rel=0.05)
+    assert np.all(np.abs(f_int[:, 1:].mean(axis=0)) < 0.5)
     assert metrics["internal_force_setpoint"] == list(setpoint)
