@@ -59,6 +59,8 @@ nav:
       - Model derivation: model_derivation.md
       - Control: control.md
       - Sliding-mode laws: sliding_mode.md
+      - Internal force and load distribution: internal_force.md
+      - State estimation: estimation.md
       - Robustness: robustness.md
       - The environment: environment.md
       - "Design note: axial stiffness": notes/axial-stiffness.md
@@ -76,6 +78,7 @@ nav:
       - controllers: api/controllers.md
       - controllers.laws: api/controllers.laws.md
       - controllers.model: api/controllers.model.md
+      - controllers.estimation: api/controllers.estimation.md
       - cooparm_mj.plant: api/cooparm_mj.plant.md
       - cooparm_mj.closedloop: api/cooparm_mj.closedloop.md
       - cooparm_mj.suite: api/cooparm_mj.suite.md

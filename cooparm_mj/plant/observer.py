@@ -126,7 +126,9 @@ class Observer:
     def n_flex(self) -> int:
         return self.beam.n
 
-    def estimator_context(self, model: ClosedChainModel, control_dt: float, options=None) -> EstimatorContext:
+    def estimator_context(
+        self, model: ClosedChainModel, control_dt: float, options: dict | None = None
+    ) -> EstimatorContext:
         """What an estimator of this observer's measurements is given.
 
         Args:

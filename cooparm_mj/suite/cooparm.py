@@ -91,7 +91,7 @@ def _environment(
 
 def register_task(
     name: str, task_factory: Any = None, *, time_limit: float = 2.0, tags: tuple[str, ...] = ("benchmarking",)
-):
+) -> Any:
     """Add the task ``name`` to :data:`SUITE`, the path the built-in tasks take (``track``, ``carry``,
     ``hold``); usable as a decorator on a :class:`~cooparm_mj.suite.tasks.CoopArmTask` subclass::
 

@@ -12,7 +12,7 @@ from docpages import ROOT
 MKDOCS = ROOT / "mkdocs.yml"
 # pages other branches write, which the lead links into the navigation when merging them; once one is
 # linked, the test says so: delete it here
-LINKED_LATER = {"estimation.md", "internal_force.md", "guarantees.md"}
+LINKED_LATER = {"guarantees.md"}
 
 
 def nav_pages() -> list[str]:
