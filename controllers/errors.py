@@ -6,7 +6,7 @@ Each message is one line that names the field, the value and what was expected.
 
 from __future__ import annotations
 
-__all__ = ["ConfigError", "CooparmError", "DesignError", "WorkspaceError"]
+__all__ = ["ConfigError", "ControllerError", "CooparmError", "DesignError", "WorkspaceError"]
 
 
 class CooparmError(Exception):
@@ -24,3 +24,8 @@ class DesignError(ConfigError):
 
 class WorkspaceError(CooparmError, ValueError):
     """A pose is out of an arm's reach or too close to its elbow singularity."""
+
+
+class ControllerError(CooparmError, RuntimeError):
+    """A controller raised, or returned something that is not a torque, while it ran (the message
+    names the controller, or the field it returned, and what was expected)."""

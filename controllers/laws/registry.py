@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from controllers.errors import ConfigError
+from controllers.errors import ConfigError, CooparmError
 from controllers.laws.contract import ControlContext, Controller, ControllerFactory
 from controllers.laws.gains import Gains, joint_vector
 from controllers.model.closed_chain import ClosedChainModel
@@ -155,9 +155,21 @@ def canonical(spec: str) -> str:
 
 
 def make(spec: str | ControllerFactory, context: ControlContext) -> Controller:
-    """The controller ``spec`` names, made for ``context``; it must have ``compute``."""
+    """The controller ``spec`` names, made for ``context``; it must have ``compute``. A factory that
+    raises (anything but the project's own errors, which pass as they are) is a one-line
+    ConfigError naming the controller: it is the user's input that cannot make a controller."""
     name, factory = resolve(spec)
-    controller = factory(context)
+    try:
+        controller = factory(context)
+    except CooparmError:
+        raise
+    except Exception as exc:
+        text = str(exc).strip()
+        detail = f"{type(exc).__name__}: {text.splitlines()[0] if text else ''}".rstrip(": ")
+        raise ConfigError(
+            f"controller {name!r}: its factory raised {detail}; expected a callable that takes a ControlContext "
+            "and returns a controller"
+        ) from None
     if not callable(getattr(controller, "compute", None)):
         raise ConfigError(
             f"controller {name!r}: its factory returned {controller!r}, which has no compute(t, meas, ref)"

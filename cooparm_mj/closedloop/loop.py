@@ -6,8 +6,14 @@ torque from the measurement and the reference (inverse kinematics of q_r,d(t)), 
 ``substeps`` times with that torque held. The loop stops within one tick when the run diverges:
 non-finite state, a MuJoCo warning, a grasp violation above ``GRASP_BOUND`` or a beam-pose error
 above ``ERROR_BOUND``. A law, observer or plant hook that raises ends the run at that tick with
-status ``"error"`` and the exception as its reason. Every tick's signals are kept (``Signals``)
-whatever happens.
+status ``"error"`` and the exception as its reason (one line; a law's names the controller), as
+does a law that returns anything but six finite real torques. Every tick's signals are kept
+(``Signals``) whatever happens.
+
+The loop owns the torque limits, the state and the record: the controller is given read-only
+copies of its context (torque limits, options), of each measurement and of each reference sample
+(:mod:`controllers.laws.guard`), and the torque is saturated against the loop's own copy of the
+plant's limits, so nothing a controller writes can lift a limit or change what is recorded.
 """
 
 from __future__ import annotations
@@ -21,10 +27,16 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from controllers.errors import ConfigError
+from controllers.errors import ConfigError, ControllerError
 from controllers.laws import ControlContext, Gains, gain_design_of, resolve
 from controllers.laws import make as make_controller
-from controllers.laws.contract import as_output
+from controllers.laws.guard import (
+    ControllerOutputError,
+    checked_output,
+    read_only_context,
+    read_only_measurement,
+    read_only_reference,
+)
 from controllers.model.closed_chain import ClosedChainModel, ModelScaling
 from controllers.trajectory import beam_to_joint
 from cooparm_mj.closedloop.scenario import Scenario
@@ -152,7 +164,8 @@ def prepare(scenario: Scenario, *, controller: str | None = None) -> Prepared:
     gains = resolve_gains(scenario, model, spec)
     limits = np.tile(params.arms.torque_limits, 2)
     context = ControlContext(model, gains, scenario.control_dt, limits, dict(scenario.controller_options))
-    return Prepared(params, context, make_controller(spec, context))
+    # the law gets read-only copies; the loop saturates against the plant's own limits (module docstring)
+    return Prepared(params, context, make_controller(spec, read_only_context(context)))
 
 
 def build_loop(scenario: Scenario, *, controller: str | None = None, seed: int = 0, plant_hook=None, prepared=None):
@@ -303,6 +316,21 @@ def run_closed_loop(
     return result
 
 
+def _one_line(exc: BaseException) -> str:
+    """An exception as one line: its type and the first line of its message."""
+    text = str(exc).strip()
+    return f"{type(exc).__name__}: {text.splitlines()[0] if text else ''}".rstrip(": ")
+
+
+class _LawError(ControllerError):
+    """The controller raised, or returned no torque, at a tick: one line that names it."""
+
+    def __init__(self, name: str, exc: BaseException) -> None:
+        what = "returned" if isinstance(exc, ControllerOutputError) else "raised"
+        detail = str(exc).strip().splitlines()[0] if isinstance(exc, ControllerOutputError) else _one_line(exc)
+        super().__init__(f"controller {name!r} {what} {detail}")
+
+
 def _run(scenario, controller, seed, on_tick, on_start, progress, plant_hook, stop, prepared) -> RunResult:
     plant, observer, law, context, reference, settle_failed = build_loop(
         scenario, controller=controller, seed=seed, plant_hook=plant_hook, prepared=prepared
@@ -322,7 +350,8 @@ def _run(scenario, controller, seed, on_tick, on_start, progress, plant_hook, st
     ref_samples, ref_joint, ref_pose = _reference_samples(reference, scenario.params, times)
     # the law's boundary layer, if it has one: outside it the sliding condition is recorded
     phi_b = np.asarray(getattr(law, "layer_width", np.zeros(6)), dtype=float)
-    lam, limits = context.gains.vector("lam"), context.torque_limits
+    lam = context.gains.vector("lam")
+    limits = np.tile(plant.params.arms.torque_limits, 2).astype(float)  # the loop's own, never handed out
     bar = _progress_bar(progress, nticks, f"{scenario.name}/{law.name}")
     status, reason, t_div = "ok", "", None
     rod_vertices = view.rod_vertices
@@ -334,7 +363,12 @@ def _run(scenario, controller, seed, on_tick, on_start, progress, plant_hook, st
             snap = view.beam_snapshot()
             meas = observer.measure(snap)
             ref = ref_joint[k]
-            out = as_output(law.compute(t, meas, ref), meas, ref, lam)
+            try:
+                out = checked_output(
+                    law.compute(t, read_only_measurement(meas), read_only_reference(ref)), meas, ref, lam
+                )
+            except Exception as exc:
+                raise _LawError(law.name, exc) from exc
             tau = np.minimum(np.maximum(out.tau, -limits), limits)  # the motors' limits
             frame = snap.frame
             viol = snap.grasp_violation[0]
@@ -373,9 +407,12 @@ def _run(scenario, controller, seed, on_tick, on_start, progress, plant_hook, st
                 plant.step(tau, nsub)
             if bar is not None:
                 bar.update(1)
-    except Exception as exc:  # the law, the observer or a hook raised: the run ends here, what ran is kept
+    except _LawError as exc:  # the law raised or returned no torque: the run ends here, what ran is kept
         status, t_div = "error", float(times[k])
-        reason = f"{type(exc).__name__}: {exc} (at t = {times[k]:.4g} s)"
+        reason = f"{exc} (at t = {times[k]:.4g} s)"
+    except Exception as exc:  # the observer or a hook raised: likewise
+        status, t_div = "error", float(times[k])
+        reason = f"{_one_line(exc)} (at t = {times[k]:.4g} s)"
     wall = time.perf_counter() - t0
     if bar is not None:
         bar.close()

@@ -13,6 +13,11 @@ zero-torque baseline ``"zero"``. At each call, at time ``t = env.physics.time()`
 * the action is the controller's torque divided by the torque limits, clipped to the action spec
   [-1, 1] (the motors' saturation).
 
+The controller is given read-only copies of its context, the measurement and the reference
+(:mod:`controllers.laws.guard`); what it returns must be six finite real torques. A controller that
+raises, or returns anything else, is a :class:`~controllers.errors.ControllerError`: one line that
+names the controller and the time.
+
 The controllers and their gains (the paper scenario's) are designed for 1 kHz control, the ``paper``
 and ``soft`` presets' control step. The ``fast`` preset's environments step at 20 ms by default (for
 learning); score the controllers there with ``task_kwargs={"control_timestep": 1e-3}``.
@@ -27,8 +32,15 @@ from typing import Any
 import dm_env
 import numpy as np
 
+from controllers.errors import ControllerError
 from controllers.laws import ControlContext, Gains, make, resolve
-from controllers.laws.contract import as_output
+from controllers.laws.guard import (
+    ControllerOutputError,
+    checked_output,
+    read_only_context,
+    read_only_measurement,
+    read_only_reference,
+)
 from controllers.trajectory import beam_to_joint
 
 __all__ = [
@@ -83,17 +95,25 @@ class ControllerPolicy:
         task, physics = self.env.task, self.env.physics
         if task.model is None:
             raise RuntimeError("the environment has not been reset: call env.reset() first")
-        limits = physics.torque_limits()
+        limits = np.asarray(physics.torque_limits(), dtype=float)  # this call's own copy
         if self.controller is None or self._model is not task.model:
             dt = self.env.control_timestep()
-            context = ControlContext(task.model, self.gains, dt, np.asarray(limits, dtype=float), self.options)
-            self.controller = make(self._factory, context)
+            context = ControlContext(task.model, self.gains, dt, limits, self.options)
+            self.controller = make(self._factory, read_only_context(context))
             self.name = self.controller.name
             self._model = task.model
         t = physics.time()
         meas = task.measure(physics)
         ref = beam_to_joint(task.reference(t), physics.params, t=t)
-        self.last_output = as_output(self.controller.compute(t, meas, ref), meas, ref, self.gains.vector("lam"))
+        try:
+            out = self.controller.compute(t, read_only_measurement(meas), read_only_reference(ref))
+            self.last_output = checked_output(out, meas, ref, self.gains.vector("lam"))
+        except ControllerOutputError as exc:
+            raise ControllerError(f"controller {self.name!r} returned {exc} (at t = {t:.4g} s)") from None
+        except Exception as exc:
+            text = str(exc).strip()
+            detail = f"{type(exc).__name__}: {text.splitlines()[0] if text else ''}".rstrip(": ")
+            raise ControllerError(f"controller {self.name!r} raised {detail} (at t = {t:.4g} s)") from None
         return np.clip(self.last_output.tau / limits, -1.0, 1.0)
 
 
