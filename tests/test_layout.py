@@ -10,7 +10,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 # cooparm_mj's layers, bottom to top: a module may import its own layer and the ones below
-LAYERS = ["provenance", "models", "plant", "closedloop", "experiments|suite", "bench", "cli"]
+LAYERS = ["provenance|files", "models", "plant", "closedloop", "experiments|suite", "bench", "cli"]
 
 
 def _modules(package: str) -> dict[str, Path]:

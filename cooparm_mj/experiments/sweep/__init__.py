@@ -35,6 +35,7 @@ extent of the misses), ``error_vs_<parameter>.png``, and the summary on stdout.
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import sys
 from collections.abc import Callable
@@ -47,7 +48,8 @@ from cooparm_mj.experiments.sweep import table as sweep_table
 from cooparm_mj.experiments.sweep.config import DEFAULT_RANGES, SweepConfig, load_sweep_config
 from cooparm_mj.experiments.sweep.local import run_local
 from cooparm_mj.experiments.sweep.ray_backend import check_ray_address, run_ray
-from cooparm_mj.experiments.sweep.tasks import _scenario, failed_row, make_tasks, run_task
+from cooparm_mj.experiments.sweep.tasks import RUN_PREFIX, _scenario, failed_row, make_tasks, run_task
+from cooparm_mj.files import atomic_write, check_regular_file, dumps_strict, loads_strict
 
 WORK_DIR = ".runs-in-progress"  # under the sweep's folder: each run's own folder while it runs
 
@@ -76,7 +78,7 @@ def _check_backend(backend: str, workers: int, address: str | None) -> None:
 
         if importlib.util.find_spec("ray") is None:  # not imported here: see ray_backend.LOOPBACK_ENV
             raise ConfigError("--backend ray: the package 'ray' is not installed (pip install 'cooparm[ray]')")
-        if address:
+        if address is not None:  # "" is not "start one": it is refused like any address that names no cluster
             check_ray_address(address)
 
 
@@ -99,9 +101,10 @@ def _open_table(config: SweepConfig, out_dir: Path, *, resume: bool) -> list[dic
     if table.exists() and not resume and sweep_table.read_rows(table):
         raise ConfigError(f"--out {str(out_dir)!r} already holds a sweep table: expected --resume or a new folder")
     if resume and meta.exists():
+        check_regular_file(meta, what="--resume: the sweep's record", max_bytes=2**20)
         try:
-            recorded = json.loads(meta.read_text())
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            recorded = loads_strict(meta.read_bytes(), what=str(meta))
+        except (OSError, UnicodeDecodeError, ValueError) as exc:
             raise ConfigError(f"--resume: {str(meta)!r} cannot be read ({exc})") from None
         if recorded != identity:
             raise ConfigError(
@@ -111,10 +114,29 @@ def _open_table(config: SweepConfig, out_dir: Path, *, resume: bool) -> list[dic
     done_rows = sweep_table.read_table(table, sweep=sweep_table.sweep_id(identity)) if resume else []
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
-        meta.write_text(json.dumps(identity, indent=1))
     except OSError as exc:
         raise ConfigError(f"--out {str(out_dir)!r} cannot be written: {exc.strerror}") from None
+    atomic_write(meta, dumps_strict(identity, indent=1), what="--out: the sweep's record")
     return done_rows
+
+
+def _clear_work(work: Path) -> None:
+    """Remove what a killed sweep left in ``work`` (its runs' folders, named ``RUN_PREFIX...``) and
+    ``work`` itself when that leaves it empty; anything else there is the user's and stays (a
+    ConfigError if ``work`` is not a folder)."""
+    if not os.path.lexists(work):
+        return
+    if work.is_symlink() or not work.is_dir():
+        raise ConfigError(
+            f"--out: {str(work)!r} is not a folder a sweep made (it is a file or a link): expected it absent"
+        )
+    for entry in work.iterdir():
+        if entry.name.startswith(RUN_PREFIX) and entry.is_dir() and not entry.is_symlink():
+            shutil.rmtree(entry, ignore_errors=True)
+    try:
+        work.rmdir()
+    except OSError:  # the user's files are there: left as they are
+        pass
 
 
 def _sweep_gains(config: SweepConfig) -> str | None:
@@ -161,7 +183,7 @@ def run_sweep(
     # the runs' own folders live under the sweep's (not the system's temporary folder), so that
     # nothing of a killed sweep is left elsewhere; a joined Ray cluster may be on other machines
     work = out_dir / WORK_DIR
-    shutil.rmtree(work, ignore_errors=True)  # left by a sweep that was killed
+    _clear_work(work)  # what a sweep that was killed left there, and only that
     work_dir = str(work.absolute()) if backend == "local" or not address else None
     tasks = [{**t, "work_dir": work_dir} for t in make_tasks(config, gains) if sweep_table.key(t) not in have]
     writer = sweep_table.TableWriter(out_dir / sweep_table.TABLE)
@@ -179,7 +201,7 @@ def run_sweep(
             run_ray(tasks, workers=workers, timeout=config.timeout_s, emit=emit, task_fn=task_fn, address=address)
     finally:
         writer.close()
-        shutil.rmtree(work, ignore_errors=True)
+        _clear_work(work)
     return _summarise(config, out_dir, backend=backend, plots=plots)
 
 
@@ -204,7 +226,7 @@ def _summarise(config: SweepConfig, out_dir: Path, *, backend: str, plots: bool)
         },
         "controllers": summary,
     }
-    (out_dir / "summary.json").write_text(json.dumps(record, indent=1))
+    atomic_write(out_dir / "summary.json", dumps_strict(record, indent=1), what="the sweep's summary")
     if plots:
         sweep_table.plot_errors(rows, list(config.space.ranges), out_dir)
     from cooparm_mj.experiments.sweep.maps import write_map

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import hashlib
+import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -11,7 +13,7 @@ from controllers.laws import resolve
 from controllers.params import ConfigError
 from cooparm_mj.experiments.mismatch import SweepSpace, load_sweep_space
 
-__all__ = ["DEFAULT_RANGES", "load_sweep_config", "SweepConfig"]
+__all__ = ["DEFAULT_RANGES", "load_sweep_config", "scenario_digest", "SweepConfig"]
 
 _SWEEP_KEYS = {
     "scenario",
@@ -29,6 +31,21 @@ DEFAULT_RANGES = {
     "beam_rhoA": [0.7, 1.3],
     "payload": [0.0, 0.5],
 }
+
+
+def scenario_digest(scenario: str | None, scenario_file: str | None) -> str:
+    """SHA-256 (32 hex digits) of the resolved scenario (its ``to_dict()``: every table, whatever
+    file or preset it came from) that ``scenario`` / ``scenario_file`` name: a sweep's identity
+    holds it, and each task checks that it runs the same (a file edited under a sweep is refused)."""
+    from cooparm_mj.closedloop.scenario import load_scenario
+
+    return digest_of(load_scenario(scenario, path=scenario_file))
+
+
+def digest_of(scenario: Any) -> str:
+    """:func:`scenario_digest` of a loaded :class:`~cooparm_mj.closedloop.scenario.Scenario`."""
+    text = json.dumps(scenario.to_dict(), sort_keys=True, default=str, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:32]
 
 
 @dataclass(frozen=True)
@@ -67,13 +84,18 @@ class SweepConfig:
     def identity(self) -> dict[str, Any]:
         """What determines the rows (stored in ``sweep.json``, hashed into each row's ``sweep``;
         ``--resume`` must match it): everything but the number of samples, the controllers and the
-        timeout, so that a sweep can be extended by samples or controllers."""
-        from cooparm_mj.provenance import package_version
+        timeout, so that a sweep can be extended by samples or controllers. The scenario counts by
+        its resolved contents (:func:`scenario_digest`), the code by its version and, in a git
+        checkout, its commit."""
+        from cooparm_mj.provenance import git_commit, package_version
 
+        git = git_commit()
         return {
             "cooparm": package_version(),
+            "commit": git["commit"] if git else None,
             "scenario": self.scenario,
             "scenario_file": self.scenario_file,
+            "scenario_sha256": scenario_digest(self.scenario, self.scenario_file),
             "duration": self.duration,
             "seed": self.seed,
             "gains": self.gains,

@@ -8,17 +8,22 @@ is interrupted leaves every finished row on disk and ``--resume`` skips them. A 
      "reason": "", "metrics": {...}, "timing": {"wall_time_s": ..., "real_time_factor": ...}}
 
 ``sweep`` is the sweep's identity (:func:`sweep_id`: a hash of everything that determines the rows,
-the space, the seed, the scenario, the gains and the project's version; not the number of samples or
-the controllers, so that a sweep can be extended), and a row's key is ``(sweep, index, controller)``.
+the space, the seed, the scenario's resolved contents, the gains and the project's version and git
+commit; not the number of samples or the controllers, so that a sweep can be extended), and a row's
+key is ``(sweep, index, controller)``. ``checksum`` (:func:`row_checksum`) is the SHA-256 of every
+other field, so a row edited by hand no longer matches it. Rows are strict JSON: a non-finite
+metric is ``null``.
 ``status`` is the run's (``ok``, ``torque_saturated``, ``diverged``, or ``error`` when its law
 raised) or ``failed`` when the task itself did not finish (exception, killed worker, timeout);
 ``reason`` says why. Everything but ``timing`` is
 a function of the sweep's configuration and seed only.
 
-Reading a table (:func:`read_table`) trusts nothing: each line must be a row (a JSON object with an
-``index`` >= 0, a ``controller``, a ``status``, ``params`` and ``metrics``), else a one-line
-ConfigError names the line; only a torn last line (no newline: the sweep was killed while writing
-it) is dropped. A row of another sweep is refused; a row repeating an earlier key is ignored with a
+Reading a table (:func:`read_table`) trusts nothing: each line must be a row (strict JSON: an
+object with an ``index`` >= 0, a ``controller``, a known ``status``, a boolean ``meets_bound`` true
+only for a run that finished ``ok`` or ``torque_saturated``, a string ``reason``, ``params`` of
+numbers, ``metrics`` and ``timing`` tables, and the ``checksum`` of its fields), else a one-line
+ConfigError names the line and the field; only a torn last line (no newline: the sweep was killed
+while writing it) is dropped. A row of another sweep is refused; a row repeating an earlier key is ignored with a
 warning that names both lines.
 """
 
@@ -26,6 +31,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import numbers
 import os
 import sys
@@ -36,6 +42,7 @@ from typing import Any
 import numpy as np
 
 from controllers.errors import ConfigError
+from cooparm_mj.files import check_regular_file, dumps_strict, loads_strict
 
 __all__ = [
     "ERRORS",
@@ -45,6 +52,8 @@ __all__ = [
     "QUANTILES",
     "read_rows",
     "read_table",
+    "row_checksum",
+    "STATUSES",
     "summarise",
     "sweep_id",
     "TABLE",
@@ -54,6 +63,10 @@ __all__ = [
 TABLE = "runs.jsonl"
 QUANTILES = (0.5, 0.9, 0.95, 1.0)
 ERRORS = ("rms_position_error_m", "rms_theta_error_rad")
+# a run's status (closedloop), a judged run that was not made (judge), or a task that did not finish
+STATUSES = ("ok", "torque_saturated", "diverged", "interrupted", "error", "no_gain", "unreachable", "failed")
+MEETS = ("ok", "torque_saturated")  # the statuses of a run that can meet its bound
+MAX_TABLE_BYTES = 2**30  # a table larger than this is not one a sweep wrote
 
 
 def key(row: dict[str, Any]) -> tuple[int, str]:
@@ -64,6 +77,13 @@ def key(row: dict[str, Any]) -> tuple[int, str]:
 def sweep_id(identity: dict[str, Any]) -> str:
     """The identity of a sweep (``SweepConfig.identity()``) as 16 hex digits of its SHA-256."""
     return hashlib.sha256(json.dumps(identity, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def row_checksum(row: dict[str, Any]) -> str:
+    """SHA-256 (32 hex digits) of ``row``'s fields but ``checksum``, as canonical strict JSON (sorted
+    keys, no spaces): what :class:`TableWriter` stores in each row and :func:`read_table` checks."""
+    fields = {k: v for k, v in row.items() if k != "checksum"}
+    return hashlib.sha256(dumps_strict(fields, sort_keys=True, separators=(",", ":")).encode()).hexdigest()[:32]
 
 
 def _warn(message: str) -> None:
@@ -87,6 +107,30 @@ def _row_problem(row: Any) -> str:
             return f"{name} = {row.get(name)!r} is not {what}"
     if "sweep" in row and not isinstance(row["sweep"], str):
         return f"sweep = {row['sweep']!r} is not a string"
+    if row["status"] not in STATUSES:
+        return f"status = {row['status']!r} is not one of {list(STATUSES)}"
+    meets = row.get("meets_bound")
+    if not isinstance(meets, bool):
+        return f"meets_bound = {meets!r} is not true or false"
+    if meets and row["status"] not in MEETS:
+        return f"meets_bound = true with status {row['status']!r}: only a run that ends {' or '.join(MEETS)} can"
+    if not isinstance(row.get("reason", ""), str):
+        return f"reason = {row.get('reason')!r} is not a string"
+    if not isinstance(row.get("timing", {}), dict):
+        return f"timing = {row.get('timing')!r} is not a table"
+    seed = row.get("seed")
+    if seed is not None and (not isinstance(seed, numbers.Integral) or isinstance(seed, bool)):
+        return f"seed = {seed!r} is not an integer"
+    for name, v in row["params"].items():
+        if not isinstance(v, numbers.Real) or isinstance(v, bool) or not math.isfinite(v):
+            return f"params.{name} = {v!r} is not a finite number"
+    if row.get("checksum") != row_checksum(row):
+        got = row.get("checksum")
+        return (
+            "its checksum does not match its fields (the row was edited)"
+            if isinstance(got, str) and got
+            else "it has no checksum (a row written by hand or by an older cooparm)"
+        )
     return ""
 
 
@@ -97,6 +141,9 @@ def read_table(
     malformed line, or (with ``sweep``) a row of another sweep, is a ConfigError naming its line;
     a repeated key is dropped after the first, and ``warn`` (None: silently) says so."""
     path = Path(path)
+    if not os.path.lexists(path):
+        return []
+    check_regular_file(path, what="sweep table", max_bytes=MAX_TABLE_BYTES)
     try:
         text = path.read_bytes().decode("utf-8")
     except FileNotFoundError:
@@ -111,9 +158,11 @@ def read_table(
         if not line.strip():
             continue
         try:
-            row = json.loads(line)
+            row = loads_strict(line, what="the line")
         except json.JSONDecodeError as exc:
             raise ConfigError(f"{str(path)!r} line {n}: not JSON ({exc.msg}): expected one row per line") from None
+        except ValueError as exc:
+            raise ConfigError(f"{str(path)!r} line {n}: not strict JSON ({exc}): expected one row per line") from None
         problem = _row_problem(row)
         if problem:
             raise ConfigError(f"{str(path)!r} line {n}: {problem}: expected a row of a sweep table")
@@ -141,7 +190,8 @@ def read_rows(path: Path) -> list[dict[str, Any]]:
 
 
 class TableWriter:
-    """Appends rows to the table, durably: each row is flushed and fsync'ed before ``write`` returns."""
+    """Appends rows to the table, durably: each row, as strict JSON with its :func:`row_checksum`,
+    is flushed and fsync'ed before ``write`` returns."""
 
     def __init__(self, path: Path):
         self.path = Path(path)
@@ -153,7 +203,9 @@ class TableWriter:
         self._f = open(self.path, "a", encoding="utf-8")  # noqa: SIM115 - closed in close()
 
     def write(self, row: dict[str, Any]) -> None:
-        self._f.write(json.dumps(row, default=float, sort_keys=True) + "\n")
+        fields = loads_strict(dumps_strict(row))  # what a reader will see: non-finite numbers as null
+        fields["checksum"] = row_checksum(fields)
+        self._f.write(dumps_strict(fields, sort_keys=True) + "\n")
         self._f.flush()
         os.fsync(self._f.fileno())
 

@@ -8,9 +8,10 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from controllers.errors import ConfigError
 from controllers.laws.registry import canonical
 from cooparm_mj.experiments.mismatch import MismatchCase
-from cooparm_mj.experiments.sweep.config import SweepConfig
+from cooparm_mj.experiments.sweep.config import SweepConfig, digest_of, scenario_digest
 
 __all__ = ["failed_row", "make_tasks", "run_task"]
 
@@ -23,6 +24,7 @@ def make_tasks(config: SweepConfig, gains: dict[str, Any] | str | None) -> list[
     ``[gains]`` table every task runs with, ``"designed"`` (each task designs its own), or None (the
     scenario's)."""
     tasks = []
+    digest = scenario_digest(config.scenario, config.scenario_file)
     for i in range(config.samples):
         case, run_seed = config.space.sample(i, config.seed)
         for ctrl in config.controllers:
@@ -35,6 +37,7 @@ def make_tasks(config: SweepConfig, gains: dict[str, Any] | str | None) -> list[
                     "params": dict(case.values),
                     "scenario": config.scenario,
                     "scenario_file": config.scenario_file,
+                    "scenario_sha256": digest,
                     "duration": config.duration,
                     "gains": gains,
                 }
@@ -46,6 +49,10 @@ def _scenario(task: dict[str, Any]):
     from cooparm_mj.closedloop.scenario import load_scenario, with_overrides
 
     scenario = load_scenario(task["scenario"], path=task.get("scenario_file"))
+    expected = task.get("scenario_sha256")
+    if expected is not None and digest_of(scenario) != expected:
+        where = task.get("scenario_file") or f"scenario {task['scenario']!r}"
+        raise ConfigError(f"{where} changed while the sweep ran: expected the scenario the sweep started with")
     scenario = with_overrides(scenario, duration=task["duration"])
     return with_overrides(scenario, gains=task["gains"]) if isinstance(task["gains"], dict) else scenario
 
