@@ -1,4 +1,14 @@
-"""The Ray backend: tasks on a Ray cluster, joined (``--address``) or started and stopped here."""
+"""The Ray backend: tasks on a Ray cluster, joined (``--address host:port``) or started and stopped here.
+
+Loopback unless asked: the cluster a sweep starts listens on 127.0.0.1 only (its GCS, raylet, object
+manager and workers; :data:`LOOPBACK_ENV`), and it is refused (ConfigError) where that cannot be
+made so, e.g. when ``ray`` was imported before without the switch. Another cluster is joined only
+when ``--address`` names it as ``host:port`` (or ``ray://host:port``), and only after a probe
+(:func:`check_ray_address`) found it within seconds: a TCP connection with a timeout of
+:data:`PROBE_TIMEOUT_S`, then the HTTP/2 handshake of the gRPC server every Ray head runs. An empty
+address, ``auto``, an unreachable one, or a port where something other than a gRPC server answers
+is one line, before any work.
+"""
 
 from __future__ import annotations
 
@@ -15,28 +25,72 @@ from controllers.params import ConfigError
 from cooparm_mj.experiments.sweep.local import Emit
 from cooparm_mj.experiments.sweep.tasks import _exc_line, failed_row, run_task
 
-__all__ = ["check_ray_address", "LOOPBACK_ENV", "run_ray"]
+__all__ = ["check_ray_address", "LOOPBACK_ENV", "PROBE_TIMEOUT_S", "run_ray"]
 
 # Ray's own environment switch, read when ray is imported (the one its error messages tell macOS and
 # Windows users to set): "0" keeps every process of a cluster it starts on 127.0.0.1, as Ray does by
 # default on macOS and Windows. On Linux Ray otherwise replaces 127.0.0.1 (even ray.init(_node_ip_address="127.0.0.1"))
 # with the machine's address, and its GCS and raylet listen on every interface.
 LOOPBACK_ENV = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
+PROBE_TIMEOUT_S = 3.0  # s for each step of the probe of --address: connect, then the gRPC handshake
+
+# HTTP/2's client connection preface and an empty SETTINGS frame (RFC 9113, 3.4 and 6.5): a gRPC
+# server, as Ray's GCS and Ray Client server are, answers with a SETTINGS frame of its own
+_H2_PREFACE = b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n" + bytes([0, 0, 0, 4, 0, 0, 0, 0, 0])
+_H2_SETTINGS = 0x04
 
 
-def check_ray_address(address: str) -> None:
-    """ConfigError unless something listens at ``address`` (``host:port`` or ``ray://host:port``)."""
-    if address == "auto":
-        return
-    hostport = address.split("://", 1)[-1]
+def _split_address(address: Any) -> tuple[str, int]:
+    """``(host, port)`` of ``host:port``, ``[v6]:port`` or ``ray://host:port``, else a ConfigError."""
+    expected = (
+        "expected host:port (or ray://host:port) of a running Ray cluster; without --address the sweep "
+        "starts its own on 127.0.0.1"
+    )
+    if not isinstance(address, str) or not address.strip():
+        raise ConfigError(f"--address {address!r}: {expected}")
+    scheme, sep, hostport = address.partition("://")
+    if not sep:
+        scheme, hostport = "", address
     host, _, port = hostport.rpartition(":")
-    if not host or not port.isdigit():
-        raise ConfigError(f"--address {address!r}: expected host:port or ray://host:port")
+    if host.startswith("[") and host.endswith("]"):
+        host = host[1:-1]
+    if scheme not in ("", "ray") or not host or not port.isdigit() or not 0 < int(port) < 65536 or "/" in host:
+        raise ConfigError(f"--address {address!r}: {expected}")
+    return host, int(port)
+
+
+def check_ray_address(address: str, *, timeout: float = PROBE_TIMEOUT_S) -> None:
+    """ConfigError unless a Ray head answers at ``address`` within seconds (module docstring): the
+    address parses as ``host:port``, a TCP connection opens within ``timeout`` s, and what listens
+    answers the HTTP/2 preface with a SETTINGS frame within ``timeout`` s more (a port where
+    something other than a gRPC server listens would otherwise hang ``ray.init`` for minutes)."""
+    host, port = _split_address(address)
     try:
-        with socket.create_connection((host, int(port)), timeout=3.0):
-            pass
+        conn = socket.create_connection((host, port), timeout=timeout)
     except OSError as exc:
-        raise ConfigError(f"--address {address!r}: no Ray cluster reachable there ({exc.strerror or exc})") from None
+        why = "timed out" if isinstance(exc, TimeoutError) else (exc.strerror or type(exc).__name__)
+        raise ConfigError(f"--address {address!r}: no Ray cluster reachable there ({why})") from None
+    try:
+        with conn:
+            conn.settimeout(timeout)
+            conn.sendall(_H2_PREFACE)
+            head = b""
+            while len(head) < 9:
+                chunk = conn.recv(9 - len(head))
+                if not chunk:
+                    break
+                head += chunk
+    except OSError as exc:
+        why = "no answer" if isinstance(exc, TimeoutError) else (exc.strerror or type(exc).__name__)
+        raise ConfigError(
+            f"--address {address!r}: something listens there but it is not a Ray cluster ({why} to a gRPC "
+            f"handshake within {timeout:g} s)"
+        ) from None
+    if len(head) < 9 or head[3] != _H2_SETTINGS or head[5:9] != b"\0\0\0\0":
+        raise ConfigError(
+            f"--address {address!r}: something listens there but it is not a Ray cluster (it does not answer "
+            "a gRPC handshake); expected the host:port of a Ray head node"
+        )
 
 
 def _start_ray(address: str | None, workers: int) -> str | None:
@@ -47,19 +101,28 @@ def _start_ray(address: str | None, workers: int) -> str | None:
     Without ``address`` a new local cluster is started with ``workers`` CPUs, explicitly
     (``address="local"``), never one that ``RAY_ADDRESS`` or ``/tmp/ray/ray_current_cluster`` point
     at, on loopback only (:data:`LOOPBACK_ENV`, set while it starts unless the user set it; when
-    ``ray`` was imported before, Ray has read it already, and a warning says where the cluster
-    listens), with the dashboard off and Ray's usage statistics off unless the user turned them on. Only
+    ``ray`` was imported before without it, Ray has read it already: a ConfigError, no cluster; and a
+    cluster whose node or GCS address is not loopback is stopped and refused), with the dashboard
+    off and Ray's usage statistics off unless the user turned them on. Only
     ``ray.init``'s public arguments are used, so the start takes as long as Ray's own (about 1-2 s):
     for short sweeps, start a cluster once (``ray start --head``) and join it with ``--address``."""
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+    if address is not None:
+        _split_address(address)  # "" or "auto" never start or find a cluster of their own
     loopback = address is None and "ray" not in sys.modules
+    previous = os.environ.get(LOOPBACK_ENV)
     if loopback:  # Ray reads this once, when it is imported (module docstring)
-        previous = os.environ.get(LOOPBACK_ENV)
         os.environ.setdefault(LOOPBACK_ENV, "0")
     import ray
 
     if ray.is_initialized():
         return None
+    if address is None and not loopback and previous != "0":
+        raise ConfigError(
+            "--backend ray: ray was imported before the sweep started its own cluster, which would then "
+            f"listen on every interface; expected {LOOPBACK_ENV}=0 set before importing ray, or --address "
+            "host:port of a cluster to join"
+        )
     if address:
         try:
             ray.init(address=address, include_dashboard=False, log_to_driver=False)
@@ -74,11 +137,12 @@ def _start_ray(address: str | None, workers: int) -> str | None:
         if loopback and previous is None:
             os.environ.pop(LOOPBACK_ENV, None)
     node = ray.util.get_node_ip_address()
-    if not ipaddress.ip_address(node).is_loopback:
-        print(
-            f"cooparm: warning: the sweep's own Ray cluster listens on {node}, not on loopback only: Ray was "
-            f"imported before the sweep started it; set {LOOPBACK_ENV}=0 before importing ray",
-            file=sys.stderr,
+    gcs_host = _split_address(ray.get_runtime_context().gcs_address)[0]
+    if not (ipaddress.ip_address(node).is_loopback and ipaddress.ip_address(gcs_host).is_loopback):
+        ray.shutdown(wait_for_processes=True)
+        raise ConfigError(
+            f"--backend ray: the sweep's own Ray cluster came up on {node} (GCS {gcs_host}), not on 127.0.0.1 "
+            f"only, and was stopped; expected {LOOPBACK_ENV}=0 to keep it on loopback"
         )
     return "started"
 
