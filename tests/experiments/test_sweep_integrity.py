@@ -42,6 +42,13 @@ def synthetic_task(task):
     }
 
 
+def nan_task(task):
+    """:func:`synthetic_task` with a non-finite metric (as a diverged run's may be)."""
+    row = synthetic_task(task)
+    row["metrics"]["rms_theta_error_rad"] = float("nan")
+    return row
+
+
 def failing_task(task):
     raise RuntimeError("no run today")
 
@@ -232,3 +239,178 @@ def test_a_ray_cluster_the_sweep_starts_listens_on_loopback_only(tmp_path):
         addr = ipaddress.ip_address(ip)
         addr = getattr(addr, "ipv4_mapped", None) or addr
         assert addr.is_loopback, bound
+
+
+def _edit_line(out: Path, n: int, edit) -> None:
+    """Apply ``edit`` to the row on line ``n`` (1-based) of the table, keeping its checksum."""
+    lines = _lines(out)
+    row = json.loads(lines[n - 1])
+    edit(row)
+    lines[n - 1] = json.dumps(row, sort_keys=True)
+    (out / sweep_table.TABLE).write_text("\n".join(lines) + "\n")
+
+
+@pytest.mark.parametrize(
+    "edit",
+    [
+        lambda r: r.update(meets_bound=not r["meets_bound"]),
+        lambda r: r.update(status="diverged", meets_bound=False),
+        lambda r: r["metrics"].update(rms_position_error_m=1e-9),
+        lambda r: r["params"].update(link_mass=1.0),
+        lambda r: r.pop("checksum"),
+    ],
+    ids=["meets_bound", "status", "metric", "param", "no-checksum"],
+)
+def test_resume_refuses_an_edited_row_by_its_line_number(edit, finished, tmp_path):
+    out = tmp_path / "s"
+    shutil.copytree(finished, out)
+    _edit_line(out, 3, edit)
+    with pytest.raises(ConfigError, match=r"runs.jsonl' line 3: (its checksum does not match|it has no checksum)"):
+        _sweep(out)
+
+
+@pytest.mark.parametrize(
+    "edit, needle",
+    [
+        (lambda r: r.update(meets_bound="no"), "meets_bound = 'no' is not true or false"),
+        (lambda r: r.update(status="diverged", meets_bound=True), "meets_bound = true with status 'diverged'"),
+        (lambda r: r.update(status="great"), "status = 'great' is not one of"),
+        (lambda r: r["params"].update(link_mass="1"), "params.link_mass = '1' is not a finite number"),
+    ],
+)
+def test_a_row_that_breaks_the_schema_is_refused_even_with_a_matching_checksum(edit, needle, finished, tmp_path):
+    """A forged row whose checksum was recomputed still has to be a row a sweep could write."""
+    out = tmp_path / "s"
+    shutil.copytree(finished, out)
+
+    def forge(row):
+        edit(row)
+        row["checksum"] = sweep_table.row_checksum(row)
+
+    _edit_line(out, 2, forge)
+    with pytest.raises(ConfigError, match=re.escape(f"line 2: {needle}")):
+        _sweep(out)
+
+
+def test_rows_are_strict_json_and_carry_a_checksum_of_their_fields(tmp_path):
+    from cooparm_mj.files import loads_strict
+
+    out = tmp_path / "s"
+    _sweep(out, task_fn=nan_task)
+    for line in _lines(out):
+        assert "NaN" not in line and "Infinity" not in line
+        row = loads_strict(line)
+        assert row["checksum"] == sweep_table.row_checksum(row)
+        assert row["metrics"]["rms_theta_error_rad"] is None
+    for name in ("summary.json", "sweep.json", "map.json"):
+        loads_strict((out / name).read_text())
+
+
+def test_bare_nan_tokens_in_a_table_are_refused(finished, tmp_path):
+    out = tmp_path / "s"
+    shutil.copytree(finished, out)
+    lines = _lines(out)
+    lines[1] = lines[1].replace('"rms_position_error_m": ', '"rms_position_error_m": NaN, "x": ', 1)
+    (out / sweep_table.TABLE).write_text("\n".join(lines) + "\n")
+    with pytest.raises(ConfigError, match="line 2: not strict JSON"):
+        _sweep(out)
+
+
+def test_the_identity_holds_the_scenario_contents_not_its_path(tmp_path):
+    """The same path with other contents is another sweep: resume refuses it by name."""
+    from importlib import resources
+
+    text = resources.files("cooparm_mj.closedloop.scenarios").joinpath("point-to-point.toml").read_text()
+    path = tmp_path / "mine.toml"
+    path.write_text(text)
+    out = tmp_path / "s"
+    _sweep(out, scenario_file=str(path))
+    before = load_sweep_config(**FAST, scenario_file=str(path)).identity()
+    path.write_text(text.replace("lam = 80.0", "lam = 81.0"))
+    after = load_sweep_config(**FAST, scenario_file=str(path)).identity()
+    assert before["scenario_sha256"] != after["scenario_sha256"]
+    with pytest.raises(ConfigError, match="describes another sweep \\(scenario_sha256 "):
+        _sweep(out, scenario_file=str(path))
+    (out / "sweep.json").unlink()
+    with pytest.raises(ConfigError, match="line 1 belongs to another sweep"):
+        _sweep(out, scenario_file=str(path))
+
+
+def test_a_task_refuses_a_scenario_file_changed_under_the_sweep(tmp_path):
+    from importlib import resources
+
+    from cooparm_mj.experiments.sweep import make_tasks, run_task
+
+    text = resources.files("cooparm_mj.closedloop.scenarios").joinpath("point-to-point.toml").read_text()
+    path = tmp_path / "mine.toml"
+    path.write_text(text)
+    task = make_tasks(load_sweep_config(**{**FAST, "samples": 1}, scenario_file=str(path)), None)[0]
+    path.write_text(text.replace("lam = 80.0", "lam = 81.0"))
+    row = run_task(task)
+    assert row["status"] == "failed" and "changed while the sweep ran" in row["reason"]
+
+
+def test_a_sweep_keeps_what_it_did_not_write_in_its_work_folder(tmp_path):
+    out = tmp_path / "s"
+    (out / WORK_DIR).mkdir(parents=True)
+    mine = out / WORK_DIR / "notes.txt"
+    mine.write_text("mine")
+    _sweep(out)
+    assert mine.read_text() == "mine"
+    other = tmp_path / "t"
+    other.mkdir()
+    (other / WORK_DIR).write_text("a file, not a folder")
+    with pytest.raises(ConfigError, match="is not a folder a sweep made"):
+        _sweep(other)
+    assert (other / WORK_DIR).read_text() == "a file, not a folder"
+
+
+def test_a_table_that_is_not_a_regular_file_is_refused(tmp_path):
+    out = tmp_path / "s"
+    out.mkdir()
+    os.mkfifo(out / sweep_table.TABLE)
+    with pytest.raises(ConfigError, match="is a FIFO: expected a regular file"):
+        _sweep(out)
+
+
+@pytest.mark.parametrize("address", ["", "auto", "localhost", "127.0.0.1:0", "http://127.0.0.1:80", "ray://:1"])
+def test_an_address_that_names_no_cluster_is_refused(address, tmp_path):
+    from cooparm_mj.experiments.sweep.ray_backend import check_ray_address
+
+    with pytest.raises(ConfigError, match=re.escape(f"--address {address!r}: expected host:port")):
+        check_ray_address(address)
+
+
+def test_a_port_where_something_else_listens_is_not_a_ray_cluster_within_seconds():
+    """A listener that never answers, and an HTTP/1 server: refused by the probe (connect, then
+    the gRPC handshake, each with a timeout), never handed to ray.init (which would hang)."""
+    import http.server
+    import socket
+    import threading
+
+    from cooparm_mj.experiments.sweep.ray_backend import check_ray_address
+
+    silent = socket.socket()
+    silent.bind(("127.0.0.1", 0))
+    silent.listen()
+    web = http.server.HTTPServer(("127.0.0.1", 0), http.server.BaseHTTPRequestHandler)
+    web.RequestHandlerClass.log_message = lambda *a: None
+    threading.Thread(target=web.serve_forever, daemon=True).start()
+    try:
+        for port in (silent.getsockname()[1], web.server_address[1]):
+            with pytest.raises(ConfigError, match="something listens there but it is not a Ray cluster"):
+                check_ray_address(f"127.0.0.1:{port}", timeout=0.5)
+    finally:
+        web.shutdown()
+        web.server_close()
+        silent.close()
+
+
+def test_an_empty_address_on_the_command_line_is_status_2_and_starts_nothing(tmp_path):
+    pytest.importorskip("ray")
+    args = [sys.executable, "-m", "cooparm_mj.cli", "sweep", "--backend", "ray", "--address=", "--samples", "1"]
+    res = subprocess.run([*args, "--out", str(tmp_path / "o")], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 2, res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("cooparm: error: --address ''"), lines
+    assert not (tmp_path / "o").exists()
