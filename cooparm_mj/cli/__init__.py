@@ -3,7 +3,8 @@
 One module per subcommand (``add_parser(sub)`` and its ``cmd_*``), the top layer of the package:
 each calls the library (``cooparm_mj.closedloop``, ``cooparm_mj.experiments``, ``cooparm_mj.bench``).
 Bad input (a :class:`~controllers.errors.CooparmError`) prints one line ``cooparm: error: ...`` and
-exits with status 2.
+exits with status 2; so does an ``OSError`` the machine raises (a full disk, a name too long), with
+the path it names.
 """
 
 from __future__ import annotations
@@ -34,6 +35,10 @@ def main(argv: list[str] | None = None) -> int:
         return int(args.func(args) or 0)
     except CooparmError as exc:
         print(f"cooparm: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # the machine's refusal (a full disk, a name too long): one line, not a traceback
+        where = f"{str(exc.filename)!r}: " if exc.filename is not None else ""
+        print(f"cooparm: error: {where}{exc.strerror or exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:  # a second Ctrl-C during a run, or one during a sweep
         print("cooparm: interrupted", file=sys.stderr)

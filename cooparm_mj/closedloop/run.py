@@ -235,22 +235,44 @@ def run_scenario(
     except ConfigError:
         shutil.rmtree(staged, ignore_errors=True)
         raise
+    except OSError as exc:  # a full disk, a name too long: nothing half-written is left, out_dir unchanged
+        shutil.rmtree(staged, ignore_errors=True)
+        raise _unwritable(out_dir, exc) from None
     except Exception as exc:  # keep what the run produced; report the failure in metrics.json
-        _writable(staged)
-        (staged / "config.toml").write_text(tomli_w.dumps(_config(scenario, name, seed)))
-        metrics = {
-            "status": "error",
-            "reason": f"{type(exc).__name__}: {exc}",
-            "scenario": scenario.name,
-            "controller": name,
-            "seed": seed,
-            "traceback": traceback.format_exc(),
-        }
-        write_metrics(metrics, staged / "metrics.json")
-        _publish(staged, out_dir)
+        try:
+            _writable(staged)
+            (staged / "config.toml").write_text(tomli_w.dumps(_config(scenario, name, seed)))
+            metrics = {
+                "status": "error",
+                "reason": _one_line(exc),
+                "scenario": scenario.name,
+                "controller": name,
+                "seed": seed,
+                "traceback": traceback.format_exc(),
+            }
+            write_metrics(metrics, staged / "metrics.json")
+            _publish(staged, out_dir)
+        except (OSError, ConfigError) as again:
+            shutil.rmtree(staged, ignore_errors=True)
+            raise _unwritable(out_dir, again) from None
         raise
     except BaseException:
         shutil.rmtree(staged, ignore_errors=True)
         raise
-    _publish(staged, out_dir)
+    try:
+        _publish(staged, out_dir)
+    except OSError as exc:
+        shutil.rmtree(staged, ignore_errors=True)
+        raise _unwritable(out_dir, exc) from None
     return run.metrics
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc).strip()
+    return f"{type(exc).__name__}: {text.splitlines()[0] if text else ''}".rstrip(": ")
+
+
+def _unwritable(out_dir: Path, exc: BaseException) -> ConfigError:
+    """The one-line error of a run that could not be written (its staging folder already removed)."""
+    why = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+    return ConfigError(f"--out {str(out_dir)!r}: the run cannot be written ({why}); the folder is as it was")

@@ -22,7 +22,6 @@ otherwise (2 on bad input).
 from __future__ import annotations
 
 import hashlib
-import json
 import math
 import tempfile
 import tomllib
@@ -37,6 +36,8 @@ from controllers.config import check_keys, check_number, check_vector, read_toml
 from controllers.laws.registry import canonical, resolve
 from controllers.params import ConfigError
 from cooparm_mj.experiments.mismatch import case_from_mapping
+from cooparm_mj.files import atomic_write, dumps_strict
+from cooparm_mj.files import markdown_cell as md
 
 __all__ = ["Benchmark", "DEFAULT", "evaluate", "load_benchmark", "markdown", "run_benchmark_task"]
 
@@ -249,8 +250,8 @@ def evaluate(
             "per_pose": per_pose,
             "runs": rows,
         }
-    (out_dir / "evaluation.json").write_text(json.dumps(record, indent=1, default=float))
-    (out_dir / "evaluation.md").write_text(markdown(record))
+    atomic_write(out_dir / "evaluation.json", dumps_strict(record, indent=1), what="--out: the evaluation")
+    atomic_write(out_dir / "evaluation.md", markdown(record), what="--out: the evaluation")
     return record
 
 
@@ -260,7 +261,8 @@ def _fmt(x: float | None, scale: float = 1.0, digits: int = 3) -> str:
 
 def markdown(record: dict[str, Any]) -> str:
     """The evaluation as Markdown: one aggregate row per controller, then per controller a row per
-    case and per pose (run-level detail is in ``evaluation.json``)."""
+    case and per pose (run-level detail is in ``evaluation.json``). Every name and reason is
+    escaped (:func:`cooparm_mj.files.markdown_cell`): none can end a cell, a row or the table."""
     b = record["benchmark"]
     head = (
         "| controller | bound met | no gain | failures | pos RMS median / max [mm] | θ RMS median / max [°] "
@@ -269,7 +271,7 @@ def markdown(record: dict[str, Any]) -> str:
 
     def line(label: str, s: dict[str, Any]) -> str:
         return (
-            f"| {label} | {s['meets_bound']} / {s['runs']} | {s['no_gain']} | {s['failures']} "
+            f"| {md(label)} | {s['meets_bound']} / {s['runs']} | {s['no_gain']} | {s['failures']} "
             f"| {_fmt(s['rms_position_error_m']['median'], 1e3)} / {_fmt(s['rms_position_error_m']['max'], 1e3)} "
             f"| {_fmt(s['rms_theta_error_rad']['median'], 180 / math.pi)} / "
             f"{_fmt(s['rms_theta_error_rad']['max'], 180 / math.pi)} "
@@ -280,17 +282,18 @@ def markdown(record: dict[str, Any]) -> str:
     git = p.get("git") or {}
     commit = f"{git.get('commit')}{' (dirty tree)' if git.get('dirty') else ''}"
     out = [
-        f"# Evaluation on {b['name']} v{b['version']}",
+        f"# Evaluation on {md(b['name'])} v{md(b['version'])}",
         "",
-        f"Benchmark {b['source']} (sha256 {b['sha256'][:12]}), cooparm {p.get('cooparm')}, commit {commit}.",
+        f"Benchmark {md(b['source'])} (sha256 {md(b['sha256'][:12])}), cooparm {md(p.get('cooparm'))}, "
+        f"commit {md(commit)}.",
         "",
         head,
     ]
     out += [line(c, e["all"]) for c, e in record["controllers"].items()]
     out += ["", "| controller | verdict |", "|---|---|"]
-    out += [f"| {c} | {e['verdict']} |" for c, e in record["controllers"].items()]
+    out += [f"| {md(c)} | {md(e['verdict'])} |" for c, e in record["controllers"].items()]
     for c, e in record["controllers"].items():
-        out += ["", f"## {c}", "", head.replace("| controller |", "| case |", 1)]
+        out += ["", f"## {md(c)}", "", head.replace("| controller |", "| case |", 1)]
         out += [line(name, s) for name, s in e["per_case"].items()]
         out += ["", head.replace("| controller |", "| start pose |", 1)]
         out += [line(name, s) for name, s in e["per_pose"].items()]
@@ -301,5 +304,5 @@ def markdown(record: dict[str, Any]) -> str:
             for r in no_gain:
                 if r["pose"] not in seen:
                     seen.add(r["pose"])
-                    out.append(f"- {r['pose']}: {r['reason']}")
+                    out.append(f"- {md(r['pose'])}: {md(r['reason'])}")
     return "\n".join(out) + "\n"

@@ -43,6 +43,7 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
+from cooparm_mj.files import atomic_write
 from cooparm_mj.plant.geometry import closed_chain_ik, grasp_poses
 from cooparm_mj.plant.params import AxialRows, PlantConfig, check_axial_timestep, edge_constraint
 
@@ -383,7 +384,9 @@ def fixed_beam_spec(params: PlantConfig, *, cantilever: bool = False, pull_axis:
 
 
 def export_mjcf(params: PlantConfig, path) -> None:
-    """Write the complete compiled plant for ``params`` as one MJCF file that loads on its own."""
+    """Write the complete compiled plant for ``params`` as one MJCF file that loads on its own,
+    atomically (:func:`cooparm_mj.files.atomic_write`: an earlier file at ``path`` stays whole if the
+    write fails, e.g. on a full disk, which is a one-line ConfigError)."""
     spec = build_spec(params)
     spec.compile()
     header = (
@@ -394,4 +397,4 @@ def export_mjcf(params: PlantConfig, path) -> None:
         "edge equality at the beam's E*A; E and poisson from cooparm_mj/plant/presets/*.toml: Table I with the "
         "density corrected, docs/physics.md). Do not edit by hand: regenerate. -->\n"
     )
-    Path(path).write_text(header + spec.to_xml())
+    atomic_write(path, header + spec.to_xml(), what="--out: the MJCF file")

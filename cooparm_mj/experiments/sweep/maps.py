@@ -11,11 +11,12 @@ point of the first pair (met, missed, no gain or failed).
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from cooparm_mj.files import atomic_write, dumps_strict
 
 __all__ = ["OUTCOMES", "bound_map", "format_map", "outcome", "plot_map", "write_map"]
 
@@ -124,8 +125,10 @@ def plot_map(rows: list[dict[str, Any]], m: dict[str, Any], path: Path) -> Path 
     axes[0][0].set_ylabel(mm)
     fig.suptitle(f"where each law meets its bound: {t} x {mm}", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    try:
+        atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=120, format="png"), what="the bound map")
+    finally:
+        plt.close(fig)
     return path
 
 
@@ -134,7 +137,7 @@ def write_map(
 ) -> dict[str, Any]:
     """``map.json`` (and ``bound_map.png`` with ``plots``) in ``out_dir``; returns the map."""
     m = bound_map(rows, ranges)
-    (Path(out_dir) / "map.json").write_text(json.dumps(m, indent=1))
+    atomic_write(Path(out_dir) / "map.json", dumps_strict(m, indent=1), what="the bound map")
     if plots:
         plot_map(rows, m, Path(out_dir) / "bound_map.png")
     return m

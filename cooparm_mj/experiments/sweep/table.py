@@ -42,7 +42,7 @@ from typing import Any
 import numpy as np
 
 from controllers.errors import ConfigError
-from cooparm_mj.files import check_regular_file, dumps_strict, loads_strict
+from cooparm_mj.files import atomic_write, check_regular_file, dumps_strict, loads_strict
 
 __all__ = [
     "ERRORS",
@@ -335,7 +335,9 @@ def plot_errors(rows: list[dict[str, Any]], parameters: Iterable[str], out_dir: 
         axes[-1].set_xlabel(p)
         fig.tight_layout()
         path = out_dir / f"error_vs_{p}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
+        try:
+            atomic_write(path, lambda tmp, fig=fig: fig.savefig(tmp, dpi=110, format="png"), what="a sweep figure")
+        finally:
+            plt.close(fig)
         paths.append(path)
     return paths
