@@ -3,9 +3,11 @@
 :func:`stop_on_signals` installs handlers that only *record* the first SIGINT (Ctrl-C) or SIGTERM;
 the closed loop (``run_closed_loop(stop=...)``) reads the record once per control tick and ends the
 run there with status ``"interrupted"``, so that what ran is saved whole: the Rerun recording is
-closed with its footer, ``metrics.json``, ``timeseries.npz`` and the figures are written. The first
-signal also puts the previous handlers back, so a second one acts as it would have (Ctrl-C raises
-``KeyboardInterrupt``, SIGTERM terminates). A signal the process ignores stays ignored. Signal
+closed with its footer, ``metrics.json``, ``timeseries.npz`` and the figures are written. A second
+signal does not wait: Ctrl-C raises ``KeyboardInterrupt`` and SIGTERM raises ``SystemExit(128 +
+15)``, both exceptions, so that every ``finally`` runs on the way out and no staging or temporary
+folder is left (a bare SIGTERM would end the process without them). A signal the process ignores
+stays ignored. Signal
 handlers exist only in the main thread: elsewhere the block runs without them.
 """
 
@@ -42,11 +44,17 @@ def stop_on_signals(signals=(signal.SIGINT, signal.SIGTERM)) -> Iterator[StopReq
         for s, handler in previous.items():
             signal.signal(s, handler)
 
+    def again(signum, frame) -> None:
+        if signum == signal.SIGINT:
+            raise KeyboardInterrupt
+        raise SystemExit(128 + signum)
+
     def record(signum, frame) -> None:
         if not stop.reason:
             stop.signum = signum
             stop.reason = f"interrupted by {signal.Signals(signum).name}"
-        restore()
+        for s in previous:
+            signal.signal(s, again)
 
     for s in previous:
         signal.signal(s, record)

@@ -125,3 +125,31 @@ def test_a_plant_that_diverges_while_settling_is_a_diverged_run_with_its_outputs
     assert "WARNING" not in printed.out + printed.err
     assert mujoco.get_mju_user_warning() is handler  # the handler before the run is back
     _verify(out / "run.rrd")
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_a_second_signal_leaves_no_staging_folder(sig, tmp_path):
+    """A second signal while the interrupted run is being saved: it does not wait for the save, and
+    no staging folder is left; --out holds a whole run or nothing."""
+    out = tmp_path / "run"
+    args = [sys.executable, "-m", "cooparm_mj.cli", "run", "--scenario", "point-to-point", "--duration", "4"]
+    proc = subprocess.Popen([*args, "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not list(tmp_path.glob(".run.partial-*/run.rrd")):
+            assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
+            time.sleep(0.05)
+        proc.send_signal(sig)
+        # the second one once the first was handled and the run is being saved
+        while proc.poll() is None and not list(tmp_path.glob(".run.partial-*/config.toml")):
+            assert time.monotonic() < deadline
+            time.sleep(0.01)
+        if proc.poll() is None:
+            proc.send_signal(sig)
+        stdout, stderr = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    assert proc.returncode != 0
+    assert "Traceback" not in stderr, stderr
+    assert not list(tmp_path.glob(".run.*")), list(tmp_path.iterdir())
+    assert not out.exists() or {p.name for p in out.iterdir()} == FILES
