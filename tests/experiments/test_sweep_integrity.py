@@ -214,13 +214,15 @@ def test_a_killed_sweep_leaves_no_process_or_folder_and_resumes(backend, sig, tm
     assert sorted(keys) == [(i, c) for i in range(3) for c in ("ct", "smc-sat")]
 
 
-@pytest.mark.slow
-def test_a_ray_cluster_the_sweep_starts_listens_on_loopback_only(tmp_path):
-    """Every listening socket of every process under the sweep (GCS, raylet, workers, agents) is
-    bound to a loopback address, not to the machine's address or to all interfaces."""
-    pytest.importorskip("ray")
+@pytest.mark.parametrize("backend", ["local", pytest.param("ray", marks=pytest.mark.slow)])
+def test_a_sweep_listens_on_loopback_only(backend, tmp_path):
+    """Every listening socket of every process under the sweep (for Ray: GCS, raylet, workers,
+    agents; the local pool's workers need none) is bound to a loopback address, not to the
+    machine's address or to all interfaces: what ``ss -ltnp`` shows for those processes."""
+    if backend == "ray":
+        pytest.importorskip("ray")
     psutil = pytest.importorskip("psutil")
-    args = [sys.executable, "-m", "cooparm_mj.cli", "sweep", "--backend", "ray", "--samples", "1"]
+    args = [sys.executable, "-m", "cooparm_mj.cli", "sweep", "--backend", backend, "--samples", "1"]
     args += ["--duration", "0.05", "--controllers", "ct", "--out", str(tmp_path / "s"), "--quiet"]
     log = tmp_path / "stderr.txt"
     with log.open("w") as stderr:
@@ -234,7 +236,7 @@ def test_a_ray_cluster_the_sweep_starts_listens_on_loopback_only(tmp_path):
             pass
         time.sleep(0.2)
     assert proc.returncode == 0, log.read_text()
-    assert bound, "no listening socket was seen"
+    assert bound or backend == "local", "no listening socket was seen"
     for ip in bound:
         addr = ipaddress.ip_address(ip)
         addr = getattr(addr, "ipv4_mapped", None) or addr
