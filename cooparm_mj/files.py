@@ -49,7 +49,9 @@ def _os_reason(exc: OSError) -> str:
 
 def atomic_write(path: str | Path, data: bytes | str | Callable[[Path], None], *, what: str = "file") -> Path:
     """Write ``data`` (bytes, text as UTF-8, or a function that writes a given temporary path, e.g.
-    ``fig.savefig``) to ``path`` atomically (module docstring); returns ``path``.
+    ``fig.savefig``) to ``path`` atomically (module docstring); returns ``path``. A link is followed
+    (the file it names is replaced); a character device such as ``/dev/null`` is written to, never
+    replaced; any other file that is not a regular file is refused.
 
     Raises:
         ConfigError: the file cannot be written (full disk, too long a name, no permission): one
@@ -57,6 +59,26 @@ def atomic_write(path: str | Path, data: bytes | str | Callable[[Path], None], *
             file is left.
     """
     path = Path(path)
+    if path.is_symlink():  # the file it points to is replaced, not the link
+        path = path.resolve()
+    try:
+        mode = path.stat().st_mode
+    except FileNotFoundError:
+        mode = None
+    except OSError as exc:
+        raise ConfigError(f"{what} {str(path)!r} cannot be written: {_os_reason(exc)}") from None
+    if mode is not None and not stat.S_ISREG(mode):
+        if not stat.S_ISCHR(mode):  # a folder, a FIFO (would block), a socket
+            raise ConfigError(f"{what} {str(path)!r} is not a regular file: expected a file path")
+        try:  # a character device (/dev/null, /dev/full) is written as it is, never replaced
+            if callable(data):
+                data(path)
+            else:
+                with open(path, "wb") as f:
+                    f.write(data.encode("utf-8") if isinstance(data, str) else data)
+        except OSError as exc:
+            raise ConfigError(f"{what} {str(path)!r} cannot be written: {_os_reason(exc)}") from None
+        return path
     folder = path.absolute().parent
     try:
         fd, tmp_name = tempfile.mkstemp(dir=folder, prefix=f".{path.name[:40]}.", suffix=".tmp")

@@ -39,6 +39,26 @@ def test_a_failed_write_leaves_the_earlier_file_and_no_temporary(tmp_path, monke
     assert sorted(p.name for p in tmp_path.iterdir()) == ["f.txt"]
 
 
+def test_a_device_is_written_to_never_replaced_and_a_link_is_followed(tmp_path):
+    import stat
+
+    with pytest.raises(ConfigError, match="No space left on device"):
+        files.atomic_write("/dev/full", "x")
+    assert stat.S_ISCHR(os.stat("/dev/full").st_mode)
+    files.atomic_write("/dev/null", "x")
+    assert stat.S_ISCHR(os.stat("/dev/null").st_mode)
+    real = tmp_path / "real.txt"
+    real.write_text("earlier")
+    link = tmp_path / "link.txt"
+    link.symlink_to(real)
+    files.atomic_write(link, "new")
+    assert link.is_symlink() and real.read_text() == "new"
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    with pytest.raises(ConfigError, match="is not a regular file"):
+        files.atomic_write(fifo, "x")
+
+
 def test_export_mjcf_on_a_full_disk_is_one_line_and_keeps_the_earlier_file(tmp_path, monkeypatch, capsys):
     target = tmp_path / "plant.xml"
     assert main(["export-mjcf", "--out", str(target)]) == 0
