@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import stat
 import tomllib
 from collections.abc import Iterable, Mapping
 from pathlib import Path
@@ -18,14 +19,23 @@ from typing import Any
 
 from controllers.errors import ConfigError
 
-__all__ = ["check_integer", "check_keys", "check_number", "check_vector", "is_number", "read_toml"]
+__all__ = ["check_integer", "check_keys", "check_number", "check_vector", "is_number", "MAX_TOML_BYTES", "read_toml"]
+
+MAX_TOML_BYTES = 16 * 2**20  # the project's TOML files are a few kB; a larger one is not one of them
 
 
 def read_toml(path: str | Path, *, what: str = "config file") -> dict[str, Any]:
     """The contents of the TOML file ``path``; a ConfigError when it is missing, unreadable, not a
-    regular file or not valid TOML (``what`` names the kind of file in the message)."""
+    regular file (checked before it is opened: a FIFO would block), larger than
+    :data:`MAX_TOML_BYTES`, nested too deeply or not valid TOML (``what`` names the kind of file in
+    the message)."""
     path = Path(path)
-    try:
+    try:  # a FIFO or a device (/dev/zero) would block or never end: refused before it is opened
+        st = path.stat()
+        if stat.S_ISREG(st.st_mode) and st.st_size > MAX_TOML_BYTES:
+            raise ConfigError(f"{what} {str(path)!r} holds {st.st_size} bytes: expected at most {MAX_TOML_BYTES}")
+        if not stat.S_ISREG(st.st_mode) and not stat.S_ISDIR(st.st_mode):
+            raise ConfigError(f"{what} {str(path)!r} is not a regular file (a FIFO, device or socket); expected TOML")
         text = path.read_text()
     except FileNotFoundError:
         raise ConfigError(f"{what} {str(path)!r} does not exist") from None
@@ -39,6 +49,8 @@ def read_toml(path: str | Path, *, what: str = "config file") -> dict[str, Any]:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{what} {str(path)!r} is not valid TOML: {exc}") from None
+    except RecursionError:  # e.g. thousands of nested arrays
+        raise ConfigError(f"{what} {str(path)!r} nests too deeply; expected a TOML file of tables") from None
 
 
 def check_keys(table: Mapping[str, Any], allowed: Iterable[str], *, where: str, prefix: str = "") -> None:

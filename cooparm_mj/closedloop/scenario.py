@@ -58,6 +58,12 @@ from cooparm_mj.plant.params import PlantConfig, load_preset, substeps
 __all__ = ["load_scenario", "Scenario", "scenario_from_mapping", "SCENARIOS", "with_overrides"]
 
 SCENARIOS = ("paper", "point-to-point", "sinusoid", "soft-carry")
+# Bounds on what a file or flag can ask for, checked before any work (memory and time grow with them):
+MAX_TICKS = 1_000_000  # control ticks per run (every tick is kept in memory: about 1 kB each)
+MAX_SETTLE_TIME = 60.0  # s the plant may be held still before t = 0
+CONTROL_RATE_RANGE = (1.0, 100_000.0)  # Hz
+MAX_DELAY_TICKS = 10_000  # observer delay
+MAX_WAYPOINTS = 10_000  # resampled rest-to-rest waypoints (task.waypoints) or a carry's own list
 _TOP_KEYS = {
     "preset",
     "duration",
@@ -106,9 +112,15 @@ class Scenario:
 
     def __post_init__(self) -> None:
         check_number("scenario.duration", self.duration, "s", positive=True)
-        rate = check_number("scenario.control_rate", self.control_rate, "Hz", positive=True)
+        rate = check_number("scenario.control_rate", self.control_rate, "Hz", low=CONTROL_RATE_RANGE[0],
+                            high=CONTROL_RATE_RANGE[1])  # fmt: skip
         substeps(1.0 / rate, self.params.plant.timestep, what=f"control timestep (control_rate {rate:g} Hz)")
-        check_number("scenario.settle_time", self.settle_time, "s", nonnegative=True)
+        if self.duration < 1.0 / rate or self.duration * rate > MAX_TICKS:
+            raise ConfigError(
+                f"scenario.duration = {self.duration!r}: expected at least one control step ({1.0 / rate:g} s) and "
+                f"at most {MAX_TICKS} of them ({MAX_TICKS / rate:g} s at {rate:g} Hz)"
+            )
+        check_number("scenario.settle_time", self.settle_time, "s", low=0.0, high=MAX_SETTLE_TIME)
         object.__setattr__(
             self, "initial_error", check_vector("scenario.initial_error", self.initial_error, 3, "(m, m, rad)")
         )
@@ -255,13 +267,15 @@ def _check_trajectory(kind: str, spec: dict[str, Any]) -> None:
         if what == "pose":
             check_vector(name, value, 3, "(m, m, rad)")
         elif what == "poses":
-            if not isinstance(value, list) or len(value) < 2:
-                raise ConfigError(f"{name} = {value!r}: expected a list of at least 2 poses (m, m, rad)")
+            if not isinstance(value, list) or not 2 <= len(value) <= MAX_WAYPOINTS:
+                shown = f"a list of {len(value)}" if isinstance(value, list) and len(value) > 8 else repr(value)[:80]
+                raise ConfigError(f"{name} = {shown}: expected a list of 2 to {MAX_WAYPOINTS} poses (m, m, rad)")
             for k, pose in enumerate(value):
                 check_vector(f"{name}[{k}]", pose, 3, "(m, m, rad)")
         elif what == "times":
-            if not isinstance(value, list) or not value:
-                raise ConfigError(f"{name} = {value!r}: expected a list of positive times in s")
+            if not isinstance(value, list) or not 1 <= len(value) <= MAX_WAYPOINTS:
+                shown = f"a list of {len(value)}" if isinstance(value, list) and len(value) > 8 else repr(value)[:80]
+                raise ConfigError(f"{name} = {shown}: expected a list of 1 to {MAX_WAYPOINTS} positive times in s")
             for k, v in enumerate(value):
                 check_number(f"{name}[{k}]", v, "s", positive=True)
         elif what == "time":
@@ -310,6 +324,10 @@ def _check_tables(s: Scenario) -> None:
         NoiseSpec(**{k: v for k, v in s.observer.items() if k != "delay_ticks"})
     if "delay_ticks" in s.observer:
         check_integer("observer.delay_ticks", s.observer["delay_ticks"], minimum=0)
+        if s.observer["delay_ticks"] > MAX_DELAY_TICKS:
+            raise ConfigError(
+                f"observer.delay_ticks = {s.observer['delay_ticks']!r}: expected at most {MAX_DELAY_TICKS}"
+            )
     check_keys(s.task, _TASK_KEYS, where=where, prefix="task.")
     for key in ("amplitude", "speed"):
         if key in s.task:
@@ -318,6 +336,8 @@ def _check_tables(s: Scenario) -> None:
         check_vector("task.start_offset", s.task["start_offset"], 3, "(m, m, rad)")
     if "waypoints" in s.task:
         check_integer("task.waypoints", s.task["waypoints"], minimum=2)
+        if s.task["waypoints"] > MAX_WAYPOINTS:
+            raise ConfigError(f"task.waypoints = {s.task['waypoints']!r}: expected at most {MAX_WAYPOINTS}")
     check_keys(s.model, {f.name for f in dataclasses.fields(ModelScaling)}, where=where, prefix="model.")
     with _as_table(where, "ModelScaling", "model"):
         ModelScaling(**s.model)
@@ -362,7 +382,7 @@ def load_scenario(name: str | None = None, *, path: str | Path | None = None) ->
         path = Path(path)
         data = read_toml(path, what="scenario file")
         return scenario_from_mapping(data, name=path.stem, source=str(path))
-    name = name or "paper"
+    name = "paper" if name is None else name
     if name not in SCENARIOS:
         raise ConfigError(f"scenario {name!r} is unknown; expected one of {list(SCENARIOS)}")
     text = resources.files("cooparm_mj.closedloop.scenarios").joinpath(f"{name}.toml").read_text()

@@ -194,7 +194,7 @@ FLAGS = {
     "run --scenario and --config": (["run", "--scenario", "paper", "--config", "x.toml"], "not both"),
     "sweep --controllers ''": (["sweep", "--controllers", ""], "controller '': expected a name"),
     "sweep --controllers ct,": (["sweep", "--controllers", "ct,"], "controller '': expected a name"),
-    "sweep --samples 0": (["sweep", "--samples", "0"], "sweep.samples = 0: expected an integer >= 1"),
+    "sweep --samples 0": (["sweep", "--samples", "0"], "sweep.samples = 0: expected an integer from 1 to"),
     "sweep --seed -1": (["sweep", "--seed", "-1"], "sweep.seed = -1"),
     "sweep --workers 0": (["sweep", "--workers", "0"], "--workers = 0: expected an integer >= 1"),
     "sweep --duration nan": (["sweep", "--duration", "nan"], "sweep.duration = nan"),

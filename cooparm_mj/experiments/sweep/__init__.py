@@ -51,6 +51,7 @@ from cooparm_mj.experiments.sweep.ray_backend import check_ray_address, run_ray
 from cooparm_mj.experiments.sweep.tasks import RUN_PREFIX, _scenario, failed_row, make_tasks, run_task
 from cooparm_mj.files import atomic_write, check_regular_file, dumps_strict, loads_strict
 
+MAX_WORKERS = 256  # processes (or Ray tasks in flight) a sweep may start
 WORK_DIR = ".runs-in-progress"  # under the sweep's folder: each run's own folder while it runs
 
 __all__ = [
@@ -71,6 +72,8 @@ def _check_backend(backend: str, workers: int, address: str | None) -> None:
     if backend not in ("local", "ray"):
         raise ConfigError(f"--backend {backend!r}: expected 'local' or 'ray'")
     check_integer("--workers", workers, minimum=1)
+    if workers > MAX_WORKERS:
+        raise ConfigError(f"--workers = {workers!r}: expected at most {MAX_WORKERS} (one process each)")
     if address is not None and backend != "ray":
         raise ConfigError(f"--address {address!r}: only with --backend ray")
     if backend == "ray":

@@ -25,6 +25,8 @@ _SWEEP_KEYS = {
     "gains",
     "timeout_s",
 }
+MAX_SAMPLES = 100_000  # a sweep's tasks are made up front: more is not a sweep this tool runs
+MAX_TIMEOUT_S = 86_400.0  # s per run
 DEFAULT_RANGES = {
     "link_mass": [0.7, 1.3],
     "beam_EI": [0.7, 1.3],
@@ -62,15 +64,22 @@ class SweepConfig:
     extra: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.samples, int) and not isinstance(self.samples, bool) and self.samples >= 1):
-            raise ConfigError(f"sweep.samples = {self.samples!r}: expected an integer >= 1")
+        if not (
+            isinstance(self.samples, int) and not isinstance(self.samples, bool) and 1 <= self.samples <= MAX_SAMPLES
+        ):
+            raise ConfigError(f"sweep.samples = {self.samples!r}: expected an integer from 1 to {MAX_SAMPLES}")
         if not (isinstance(self.seed, int) and not isinstance(self.seed, bool) and self.seed >= 0):
             raise ConfigError(f"sweep.seed = {self.seed!r}: expected a non-negative integer")
         for name in ("duration", "timeout_s"):
             v = getattr(self, name)
             check_number(f"sweep.{name}", v, "s", positive=True)
+        if self.timeout_s > MAX_TIMEOUT_S:
+            raise ConfigError(f"sweep.timeout_s = {self.timeout_s!r}: expected at most {MAX_TIMEOUT_S:g} s")
         if not self.controllers:
             raise ConfigError("sweep.controllers = []: expected at least one controller")
+        repeated = sorted({c for c in self.controllers if list(self.controllers).count(c) > 1}, key=str)
+        if repeated:
+            raise ConfigError(f"sweep.controllers: {repeated[0]!r} is listed twice: expected each controller once")
         for c in self.controllers:
             if not isinstance(c, str):
                 raise ConfigError(f"sweep.controllers: {c!r}: expected a name or 'package.module:factory'")
