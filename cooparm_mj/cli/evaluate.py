@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from pathlib import Path
 
@@ -14,7 +15,14 @@ from cooparm_mj.experiments.evaluate import evaluate, load_benchmark
 __all__ = ["add_parser", "cmd_evaluate"]
 
 
+def _terminate(signum, frame) -> None:
+    """SIGTERM as an exit that unwinds: the workers are stopped and their run folders removed."""
+    print("cooparm: evaluate stopped by SIGTERM", file=sys.stderr)
+    raise SystemExit(128 + signum)
+
+
 def cmd_evaluate(args: argparse.Namespace) -> int:
+    signal.signal(signal.SIGTERM, _terminate)
     controllers = args.controller or ["smc-sat"]
     for c in controllers:  # before any work
         resolve(c)

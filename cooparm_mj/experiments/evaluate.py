@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import os
 import tempfile
 import tomllib
 from dataclasses import dataclass
@@ -36,6 +37,7 @@ from controllers.config import check_keys, check_number, check_vector, read_toml
 from controllers.laws.registry import canonical, resolve
 from controllers.params import ConfigError
 from cooparm_mj.experiments.mismatch import case_from_mapping
+from cooparm_mj.experiments.sweep.tasks import RUN_PREFIX
 from cooparm_mj.files import atomic_write, dumps_strict
 from cooparm_mj.files import markdown_cell as md
 
@@ -166,7 +168,11 @@ def run_benchmark_task(task: dict[str, Any]) -> dict[str, Any]:
     try:
         scenario = load_scenario(task["scenario"], path=task.get("scenario_file"))
         case = MismatchCase(f"{task['pose']}/{task['case']}", task["params"], expect=task["expect"])
-        with tempfile.TemporaryDirectory(prefix="cooparm-evaluate-") as out:
+        work = task.get("work_dir")  # the evaluation's folder for runs in progress (None: the system's)
+        if work is not None:
+            Path(work).mkdir(parents=True, exist_ok=True)
+        # named as a sweep's runs are, so that a worker whose parent died removes it (sweep.local)
+        with tempfile.TemporaryDirectory(prefix=f"{RUN_PREFIX}{os.getpid()}-", dir=work) as out:
             m = run_case(
                 scenario,
                 case,
@@ -216,7 +222,6 @@ def evaluate(
 ) -> dict[str, Any]:
     """Score each of ``controllers`` on ``benchmark`` (default version 1) with ``workers`` processes;
     writes ``evaluation.json`` and ``evaluation.md`` in ``out_dir`` and returns the record."""
-    from cooparm_mj.experiments.sweep.local import run_local
     from cooparm_mj.provenance import provenance
 
     bench = load_benchmark() if benchmark is None else benchmark
@@ -227,9 +232,25 @@ def evaluate(
     except OSError as exc:
         raise ConfigError(f"--out {str(out_dir)!r} cannot be written: {exc.strerror}") from None
     record: dict[str, Any] = {"provenance": provenance(), "benchmark": bench.identity(), "controllers": {}}
+    from cooparm_mj.experiments.sweep import WORK_DIR, _clear_work
+
+    work = out_dir / WORK_DIR  # the runs' folders: under --out, removed on every way out
+    _clear_work(work)
+    try:
+        _evaluate_all(controllers, bench, record, work, workers=workers, progress=progress)
+    finally:
+        _clear_work(work)
+    atomic_write(out_dir / "evaluation.json", dumps_strict(record, indent=1), what="--out: the evaluation")
+    atomic_write(out_dir / "evaluation.md", markdown(record), what="--out: the evaluation")
+    return record
+
+
+def _evaluate_all(controllers, bench, record, work: Path, *, workers: int, progress) -> None:
+    from cooparm_mj.experiments.sweep.local import run_local
+
     for c in controllers:
         rows: list[dict[str, Any]] = []
-        tasks = _tasks(bench, c)
+        tasks = [{**t, "work_dir": str(work.absolute())} for t in _tasks(bench, c)]
 
         def emit(row: dict[str, Any], rows=rows, tasks=tasks) -> None:
             if "pose" not in row:  # a dead or timed-out worker's row: the task's own fields
@@ -250,9 +271,6 @@ def evaluate(
             "per_pose": per_pose,
             "runs": rows,
         }
-    atomic_write(out_dir / "evaluation.json", dumps_strict(record, indent=1), what="--out: the evaluation")
-    atomic_write(out_dir / "evaluation.md", markdown(record), what="--out: the evaluation")
-    return record
 
 
 def _fmt(x: float | None, scale: float = 1.0, digits: int = 3) -> str:

@@ -87,3 +87,33 @@ def test_bad_input_is_one_line(tmp_path, capsys):
     bad.write_text(TINY.replace("seeds = [0]", "seeds = [-1]"))
     assert main(["evaluate", "--benchmark", str(bad), "--out", str(tmp_path)]) == 2
     assert "benchmark.seeds = [-1]: expected a non-empty list" in capsys.readouterr().err
+
+
+def test_sigterm_stops_evaluate_and_leaves_no_run_folder(tmp_path):
+    """SIGTERM once a run has started: status 143, one line, and no run folder anywhere (the runs'
+    folders live under --out, not in the system's temporary folder)."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    bench = tmp_path / "long.toml"
+    bench.write_text(TINY.replace("duration = 0.05", "duration = 3.0").replace("seeds = [0]", "seeds = [0, 1]"))
+    out = tmp_path / "out"
+    args = [sys.executable, "-m", "cooparm_mj.cli", "evaluate", "--benchmark", str(bench), "--out", str(out)]
+    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 300
+        while not list(out.glob(".runs-in-progress/cooparm-sweep-*")):
+            assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    assert proc.returncode == 128 + signal.SIGTERM, err
+    assert "Traceback" not in err
+    deadline = time.monotonic() + 60  # the workers notice their parent is gone and clean up
+    while list(out.glob(".runs-in-progress")) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not (out / ".runs-in-progress").exists()
