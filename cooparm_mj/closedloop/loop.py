@@ -168,7 +168,9 @@ def prepare(scenario: Scenario, *, controller: str | None = None) -> Prepared:
     return Prepared(params, context, make_controller(spec, read_only_context(context)))
 
 
-def build_loop(scenario: Scenario, *, controller: str | None = None, seed: int = 0, plant_hook=None, prepared=None):
+def build_loop(
+    scenario: Scenario, *, controller: str | None = None, seed: int = 0, plant_hook=None, prepared=None, stop=None
+):
     """Plant, observer, controller, its :class:`~controllers.laws.ControlContext` (its model, gains,
     control step, torque limits and options) and the reference of ``scenario`` (not yet run), and
     the time (s from the start of settling) at which the plant diverged while it settled, or None.
@@ -179,7 +181,7 @@ def build_loop(scenario: Scenario, *, controller: str | None = None, seed: int =
     not know that act while it runs, ``on_step(plant, t)`` before each control tick's physics steps."""
     params, context, law = prepared if prepared is not None else prepare(scenario, controller=controller)
     plant = Plant(params)
-    settle_failed = plant.settle(scenario.settle_time)
+    settle_failed = plant.settle(scenario.settle_time, stop=stop)  # a signal ends it within a step
     obs_cfg = dict(scenario.observer)
     delay = obs_cfg.pop("delay_ticks", 0)
     noise = NoiseSpec(**obs_cfg) if obs_cfg else None
@@ -333,7 +335,7 @@ class _LawError(ControllerError):
 
 def _run(scenario, controller, seed, on_tick, on_start, progress, plant_hook, stop, prepared) -> RunResult:
     plant, observer, law, context, reference, settle_failed = build_loop(
-        scenario, controller=controller, seed=seed, plant_hook=plant_hook, prepared=prepared
+        scenario, controller=controller, seed=seed, plant_hook=plant_hook, prepared=prepared, stop=stop
     )
     model = context.model
     if on_start is not None:

@@ -35,7 +35,15 @@ from cooparm_mj.closedloop.scenario import Scenario
 __all__ = ["check_out", "Run", "RUN_FILES", "run_scenario", "simulate"]
 
 
-RUN_FILES = ("config.toml", "metrics.json", "timeseries.npz", "run.rrd", "tracking.png", "flex_rates.png")
+RUN_FILES = (
+    "config.toml",
+    "metrics.json",
+    "timeseries.npz",
+    "run.rrd",
+    "tracking.png",
+    "flex_rates.png",
+    "run.mp4",
+)  # run.mp4 with --video
 
 
 def check_out(out_dir: str | Path) -> None:

@@ -9,7 +9,7 @@ Wrenches are (f_x, f_y, m) in the world frame, about the jaw face of the gripper
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import mujoco
 import numpy as np
@@ -511,14 +511,17 @@ class Plant:
     def time(self) -> float:
         return float(self.data.time)
 
-    def settle(self, duration: float, *, kp: float = HOLD_KP, kd: float = HOLD_KD) -> float | None:
+    def settle(self, duration: float, *, kp: float = HOLD_KP, kd: float = HOLD_KD, stop: Any = None) -> float | None:
         """Bring the plant to rest at its initial pose before a run: the arms hold qpos0 (stiff joint
         PD plus MuJoCo's own bias forces) while the beam sags to its static shape under gravity and
         its transient decays; then the clock is reset to 0. The beam starts straight in qpos0 (its
         rest shape), so without this a run would begin with the beam dropping into its sag.
 
         Returns None, or the settling time (s from its start) at which the plant diverged (a MuJoCo
-        warning or a non-finite state); settling stops there and :meth:`divergence` says why."""
+        warning or a non-finite state); settling stops there and :meth:`divergence` says why.
+        ``stop``: an object whose ``reason`` becomes non-empty to end the settling at the next
+        physics step (:func:`cooparm_mj.closedloop.interrupt.stop_on_signals`); the caller sees
+        the reason."""
         lay, m, d = self.view.layout, self.model, self.data
         q0 = m.qpos0[lay.qpos_arm]
         for k in range(int(round(duration / m.opt.timestep))):
@@ -526,6 +529,8 @@ class Plant:
             mujoco.mj_step(m, d)
             if self.divergence():
                 return (k + 1) * m.opt.timestep
+            if stop is not None and stop.reason:
+                break
         d.time = 0.0
         mujoco.mj_forward(m, d)
         return None

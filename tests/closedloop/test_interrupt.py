@@ -153,3 +153,23 @@ def test_a_second_signal_leaves_no_staging_folder(sig, tmp_path):
     assert "Traceback" not in stderr, stderr
     assert not list(tmp_path.glob(".run.*")), list(tmp_path.iterdir())
     assert not out.exists() or {p.name for p in out.iterdir()} == FILES
+
+
+def test_a_stop_during_the_settle_ends_it_within_a_step(monkeypatch):
+    """A stop already requested: the settle takes one physics step, the run ends at its first tick
+    with status "interrupted" (the reason is the stop's)."""
+    from cooparm_mj.closedloop.interrupt import StopRequest
+    from cooparm_mj.plant import view
+
+    steps = []
+    hold = view.hold_torque
+    monkeypatch.setattr(view, "hold_torque", lambda *a, **k: steps.append(1) or hold(*a, **k))
+    scenario = with_overrides(load_scenario("paper"), duration=1.0, settle_time=60.0)
+    stop = StopRequest()
+    stop.reason = "interrupted by SIGTERM"
+    plant = view.Plant(scenario.plant_params())
+    assert plant.settle(scenario.settle_time, stop=stop) is None
+    assert len(steps) == 1
+    assert plant.data.time == 0.0  # reset as after a whole settle
+    result = loop.run_closed_loop(scenario, stop=stop)
+    assert result.status == "interrupted" and len(result.signals["t"]) == 1

@@ -190,3 +190,15 @@ def test_recording_uses_the_loops_model_with_another_basis(tmp_path):
     assert {"/world/beam/model", "/magnified/model", "/series/q_f/3"} <= paths
     ts = np.load(tmp_path / "out" / "timeseries.npz")
     assert ts["q_f"].shape[1] == 7
+
+
+def test_a_video_runs_folder_can_be_run_into_again(tmp_path):
+    """``run.mp4`` is a file of a run (``--video``): its folder is an earlier run's, replaced whole."""
+    from cooparm_mj.closedloop.run import RUN_FILES, check_out
+
+    out = tmp_path / "run"
+    out.mkdir()
+    for name in RUN_FILES:
+        (out / name).write_bytes(b"")
+    assert "run.mp4" in RUN_FILES
+    check_out(out)
