@@ -21,7 +21,8 @@ them, the thread counts are pinned to one before numpy is first imported.
 Rendering (cameras, videos, ``physics.render()``) needs an OpenGL backend, which MuJoCo chooses from
 ``MUJOCO_GL`` when it is first imported. When ``MUJOCO_GL`` is unset and there is no display, a
 headless one (``egl``, else ``osmesa``) is selected here if its library is installed; set
-``MUJOCO_GL`` yourself to choose another.
+``MUJOCO_GL`` yourself to choose another; a value MuJoCo does not know is ignored with a warning
+(MuJoCo would refuse to import).
 """
 
 import ctypes.util as _ctypes_util
@@ -29,6 +30,25 @@ import os as _os
 
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     _os.environ.setdefault(_var, "1")
+
+
+# the values of MUJOCO_GL that MuJoCo documents (backends, and the switches that enable or disable rendering)
+_MUJOCO_GL_VALUES = ("", "glfw", "egl", "osmesa", "glx", "cgl", "wgl", "disable", "disabled", "off", "false", "0",
+                     "enable", "enabled", "on", "true", "1")  # fmt: skip
+
+
+def _ignore_unknown_gl() -> None:
+    """An unknown ``MUJOCO_GL`` makes MuJoCo's first import raise, which would break every command,
+    ``--help`` included: it is dropped, with one warning line, and a backend is chosen as if unset."""
+    value = _os.environ.get("MUJOCO_GL")
+    if value is not None and value.lower().strip() not in _MUJOCO_GL_VALUES:
+        import sys as _sys
+
+        print(
+            f"cooparm: warning: MUJOCO_GL={value!r} is not a MuJoCo rendering backend (egl, glfw, osmesa): ignored",
+            file=_sys.stderr,
+        )
+        del _os.environ["MUJOCO_GL"]
 
 
 def _select_headless_gl() -> None:
@@ -40,6 +60,7 @@ def _select_headless_gl() -> None:
             return
 
 
+_ignore_unknown_gl()
 _select_headless_gl()
 
 from controllers.errors import ConfigError, CooparmError  # noqa: E402

@@ -24,6 +24,8 @@ from cooparm_mj.plant.render import gl_unavailable
 
 __all__ = ["VideoRecorder", "video_unavailable"]
 
+MAX_MAGNIFY = 1e6  # a drawn deflection magnified more than this leaves the frame whatever the beam
+
 
 def video_unavailable() -> str:
     """Why no video can be written here (no encoder, no OpenGL), or ''."""
@@ -55,8 +57,8 @@ class VideoRecorder:
             raise ConfigError(f"--camera {camera!r} is unknown; expected one of {list(CAMERAS)}")
         if not (isinstance(fps, int) and fps > 0):
             raise ConfigError(f"--fps {fps!r}: expected a positive integer")
-        if not (isinstance(magnify, (int, float)) and magnify >= 1):
-            raise ConfigError(f"--magnify {magnify!r}: expected a factor of at least 1")
+        if not (isinstance(magnify, (int, float)) and not isinstance(magnify, bool) and 1 <= magnify <= MAX_MAGNIFY):
+            raise ConfigError(f"--magnify {magnify!r}: expected a finite factor from 1 to {MAX_MAGNIFY:g}")
         reason = video_unavailable()
         if reason:
             raise ConfigError(f"--video: {reason}")

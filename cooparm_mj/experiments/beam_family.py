@@ -24,6 +24,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from controllers.config import check_integer
+from controllers.errors import ConfigError
 from cooparm_mj.experiments.verify import BETA_L, exact_static
 from cooparm_mj.plant.params import PlantConfig, load_preset
 
@@ -52,6 +54,7 @@ ASPECT = (3.0, 15.0)  # w / t
 SAG_OVER_THICKNESS_MAX = 0.5
 OMEGA_DT_MAX = 0.4
 _MAX_DRAWS = 100_000
+MAX_BEAMS = 1_000  # a family larger than this is refused before any draw (each beam is a verification run)
 
 
 def _loguniform(rng: np.random.Generator, bounds: tuple[float, float]) -> float:
@@ -61,6 +64,9 @@ def _loguniform(rng: np.random.Generator, bounds: tuple[float, float]) -> float:
 def beam_family(n: int, seed: int = 0, base: PlantConfig | None = None) -> list[PlantConfig]:
     """``n`` beams drawn with ``seed`` (module docstring) on ``base`` (default: the paper preset),
     each named ``family-{seed}-{k}-{material}``."""
+    check_integer("family size", n, minimum=1)
+    if n > MAX_BEAMS:
+        raise ConfigError(f"family size {n!r}: expected at most {MAX_BEAMS} beams")
     base = base or load_preset("paper")
     rng = np.random.default_rng(seed)
     out: list[PlantConfig] = []
