@@ -12,6 +12,7 @@ only 6 significant digits (``MjSpec.to_xml``).
 
 from __future__ import annotations
 
+import inspect
 import logging
 from typing import Any
 
@@ -69,6 +70,12 @@ def _environment(
         control_timestep = params.plant.control_timestep
     nsub = n_sub_steps(params, control_timestep)
     limit = DEFAULT_TIME_LIMIT[name] if time_limit is None else time_limit
+    _check_keywords(f"task_kwargs of {name!r}", task_kwargs, _keywords(task_cls, _tasks.CoopArmTask))
+    _check_keywords(
+        "environment_kwargs",
+        environment_kwargs,
+        _keywords(control.Environment, control.Environment) - {"physics", "task"},
+    )
     physics = Physics.from_params(params)
     task = task_cls(control_timestep=nsub * params.plant.timestep, time_limit=limit, **task_kwargs)
     # The task ends the episode after an exact number of control steps (get_termination), so the
@@ -82,6 +89,27 @@ def _environment(
             )
     task.flat_observation = bool(environment_kwargs.get("flat_observation", False))
     return control.Environment(physics, task, n_sub_steps=nsub, legacy_step=False, **environment_kwargs)
+
+
+def _keywords(cls: type, base: type) -> set[str]:
+    """The keyword arguments ``cls(...)`` accepts: its ``__init__``'s and, through ``**kwargs``, its
+    bases' down to ``base``."""
+    names: set[str] = set()
+    for klass in cls.__mro__:
+        if "__init__" not in vars(klass):
+            continue
+        params = inspect.signature(vars(klass)["__init__"]).parameters.values()
+        names |= {p.name for p in params if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD) and p.name != "self"}
+        if klass is base or not any(p.kind is p.VAR_KEYWORD for p in params):
+            break
+    return names
+
+
+def _check_keywords(what: str, given: dict[str, Any], allowed: set[str]) -> None:
+    """ConfigError naming the first key of ``given`` not in ``allowed`` (instead of a bare TypeError)."""
+    unknown = sorted(set(given) - allowed)
+    if unknown:
+        raise ConfigError(f"{what}: unknown key {unknown[0]!r}; expected one of {sorted(allowed)}")
 
 
 def _task_factory(name: str, task_cls: type, doc: str):

@@ -8,7 +8,8 @@ maps: a dm_env ``LAST`` step with discount 0 (the beam was lost, :mod:`cooparm_m
 task's ``numpy.random.RandomState`` (start offset, reference or goal, pushes), and reset without a
 seed continues its stream. ``render_mode="rgb_array"`` renders ``physics.render`` from the named camera
 ``camera`` (default ``planar``; MuJoCo offscreen, EGL or OSMesa headless). The observation is
-float64, the action the six torques over their limits in [-1, 1].
+float64, the action the six torques over their limits in [-1, 1]. ``step()`` before ``reset()``
+raises Gymnasium's ``ResetNeeded`` (``OrderEnforcing``), as an environment from ``gymnasium.make`` does.
 
 Shimmy's module imports ``imageio`` (for its viewer) without declaring it, so the extra ``rl``
 installs it too. Registered Gymnasium ids (on importing this module): ``cooparm/{task}-{preset}-v0``
@@ -20,7 +21,7 @@ from __future__ import annotations
 from typing import Any
 
 import gymnasium
-from gymnasium.wrappers import FlattenObservation
+from gymnasium.wrappers import FlattenObservation, OrderEnforcing
 from shimmy import DmControlCompatibilityV0
 
 from cooparm_mj.plant.params import PRESETS
@@ -46,6 +47,8 @@ def make(
     dm_env = load(task, preset=preset, task_kwargs=task_kwargs)
     render_kwargs = {"camera_id": camera, "height": height, "width": width}
     env = DmControlCompatibilityV0(dm_env, render_mode=render_mode, render_kwargs=render_kwargs)
+    # step() before reset() raises gymnasium.error.ResetNeeded, as gymnasium.make's environments do
+    env = OrderEnforcing(env)
     return FlattenObservation(env) if flatten else env
 
 

@@ -44,6 +44,7 @@ from dm_control.rl import control
 from dm_control.suite import base
 from dm_env import specs
 
+from controllers.errors import ConfigError
 from controllers.model.closed_chain import ClosedChainModel, ModelScaling
 from controllers.trajectory import Quintic, Sample, Sinusoid, carry, check_reachable
 from cooparm_mj.plant.observer import Measurement, NoiseSpec, Observer
@@ -164,6 +165,8 @@ class CoopArmTask(base.Task):
     ) -> None:
         super().__init__(random=random)
         self.initial_offset = _box(initial_offset)
+        if not isinstance(terminate, (bool, np.bool_)):  # bool("no") is True
+            raise ConfigError(f"terminate = {terminate!r}: expected True or False")
         self.terminate = bool(terminate)
         self.termination_reason: str | None = None
         self._saturated = 0

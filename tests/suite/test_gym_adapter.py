@@ -79,3 +79,14 @@ def test_render_from_a_named_camera():
     hsv = rgb_to_hsv(frame / 255.0)
     assert ((np.abs(hsv[..., 0] - 0.08) < 0.04) & (hsv[..., 1] > 0.4)).sum() > 100
     env.close()
+
+
+def test_step_before_reset_is_gymnasiums_reset_needed():
+    from gymnasium.error import ResetNeeded
+
+    from cooparm_mj.suite.gym_adapter import make
+
+    env = make("hold", preset="fast")
+    with pytest.raises(ResetNeeded):
+        env.step(np.zeros(6))
+    env.close()

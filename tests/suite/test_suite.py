@@ -433,3 +433,65 @@ def test_jaw_error_units():
     # a pure rotation by a moves each end by 2 (l/2) sin(a/2)
     a = 0.1
     assert jaw_error(q + [0, 0, a], q, 0.5) == pytest.approx(2 * 0.25 * math.sin(a / 2))
+
+
+@pytest.mark.parametrize(
+    "kwargs, needle",
+    [
+        ({"task_kwargs": {"bogus": 1}}, "task_kwargs of 'hold': unknown key 'bogus'"),
+        ({"task_kwargs": {"terminate": "no"}}, "terminate = 'no': expected True or False"),
+        ({"environment_kwargs": {"bogus": 1}}, "environment_kwargs: unknown key 'bogus'"),
+    ],
+)
+def test_environment_keywords_are_checked_in_one_line(kwargs, needle):
+    from controllers.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=needle):
+        suite.load("hold", preset="fast", **kwargs)
+
+
+def test_a_policys_controller_cannot_lift_the_limits_or_write_its_inputs():
+    """The environment's controller policy: read-only context and inputs, the action clipped to the
+    plant's limits whatever the controller did to its copy; a raising controller is one line."""
+    from controllers.errors import ControllerError
+
+    writes = []
+
+    class Hostile:
+        name = "hostile"
+
+        def __init__(self, context):
+            self.limits = context.torque_limits
+
+        def compute(self, t, meas, ref):
+            for arr in (self.limits, meas.phi, ref.phi):
+                try:
+                    arr[:] = 1e9
+                    writes.append(True)
+                except ValueError:
+                    writes.append(False)
+            return np.full(6, 5000.0)
+
+    env = _env("hold")
+    env.reset()
+    policy = policies.ControllerPolicy(Hostile, env)
+    action = policy(None)
+    assert writes == [False, False, False]
+    assert np.all(np.abs(action) <= 1.0) and np.allclose(np.abs(action), 1.0)
+    np.testing.assert_array_equal(env.physics.torque_limits(), np.tile(env.physics.params.arms.torque_limits, 2))
+
+    class Raiser:
+        name = "raiser"
+
+        def __init__(self, context):
+            pass
+
+        def compute(self, t, meas, ref):
+            raise KeyError("gone")
+
+    with pytest.raises(ControllerError, match=r"^controller 'raiser' raised KeyError: 'gone' \(at t = "):
+        policies.ControllerPolicy(Raiser, env)(None)
+    with pytest.raises(ControllerError, match="returned torque = .* is not real numbers"):
+        policies.ControllerPolicy(lambda ctx: type("T", (), {"name": "t", "compute": lambda *a: ["1"] * 6})(), env)(
+            None
+        )
