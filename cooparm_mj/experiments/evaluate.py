@@ -75,6 +75,9 @@ class Benchmark:
         return {"name": self.name, "version": self.version, "source": self.source, "sha256": self.sha256}
 
 
+MAX_RUNS = 100_000  # runs per controller a benchmark file may ask for
+
+
 def load_benchmark(path: str | Path | None = None) -> Benchmark:
     """The benchmark set of ``path`` (default: the project's version 1)."""
     if path is None:
@@ -110,11 +113,25 @@ def load_benchmark(path: str | Path | None = None) -> Benchmark:
     for name, case in cases.items():
         if any(k.startswith("task_") for k in case.values):
             raise ConfigError(f"{source}: case {name!r}: task parameters belong in [pose], not in a case")
+    if len(set(seeds)) != len(seeds):
+        raise ConfigError(f"{source}: benchmark.seeds = {seeds!r}: expected each seed once")
+    runs = len(poses) * len(cases) * len(seeds)
+    if runs > MAX_RUNS:
+        raise ConfigError(f"{source}: {runs} runs per controller (poses x cases x seeds): expected at most {MAX_RUNS}")
+    scenario_file = top.get("scenario_file")
+    if scenario_file is not None and not isinstance(scenario_file, str):
+        raise ConfigError(f"{source}: benchmark.scenario_file = {scenario_file!r}: expected a path")
+    from cooparm_mj.closedloop.scenario import load_scenario, with_overrides
+
+    try:  # the scenario is refused here, before any task runs, not as one failed row per task
+        with_overrides(load_scenario(str(top.get("scenario", "paper")), path=scenario_file), duration=duration)
+    except ConfigError as exc:
+        raise ConfigError(f"{source}: {exc}") from None
     return Benchmark(
         name=top["name"],
         version=top["version"],
         scenario=str(top.get("scenario", "paper")),
-        scenario_file=top.get("scenario_file"),
+        scenario_file=scenario_file,
         duration=duration,
         seeds=tuple(seeds),
         poses=poses,

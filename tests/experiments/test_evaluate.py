@@ -89,6 +89,26 @@ def test_bad_input_is_one_line(tmp_path, capsys):
     assert "benchmark.seeds = [-1]: expected a non-empty list" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize(
+    "edit, needle",
+    [
+        (('scenario = "paper"', 'scenario = "nope"'), "scenario 'nope' is unknown"),
+        (("seeds = [0]", "seeds = [0, 0]"), "expected each seed once"),
+        (("duration = 0.05", "duration = 1e-200"), "scenario.duration = 1e-200"),
+    ],
+)
+def test_a_benchmark_that_cannot_run_is_refused_before_any_task(edit, needle, tmp_path, capsys, monkeypatch):
+    from cooparm_mj.experiments.sweep import local
+
+    monkeypatch.setattr(local, "run_local", lambda *a, **k: pytest.fail("a task ran"))
+    bad = tmp_path / "bad.toml"
+    bad.write_text(TINY.replace(*edit))
+    assert main(["evaluate", "--benchmark", str(bad), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert needle in err and "\n" not in err
+    assert not (tmp_path / "out").exists()
+
+
 def test_sigterm_stops_evaluate_and_leaves_no_run_folder(tmp_path):
     """SIGTERM once a run has started: status 143, one line, and no run folder anywhere (the runs'
     folders live under --out, not in the system's temporary folder)."""
