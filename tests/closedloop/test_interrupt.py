@@ -88,7 +88,9 @@ def test_out_holds_one_whole_run(tmp_path, monkeypatch):
     assert {p.name for p in out.iterdir()} == {"config.toml", "metrics.json", "timeseries.npz"}
     assert json.loads((out / "metrics.json").read_text())["seed"] == 1
     m = run_scenario(_short(), out, controller=lambda context: _Raises(), log=False, progress=False)
-    assert m["status"] == "error" and m["reason"] == "RuntimeError: the law broke (at t = 0 s)"
+    assert (
+        m["status"] == "error" and m["reason"] == "controller 'raises' raised RuntimeError: the law broke (at t = 0 s)"
+    )
     assert {p.name for p in out.iterdir()} == FILES - {"run.rrd"}  # its (empty) series and figures too
 
     def broken(params):
