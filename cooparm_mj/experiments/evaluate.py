@@ -244,6 +244,8 @@ def evaluate(
     bench = load_benchmark() if benchmark is None else benchmark
     for c in controllers:
         resolve(c)
+        if list(controllers).count(c) > 1:  # the record is keyed by controller: a second would overwrite the first
+            raise ConfigError(f"--controller {c!r} is given twice: expected each controller once")
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:

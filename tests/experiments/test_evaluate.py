@@ -109,6 +109,12 @@ def test_a_benchmark_that_cannot_run_is_refused_before_any_task(edit, needle, tm
     assert not (tmp_path / "out").exists()
 
 
+def test_a_controller_given_twice_is_refused(tmp_path, capsys):
+    assert main(["evaluate", "--controller", "ct", "--controller", "ct", "--out", str(tmp_path / "o")]) == 2
+    assert "--controller 'ct' is given twice" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
 def test_sigterm_stops_evaluate_and_leaves_no_run_folder(tmp_path):
     """SIGTERM once a run has started: status 143, one line, and no run folder anywhere (the runs'
     folders live under --out, not in the system's temporary folder)."""

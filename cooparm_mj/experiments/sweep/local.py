@@ -27,7 +27,11 @@ def _remove_own_runs(work_dir: str | None) -> None:
         return
     own = f"{RUN_PREFIX}{os.getpid()}-*"
     for pattern in (own, f".{own}"):  # the run's folder, and the one it is being saved into
-        for folder in Path(work_dir).glob(pattern):
+        try:  # another worker may remove work_dir meanwhile (once its own runs are gone)
+            folders = list(Path(work_dir).glob(pattern))
+        except OSError:
+            folders = []
+        for folder in folders:
             shutil.rmtree(folder, ignore_errors=True)
     try:
         os.rmdir(work_dir)
