@@ -20,7 +20,7 @@ TINY = dict(samples=3, duration=0.05, controllers=("smc-sat", "ct"))
 
 def _rows(out):
     rows = sorted(sweep_table.read_rows(out / sweep_table.TABLE), key=sweep_table.key)
-    return [{k: v for k, v in r.items() if k != "timing"} for r in rows]
+    return [{k: v for k, v in r.items() if k not in ("timing", "checksum")} for r in rows]  # the checksum covers timing
 
 
 @pytest.fixture(scope="module")
