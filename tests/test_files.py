@@ -102,6 +102,52 @@ def test_a_run_on_a_full_disk_is_one_line_and_keeps_the_earlier_run(tmp_path, mo
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]  # no staging folder left
 
 
+@pytest.fixture
+def full_disk(tmp_path):
+    """A small tmpfs mounted in ``tmp_path``, holding ``plant.xml`` (100 bytes) and filled to the
+    last byte: a real full disk where the machine allows a mount (root), else the test is skipped."""
+    import shutil
+
+    mnt = tmp_path / "full"
+    mnt.mkdir()
+    if os.geteuid() != 0 or shutil.which("mount") is None:
+        pytest.skip("mounting a tmpfs needs root and mount(8)")
+    res = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(mnt)], capture_output=True)
+    if res.returncode != 0:
+        pytest.skip(f"this machine does not allow a tmpfs mount ({res.stderr.decode().strip()})")
+    try:
+        (mnt / "plant.xml").write_bytes(b"x" * 100)
+        with open(mnt / "filler", "wb", buffering=0) as f:
+            try:
+                while True:
+                    f.write(b"0" * 4096)
+            except OSError as exc:
+                assert exc.errno == errno.ENOSPC
+        yield mnt
+    finally:
+        subprocess.run(["umount", str(mnt)], check=True)
+
+
+def test_export_mjcf_onto_a_real_full_disk_keeps_the_earlier_file(full_disk):
+    res = subprocess.run(
+        [sys.executable, "-m", "cooparm_mj.cli", "export-mjcf", "--out", str(full_disk / "plant.xml")],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1, res.stderr
+    assert "No space left on device" in res.stderr
+    assert (full_disk / "plant.xml").read_bytes() == b"x" * 100
+    assert sorted(p.name for p in full_disk.iterdir()) == ["filler", "plant.xml"]
+
+
+def test_a_run_onto_a_real_full_disk_leaves_nothing(full_disk):
+    args = ["run", "--duration", "0.05", "--no-log", "--out", str(full_disk / "run")]
+    res = subprocess.run([sys.executable, "-m", "cooparm_mj.cli", *args], capture_output=True, text=True, timeout=300)
+    assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1, res.stderr
+    assert sorted(p.name for p in full_disk.iterdir()) == ["filler", "plant.xml"]
+
+
 def test_inputs_that_are_not_regular_files_are_refused(tmp_path):
     fifo = tmp_path / "fifo.toml"
     os.mkfifo(fifo)

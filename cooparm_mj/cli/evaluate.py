@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 from controllers.config import check_integer
+from controllers.errors import ConfigError
 from controllers.laws import resolve
 from cooparm_mj.experiments.evaluate import evaluate, load_benchmark
 
@@ -26,6 +27,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     controllers = args.controller or ["smc-sat"]
     for c in controllers:  # before any work
         resolve(c)
+        if controllers.count(c) > 1:
+            raise ConfigError(f"--controller {c!r} is given twice: expected each controller once")
     check_integer("--workers", args.workers, minimum=1)
     bench = load_benchmark(args.benchmark)
     n = len(bench.poses) * len(bench.cases) * len(bench.seeds)
@@ -38,7 +41,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 
     def show(row) -> None:
         count[0] += 1
-        where = f"{row['controller']} {row['pose']} {row['case']} seed {row['seed']}"
+        where = " ".join(f"{row['controller']} {row['pose']} {row['case']} seed {row['seed']}".split())  # one line
         print(f"[{count[0]}/{n * len(controllers)}] {where}: {row['status']}", file=sys.stderr, flush=True)
 
     record = evaluate(controllers, Path(args.out), benchmark=bench, workers=args.workers, progress=show)
