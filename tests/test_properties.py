@@ -138,10 +138,14 @@ def test_read_only_copies_refuse_writes_and_share_nothing(values, options):
     frozen = read_only(options)
     with pytest.raises(TypeError):
         frozen["new"] = 1
-    base = copy.base
-    base.flags.writeable = True  # a determined caller can write the copy's own buffer ...
-    base[:] = 123.0
-    assert np.array_equal(original, np.array(values), equal_nan=True)  # ... never the original
+    base = copy.base  # immutable bytes, or a read-only array over them
+    if isinstance(base, np.ndarray):
+        with pytest.raises(ValueError):
+            base.flags.writeable = True
+    else:
+        assert isinstance(base, bytes)
+    assert not np.shares_memory(copy, original)
+    assert np.array_equal(copy, original, equal_nan=True)
 
 
 _row_fields = st.fixed_dictionaries(

@@ -3,11 +3,11 @@ check of what it returns.
 
 The loop that calls a controller (:mod:`cooparm_mj.closedloop.loop`, the dm_control policies) owns
 the torque limits, the state and the record. It hands the controller *copies* that cannot be
-written (``ndarray.flags.writeable = False`` on an array whose base is read-only as well, and the
-options as a read-only mapping), and keeps its own originals: a controller that writes into its
-context, its measurement or its reference gets a ``ValueError`` from numpy, and even one that
-forces a copy writable changes nothing the loop reads. What it returns is taken as torques only
-when it is six finite real numbers (:func:`checked_output`).
+written (arrays over an immutable ``bytes`` buffer, so that not even ``flags.writeable = True`` on
+them or their base is allowed, and the options as a read-only mapping), and keeps its own
+originals: a controller that writes into its context, its measurement or its reference gets a
+``ValueError`` from numpy, and what it could change is a copy the loop never reads. What it
+returns is taken as torques only when it is six finite real numbers (:func:`checked_output`).
 """
 
 from __future__ import annotations
@@ -40,15 +40,19 @@ class ControllerOutputError(ControllerError, ValueError):
 
 
 def read_only(value: Any) -> Any:
-    """A copy of ``value`` that cannot be written: an array (its copy and the copy's view both
-    read-only, so the view's ``writeable`` flag cannot be set back), a mapping (a read-only mapping of
-    read-only values), a list or tuple (a tuple); anything else as it is."""
+    """A copy of ``value`` that cannot be written: an array (over an immutable ``bytes`` copy of its
+    data, so its ``writeable`` flag cannot be set back; an object array as a read-only view of a
+    read-only copy), a mapping (a read-only mapping of read-only values), a list or tuple (a tuple);
+    numbers, text and None as they are; anything else a deep copy."""
     if isinstance(value, np.ndarray):
-        base = np.array(value, copy=True)
-        base.flags.writeable = False
-        view = base.view()
-        view.flags.writeable = False
-        return view
+        if value.dtype.hasobject:
+            base = value.copy()
+            base.flags.writeable = False
+            view = base.view()
+            view.flags.writeable = False
+            return view
+        flat = np.frombuffer(value.tobytes(), dtype=value.dtype)
+        return flat if value.ndim == 1 else flat.reshape(value.shape)
     if isinstance(value, Mapping):
         return MappingProxyType({k: read_only(v) for k, v in value.items()})
     if isinstance(value, (list, tuple)) and not hasattr(value, "_fields"):
@@ -65,10 +69,8 @@ def read_only_context(context: ControlContext) -> ControlContext:
 
 
 def _fields_read_only(record: Any) -> Any:
-    """A NamedTuple with each array field replaced by a read-only copy."""
-    return record._replace(
-        **{name: read_only(v) for name, v in zip(record._fields, record, strict=True) if isinstance(v, np.ndarray)}
-    )
+    """A NamedTuple with each array field replaced by a read-only copy (once per tick: kept cheap)."""
+    return type(record)(*[read_only(v) if isinstance(v, np.ndarray) else v for v in record])
 
 
 def read_only_measurement(meas: Measurement) -> Measurement:
@@ -85,6 +87,9 @@ def _real_vector(name: str, value: Any, *, finite: bool) -> np.ndarray:
     """``value`` as a float array (6,) when it is six real numbers (``finite``: and finite), else a
     :class:`ControllerOutputError`. Text, booleans, complex numbers and objects are refused: converting
     them would invent a torque."""
+    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (N_JOINTS,):
+        if not finite or np.isfinite(value).all():  # what the built-in laws return: no conversion
+            return value
     what = f"{N_JOINTS} finite real numbers (N m)" if finite else f"{N_JOINTS} real numbers"
     try:
         raw = np.asarray(value)

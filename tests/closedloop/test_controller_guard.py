@@ -70,27 +70,32 @@ def test_a_controller_cannot_lift_the_limits(scenario):
     assert run.result.status == "torque_saturated"
 
 
-def test_a_controller_that_forces_its_copy_writable_changes_nothing(scenario):
-    """A read-only view's base can be made writable by a determined controller; it is a copy, so
-    neither the limits nor the record change."""
+def test_a_controller_cannot_force_its_copies_writable(scenario):
+    """Not even through ``flags`` of the array or of its base: the copies are over immutable bytes."""
+    refused = []
+
+    def force(arr):
+        for target in (arr, arr.base):
+            try:
+                target.flags.writeable = True
+                target[...] = 123.0
+                refused.append(False)
+            except (ValueError, TypeError, AttributeError):  # AttributeError: the base is immutable bytes
+                refused.append(True)
 
     class Forcer:
         name = "forcer"
 
         def __init__(self, context):
-            limits = context.torque_limits
-            base = limits.base
-            base.flags.writeable = True
-            base[:] = 1e9
+            force(context.torque_limits)
 
         def compute(self, t, meas, ref):
-            for field in (meas.phi, ref.phi):
-                b = field.base
-                b.flags.writeable = True
-                b[:] = 123.0
+            force(meas.phi)
+            force(ref.phi)
             return np.full(6, 5000.0)
 
     run = simulate(scenario, controller=Forcer)
+    assert refused and all(refused)
     s = run.result.signals
     assert np.all(np.abs(s["tau"]) <= _limits(scenario) + 1e-12)
     assert not np.any(s["phi"] == 123.0) and not np.any(s["phi_d"] == 123.0)
