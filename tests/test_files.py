@@ -217,15 +217,11 @@ def test_a_markdown_cell_cannot_end_its_cell_row_or_table(text):
 def test_evaluation_markdown_escapes_a_pose_name_with_a_pipe_and_a_newline():
     from cooparm_mj.experiments.evaluate import markdown
 
-    stats = {
-        "meets_bound": 1,
-        "runs": 1,
-        "no_gain": 0,
-        "failures": 0,
-        **{k: {"median": 1.0, "max": 1.0} for k in ("rms_position_error_m", "rms_theta_error_rad")},
-        "peak_deflection_m": {"max": 1.0},
-        "chattering_Nm_per_s": {"median": 1.0},
-    }
+    class Stats(dict):  # every statistic the table shows, whatever its columns
+        def __missing__(self, key):
+            return {"median": 1.0, "max": 1.0}
+
+    stats = Stats(meets_bound=1, runs=1, no_gain=0, failures=0, torque_saturated=0)
     evil = "p | x\n# injected heading"
     record = {
         "benchmark": {"name": "b", "version": 1, "source": "s", "sha256": "0" * 64},
