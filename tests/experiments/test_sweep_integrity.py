@@ -357,8 +357,14 @@ def test_a_sweep_keeps_what_it_did_not_write_in_its_work_folder(tmp_path):
     (out / WORK_DIR).mkdir(parents=True)
     mine = out / WORK_DIR / "notes.txt"
     mine.write_text("mine")
+    from cooparm_mj.experiments.sweep.tasks import RUN_PREFIX
+
+    left = [out / WORK_DIR / f"{RUN_PREFIX}1-a", out / WORK_DIR / f".{RUN_PREFIX}1-a.partial-b"]  # a killed run's
+    for folder in left:
+        folder.mkdir()
     _sweep(out)
     assert mine.read_text() == "mine"
+    assert not any(folder.exists() for folder in left)
     other = tmp_path / "t"
     other.mkdir()
     (other / WORK_DIR).write_text("a file, not a folder")

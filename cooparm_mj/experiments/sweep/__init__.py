@@ -124,17 +124,17 @@ def _open_table(config: SweepConfig, out_dir: Path, *, resume: bool) -> list[dic
 
 
 def _clear_work(work: Path) -> None:
-    """Remove what a killed sweep left in ``work`` (its runs' folders, named ``RUN_PREFIX...``) and
-    ``work`` itself when that leaves it empty; anything else there is the user's and stays (a
-    ConfigError if ``work`` is not a folder)."""
+    """Remove what a killed sweep left in ``work`` (its runs' folders, named ``RUN_PREFIX...``, and
+    their hidden staging folders ``.RUN_PREFIX...``) and ``work`` itself when that leaves it empty;
+    anything else there is the user's and stays (a ConfigError if ``work`` is not a folder)."""
     if not os.path.lexists(work):
         return
     if work.is_symlink() or not work.is_dir():
         raise ConfigError(
             f"--out: {str(work)!r} is not a folder a sweep made (it is a file or a link): expected it absent"
         )
-    for entry in work.iterdir():
-        if entry.name.startswith(RUN_PREFIX) and entry.is_dir() and not entry.is_symlink():
+    for entry in work.iterdir():  # a run's folder, or the hidden one it is being saved into
+        if entry.name.lstrip(".").startswith(RUN_PREFIX) and entry.is_dir() and not entry.is_symlink():
             shutil.rmtree(entry, ignore_errors=True)
     try:
         work.rmdir()
