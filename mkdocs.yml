@@ -46,6 +46,7 @@ nav:
       - Parameters and project choices: parameters.md
       - Layout: layout.md
       - Dependencies: dependencies.md
+      - Guarantees: guarantees.md
   - How-to guides:
       - Your own controller: howto/own-controller.md
       - Your own beam and scenario: howto/own-beam-and-scenario.md

@@ -8,10 +8,12 @@ plant file of your own (both are recorded in ``evaluation.json``); errors print 
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from pathlib import Path
 
 from controllers.config import check_integer
+from controllers.errors import ConfigError
 from controllers.estimation import resolve_estimator
 from controllers.laws import resolve
 from cooparm_mj.cli.common import CONTROLLER_HELP, add_experiment_args, add_progress_arg, progress_bar
@@ -20,10 +22,19 @@ from cooparm_mj.experiments.evaluate import evaluate, load_benchmark
 __all__ = ["add_parser", "cmd_evaluate"]
 
 
+def _terminate(signum, frame) -> None:
+    """SIGTERM as an exit that unwinds: the workers are stopped and their run folders removed."""
+    print("cooparm: evaluate stopped by SIGTERM", file=sys.stderr)
+    raise SystemExit(128 + signum)
+
+
 def cmd_evaluate(args: argparse.Namespace) -> int:
+    signal.signal(signal.SIGTERM, _terminate)
     controllers = args.controller or ["smc-sat"]
     for c in controllers:  # before any work
         resolve(c)
+        if controllers.count(c) > 1:
+            raise ConfigError(f"--controller {c!r} is given twice: expected each controller once")
     check_integer("--workers", args.workers, minimum=1)
     if args.estimator is not None:
         resolve_estimator(args.estimator)

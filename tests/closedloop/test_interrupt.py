@@ -88,7 +88,9 @@ def test_out_holds_one_whole_run(tmp_path, monkeypatch):
     assert {p.name for p in out.iterdir()} == {"config.toml", "metrics.json", "timeseries.npz"}
     assert json.loads((out / "metrics.json").read_text())["seed"] == 1
     m = run_scenario(_short(), out, controller=lambda context: _Raises(), log=False, progress=False)
-    assert m["status"] == "error" and m["reason"] == "RuntimeError: the law broke (at t = 0 s)"
+    assert (
+        m["status"] == "error" and m["reason"] == "controller 'raises' raised RuntimeError: the law broke (at t = 0 s)"
+    )
     assert {p.name for p in out.iterdir()} == FILES - {"run.rrd"}  # its (empty) series and figures too
 
     def broken(params):
@@ -125,3 +127,51 @@ def test_a_plant_that_diverges_while_settling_is_a_diverged_run_with_its_outputs
     assert "WARNING" not in printed.out + printed.err
     assert mujoco.get_mju_user_warning() is handler  # the handler before the run is back
     _verify(out / "run.rrd")
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_a_second_signal_leaves_no_staging_folder(sig, tmp_path):
+    """A second signal while the interrupted run is being saved: it does not wait for the save, and
+    no staging folder is left; --out holds a whole run or nothing."""
+    out = tmp_path / "run"
+    args = [sys.executable, "-m", "cooparm_mj.cli", "run", "--scenario", "point-to-point", "--duration", "4"]
+    proc = subprocess.Popen([*args, "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not list(tmp_path.glob(".run.partial-*/run.rrd")):
+            assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
+            time.sleep(0.05)
+        proc.send_signal(sig)
+        # the second one once the first was handled and the run is being saved
+        while proc.poll() is None and not list(tmp_path.glob(".run.partial-*/config.toml")):
+            assert time.monotonic() < deadline
+            time.sleep(0.01)
+        if proc.poll() is None:
+            proc.send_signal(sig)
+        stdout, stderr = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    assert proc.returncode != 0
+    assert "Traceback" not in stderr, stderr
+    assert not list(tmp_path.glob(".run.*")), list(tmp_path.iterdir())
+    assert not out.exists() or {p.name for p in out.iterdir()} == FILES
+
+
+def test_a_stop_during_the_settle_ends_it_within_a_step(monkeypatch):
+    """A stop already requested: the settle takes one physics step, the run ends at its first tick
+    with status "interrupted" (the reason is the stop's)."""
+    from cooparm_mj.closedloop.interrupt import StopRequest
+    from cooparm_mj.plant import view
+
+    steps = []
+    hold = view.hold_torque
+    monkeypatch.setattr(view, "hold_torque", lambda *a, **k: steps.append(1) or hold(*a, **k))
+    scenario = with_overrides(load_scenario("paper"), duration=1.0, settle_time=60.0)
+    stop = StopRequest()
+    stop.reason = "interrupted by SIGTERM"
+    plant = view.Plant(scenario.plant_params())
+    assert plant.settle(scenario.settle_time, stop=stop) is None
+    assert len(steps) == 1
+    assert plant.data.time == 0.0  # reset as after a whole settle
+    result = loop.run_closed_loop(scenario, stop=stop)
+    assert result.status == "interrupted" and len(result.signals["t"]) == 1

@@ -10,9 +10,6 @@ import re
 from docpages import ROOT
 
 MKDOCS = ROOT / "mkdocs.yml"
-# pages other branches write, which the lead links into the navigation when merging them; once one is
-# linked, the test says so: delete it here
-LINKED_LATER = {"guarantees.md"}
 
 
 def nav_pages() -> list[str]:
@@ -27,8 +24,7 @@ def test_every_page_is_in_the_navigation_and_every_entry_is_a_page() -> None:
     assert len(named) == len(set(named)), "a page is named twice in the navigation"
     pages = sorted(str(p.relative_to(ROOT / "docs")) for p in (ROOT / "docs").rglob("*.md"))
     assert [p for p in named if p not in pages] == [], "the navigation names pages that do not exist"
-    assert [p for p in pages if p not in named and p not in LINKED_LATER] == [], "pages missing from the navigation"
-    assert not LINKED_LATER & set(named), f"linked now, delete from LINKED_LATER: {LINKED_LATER & set(named)}"
+    assert [p for p in pages if p not in named] == [], "pages missing from the navigation"
     for section in ("howto/", "api/", "results/"):
         assert any(p.startswith(section) for p in named), f"no {section} page in the navigation"
 
