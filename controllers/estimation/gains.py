@@ -57,6 +57,8 @@ def kalman_gains(
         Q: (nx, nx) process noise covariance per tick.
         R: (nz, nz) measurement noise covariance, positive definite.
         P0: (nx, nx) prior covariance at the first update.
+        rtol: Relative Frobenius distance to the steady gain at which the start-up gains end.
+        max_startup: At most this many time-varying gains before the steady one.
 
     Returns:
         :class:`KalmanGains`.
