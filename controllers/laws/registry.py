@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from controllers.errors import ConfigError
+from controllers.errors import ConfigError, CooparmError
 from controllers.laws.contract import ControlContext, Controller, ControllerFactory
 from controllers.laws.design import GainDesigner, gain_design
 from controllers.laws.gains import Gains, joint_vector
@@ -205,6 +205,9 @@ def canonical(spec: str) -> str:
 def make(spec: str | ControllerFactory, context: ControlContext) -> Controller:
     """The controller ``spec`` names, made for ``context``.
 
+    A factory that raises (anything but the project's own errors, which pass as they are) is a
+    one-line ConfigError naming the controller: it is the user's input that cannot make one.
+
     Args:
         spec: A controller spec (:func:`resolve`).
         context: What the controller learns when it is made (model, gains, control step, limits).
@@ -213,10 +216,21 @@ def make(spec: str | ControllerFactory, context: ControlContext) -> Controller:
         The controller; it has ``compute(t, meas, ref)`` and a ``name`` (the spec's when it had none).
 
     Raises:
-        ConfigError: The spec names nothing, or the factory returned an object without ``compute``.
+        ConfigError: The spec names nothing, the factory raised, or it returned an object without
+            ``compute``.
     """
     name, factory = resolve(spec)
-    controller = factory(context)
+    try:
+        controller = factory(context)
+    except CooparmError:
+        raise
+    except Exception as exc:
+        text = str(exc).strip()
+        detail = f"{type(exc).__name__}: {text.splitlines()[0] if text else ''}".rstrip(": ")
+        raise ConfigError(
+            f"controller {name!r}: its factory raised {detail}; expected a callable that takes a ControlContext "
+            "and returns a controller"
+        ) from None
     if not callable(getattr(controller, "compute", None)):
         raise ConfigError(
             f"controller {name!r}: its factory returned {controller!r}, which has no compute(t, meas, ref)"

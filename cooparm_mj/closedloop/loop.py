@@ -7,9 +7,15 @@ applied over the previous tick into its estimate, the controller computes the to
 estimate and the reference (inverse kinematics of q_r,d(t)), and the plant steps
 ``substeps`` times with that torque held. The loop stops within one tick when the run diverges:
 non-finite state, a MuJoCo warning, a grasp violation above ``GRASP_BOUND`` or a beam-pose error
-above ``ERROR_BOUND``. A law, observer or plant hook that raises ends the run at that tick with
-status ``"error"`` and the exception as its reason. Every tick's signals are kept (``Signals``)
-whatever happens.
+above ``ERROR_BOUND``. A law, observer, estimator or plant hook that raises ends the run at that tick with
+status ``"error"`` and the exception as its reason (one line; a law's names the controller), as
+does a law that returns anything but six finite real torques. Every tick's signals are kept
+(``Signals``) whatever happens.
+
+The loop owns the torque limits, the state and the record: the controller is given read-only
+copies of its context (torque limits, options), of each measurement and of each reference sample
+(:mod:`controllers.laws.guard`), and the torque is saturated against the loop's own copy of the
+plant's limits, so nothing a controller writes can lift a limit or change what is recorded.
 """
 
 from __future__ import annotations
@@ -23,11 +29,17 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from controllers.errors import ConfigError
+from controllers.errors import ConfigError, ControllerError
 from controllers.estimation import make_estimator
 from controllers.laws import ControlContext, Gains, gain_design_of, resolve
 from controllers.laws import make as make_controller
-from controllers.laws.contract import as_output
+from controllers.laws.guard import (
+    ControllerOutputError,
+    checked_output,
+    read_only_context,
+    read_only_measurement,
+    read_only_reference,
+)
 from controllers.model.closed_chain import ClosedChainModel, ModelScaling
 from controllers.model.internal_force import internal_force
 from controllers.trajectory import beam_to_joint
@@ -159,10 +171,13 @@ def prepare(scenario: Scenario, *, controller: str | None = None) -> Prepared:
     context = ControlContext(
         model, gains, scenario.control_dt, limits, dict(scenario.controller_options), scenario.internal_force_spec
     )
-    return Prepared(params, context, make_controller(spec, context))
+    # the law gets read-only copies; the loop saturates against the plant's own limits (module docstring)
+    return Prepared(params, context, make_controller(spec, read_only_context(context)))
 
 
-def build_loop(scenario: Scenario, *, controller: str | None = None, seed: int = 0, plant_hook=None, prepared=None):
+def build_loop(
+    scenario: Scenario, *, controller: str | None = None, seed: int = 0, plant_hook=None, prepared=None, stop=None
+):
     """Plant, observer, estimator (the scenario's ``[estimator]``, made for this observer), controller,
     its :class:`~controllers.laws.ControlContext` (its model, gains, control step, torque limits and
     options) and the reference of ``scenario`` (not yet run), and the time (s from the start of
@@ -174,7 +189,7 @@ def build_loop(scenario: Scenario, *, controller: str | None = None, seed: int =
     not know that act while it runs, ``on_step(plant, t)`` before each control tick's physics steps."""
     params, context, law = prepared if prepared is not None else prepare(scenario, controller=controller)
     plant = Plant(params)
-    settle_failed = plant.settle(scenario.settle_time)
+    settle_failed = plant.settle(scenario.settle_time, stop=stop)  # a signal ends it within a step
     noise = scenario.noise
     observer = Observer(
         plant.view, context.model, noise=None if noise.is_zero else noise, delay_ticks=scenario.delay_ticks, seed=seed
@@ -337,9 +352,24 @@ def run_closed_loop(
     return result
 
 
+def _one_line(exc: BaseException) -> str:
+    """An exception as one line: its type and the first line of its message."""
+    text = str(exc).strip()
+    return f"{type(exc).__name__}: {text.splitlines()[0] if text else ''}".rstrip(": ")
+
+
+class _LawError(ControllerError):
+    """The controller raised, or returned no torque, at a tick: one line that names it."""
+
+    def __init__(self, name: str, exc: BaseException) -> None:
+        what = "returned" if isinstance(exc, ControllerOutputError) else "raised"
+        detail = str(exc).strip().splitlines()[0] if isinstance(exc, ControllerOutputError) else _one_line(exc)
+        super().__init__(f"controller {name!r} {what} {detail}")
+
+
 def _run(scenario, controller, seed, on_tick, on_start, progress, plant_hook, stop, prepared) -> RunResult:
     plant, observer, estimator, law, context, reference, settle_failed = build_loop(
-        scenario, controller=controller, seed=seed, plant_hook=plant_hook, prepared=prepared
+        scenario, controller=controller, seed=seed, plant_hook=plant_hook, prepared=prepared, stop=stop
     )
     model = context.model
     if on_start is not None:
@@ -356,7 +386,8 @@ def _run(scenario, controller, seed, on_tick, on_start, progress, plant_hook, st
     ref_samples, ref_joint, ref_pose = _reference_samples(reference, scenario.params, times)
     # the law's boundary layer, if it has one: outside it the sliding condition is recorded
     phi_b = np.asarray(getattr(law, "layer_width", np.zeros(6)), dtype=float)
-    lam, limits = context.gains.vector("lam"), context.torque_limits
+    lam = context.gains.vector("lam")
+    limits = np.tile(plant.params.arms.torque_limits, 2).astype(float)  # the loop's own, never handed out
     bar = _progress_bar(progress, nticks, f"{scenario.name}/{law.name}")
     status, reason, t_div = "ok", "", None
     rod_vertices = view.rod_vertices
@@ -369,7 +400,12 @@ def _run(scenario, controller, seed, on_tick, on_start, progress, plant_hook, st
             snap = view.beam_snapshot()
             meas = estimator.update(observer.measure(snap), tau)
             ref = ref_joint[k]
-            out = as_output(law.compute(t, meas, ref), meas, ref, lam)
+            try:
+                out = checked_output(
+                    law.compute(t, read_only_measurement(meas), read_only_reference(ref)), meas, ref, lam
+                )
+            except Exception as exc:
+                raise _LawError(law.name, exc) from exc
             tau = np.minimum(np.maximum(out.tau, -limits), limits)  # the motors' limits
             frame = snap.frame
             viol = snap.grasp_violation[0]
@@ -409,9 +445,12 @@ def _run(scenario, controller, seed, on_tick, on_start, progress, plant_hook, st
                 plant.step(tau, nsub)
             if bar is not None:
                 bar.update(1)
-    except Exception as exc:  # the law, the observer or a hook raised: the run ends here, what ran is kept
+    except _LawError as exc:  # the law raised or returned no torque: the run ends here, what ran is kept
         status, t_div = "error", float(times[k])
-        reason = f"{type(exc).__name__}: {exc} (at t = {times[k]:.4g} s)"
+        reason = f"{exc} (at t = {times[k]:.4g} s)"
+    except Exception as exc:  # the observer or a hook raised: likewise
+        status, t_div = "error", float(times[k])
+        reason = f"{_one_line(exc)} (at t = {times[k]:.4g} s)"
     wall = time.perf_counter() - t0
     if bar is not None:
         bar.close()

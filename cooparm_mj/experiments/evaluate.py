@@ -24,8 +24,8 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
-import json
 import math
+import os
 import tempfile
 import tomllib
 from dataclasses import dataclass
@@ -39,6 +39,9 @@ from controllers.laws.registry import canonical, display_name, resolve
 from controllers.params import ConfigError
 from cooparm_mj import configs
 from cooparm_mj.experiments.mismatch import case_from_mapping
+from cooparm_mj.experiments.sweep.tasks import RUN_PREFIX
+from cooparm_mj.files import atomic_write, dumps_strict
+from cooparm_mj.files import markdown_cell as md
 
 __all__ = ["Benchmark", "DEFAULT", "evaluate", "load_benchmark", "markdown", "run_benchmark_task"]
 
@@ -102,6 +105,9 @@ class Benchmark:
         return dataclasses.replace(self, **changes, replaced=replaced)
 
 
+MAX_RUNS = 100_000  # runs per controller a benchmark file may ask for
+
+
 def load_benchmark(path: str | Path | None = None) -> Benchmark:
     """The benchmark set of ``path``: a benchmark file or the name of a shipped one
     (``cooparm_mj/configs/experiments/``; default the project's version 1, ``benchmark_v1``)."""
@@ -141,11 +147,25 @@ def load_benchmark(path: str | Path | None = None) -> Benchmark:
     for name, case in cases.items():
         if any(k.startswith("task_") for k in case.values):
             raise ConfigError(f"{source}: case {name!r}: task parameters belong in [pose], not in a case")
+    if len(set(seeds)) != len(seeds):
+        raise ConfigError(f"{source}: benchmark.seeds = {seeds!r}: expected each seed once")
+    runs = len(poses) * len(cases) * len(seeds)
+    if runs > MAX_RUNS:
+        raise ConfigError(f"{source}: {runs} runs per controller (poses x cases x seeds): expected at most {MAX_RUNS}")
+    scenario_file = top.get("scenario_file")
+    if scenario_file is not None and not isinstance(scenario_file, str):
+        raise ConfigError(f"{source}: benchmark.scenario_file = {scenario_file!r}: expected a path")
+    from cooparm_mj.closedloop.scenario import load_scenario, with_overrides
+
+    try:  # the scenario is refused here, before any task runs, not as one failed row per task
+        with_overrides(load_scenario(str(top.get("scenario", "paper")), path=scenario_file), duration=duration)
+    except ConfigError as exc:
+        raise ConfigError(f"{source}: {exc}") from None
     return Benchmark(
         name=top["name"],
         version=top["version"],
         scenario=str(top.get("scenario", "paper")),
-        scenario_file=top.get("scenario_file"),
+        scenario_file=scenario_file,
         duration=duration,
         seeds=tuple(seeds),
         poses=poses,
@@ -203,7 +223,11 @@ def run_benchmark_task(task: dict[str, Any]) -> dict[str, Any]:
         if task.get("estimator") is not None:
             scenario = scenario.with_estimator(task["estimator"])
         case = MismatchCase(f"{task['pose']}/{task['case']}", task["params"], expect=task["expect"])
-        with tempfile.TemporaryDirectory(prefix="cooparm-evaluate-") as out:
+        work = task.get("work_dir")  # the evaluation's folder for runs in progress (None: the system's)
+        if work is not None:
+            Path(work).mkdir(parents=True, exist_ok=True)
+        # named as a sweep's runs are, so that a worker whose parent died removes it (sweep.local)
+        with tempfile.TemporaryDirectory(prefix=f"{RUN_PREFIX}{os.getpid()}-", dir=work) as out:
             m = run_case(
                 scenario,
                 case,
@@ -262,12 +286,13 @@ def evaluate(
     writes ``evaluation.json`` and ``evaluation.md`` in ``out_dir`` and returns the record.
     ``estimator``: the state estimator of every run (:mod:`controllers.estimation`; default the
     scenario's ``[estimator]``, else ``"none"``)."""
-    from cooparm_mj.experiments.sweep.local import run_local
     from cooparm_mj.provenance import provenance
 
     bench = load_benchmark() if benchmark is None else benchmark
     for c in controllers:
         resolve(c)
+        if list(controllers).count(c) > 1:  # the record is keyed by controller: a second would overwrite the first
+            raise ConfigError(f"--controller {c!r} is given twice: expected each controller once")
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -278,9 +303,25 @@ def evaluate(
         "estimator": estimator if estimator is not None else "scenario default",
         "controllers": {},
     }
+    from cooparm_mj.experiments.sweep import WORK_DIR, _clear_work
+
+    work = out_dir / WORK_DIR  # the runs' folders: under --out, removed on every way out
+    _clear_work(work)
+    try:
+        _evaluate_all(controllers, bench, record, work, workers=workers, progress=progress, estimator=estimator)
+    finally:
+        _clear_work(work)
+    atomic_write(out_dir / "evaluation.json", dumps_strict(record, indent=1), what="--out: the evaluation")
+    atomic_write(out_dir / "evaluation.md", markdown(record), what="--out: the evaluation")
+    return record
+
+
+def _evaluate_all(controllers, bench, record, work: Path, *, workers: int, progress, estimator: str | None) -> None:
+    from cooparm_mj.experiments.sweep.local import run_local
+
     for c in controllers:
         rows: list[dict[str, Any]] = []
-        tasks = _tasks(bench, c, estimator)
+        tasks = [{**t, "work_dir": str(work.absolute())} for t in _tasks(bench, c, estimator)]
 
         def emit(row: dict[str, Any], rows=rows, tasks=tasks) -> None:
             if "pose" not in row:  # a dead or timed-out worker's row: the task's own fields
@@ -301,9 +342,6 @@ def evaluate(
             "per_pose": per_pose,
             "runs": rows,
         }
-    (out_dir / "evaluation.json").write_text(json.dumps(record, indent=1, default=float))
-    (out_dir / "evaluation.md").write_text(markdown(record))
-    return record
 
 
 def _fmt(x: float | None, scale: float = 1.0, digits: int = 3) -> str:
@@ -312,14 +350,15 @@ def _fmt(x: float | None, scale: float = 1.0, digits: int = 3) -> str:
 
 def _replaced_line(b: dict[str, Any]) -> list[str]:
     """What the evaluation ran on instead of the set's own scenario or plant (none: no line)."""
-    parts = [f"scenario {b['scenario']}"] if "scenario" in b else []
-    parts += [f"plant {b['plant']}"] if "plant" in b else []
+    parts = [f"scenario {md(b['scenario'])}"] if "scenario" in b else []
+    parts += [f"plant {md(b['plant'])}"] if "plant" in b else []
     return [f"Run on {' and '.join(parts)} instead of the set's.", ""] if parts else []
 
 
 def markdown(record: dict[str, Any]) -> str:
     """The evaluation as Markdown: one aggregate row per controller, then per controller a row per
-    case and per pose (run-level detail is in ``evaluation.json``)."""
+    case and per pose (run-level detail is in ``evaluation.json``). Every name and reason is
+    escaped (:func:`cooparm_mj.files.markdown_cell`): none can end a cell, a row or the table."""
     b = record["benchmark"]
     head = (
         "| controller | bound met | no gain | failures | pos RMS median / max [mm] | θ RMS median / max [°] "
@@ -329,7 +368,7 @@ def markdown(record: dict[str, Any]) -> str:
 
     def line(label: str, s: dict[str, Any]) -> str:
         return (
-            f"| {label} | {s['meets_bound']} / {s['runs']} | {s['no_gain']} | {s['failures']} "
+            f"| {md(label)} | {s['meets_bound']} / {s['runs']} | {s['no_gain']} | {s['failures']} "
             f"| {_fmt(s['rms_position_error_m']['median'], 1e3)} / {_fmt(s['rms_position_error_m']['max'], 1e3)} "
             f"| {_fmt(s['rms_theta_error_rad']['median'], 180 / math.pi)} / "
             f"{_fmt(s['rms_theta_error_rad']['max'], 180 / math.pi)} "
@@ -341,19 +380,19 @@ def markdown(record: dict[str, Any]) -> str:
     git = p.get("git") or {}
     commit = f"{git.get('commit')}{' (dirty tree)' if git.get('dirty') else ''}"
     out = [
-        f"# Evaluation on {b['name']} v{b['version']}",
+        f"# Evaluation on {md(b['name'])} v{md(b['version'])}",
         "",
-        f"Benchmark {b['source']} (sha256 {b['sha256'][:12]}), cooparm {p.get('cooparm')}, commit {commit}, "
-        f"estimator {record.get('estimator', 'scenario default')}.",
+        f"Benchmark {md(b['source'])} (sha256 {md(b['sha256'][:12])}), cooparm {md(p.get('cooparm'))}, "
+        f"commit {md(commit)}, estimator {md(record.get('estimator', 'scenario default'))}.",
         "",
         *_replaced_line(b),
         head,
     ]
     out += [line(display_name(c), e["all"]) for c, e in record["controllers"].items()]
     out += ["", "| controller | verdict |", "|---|---|"]
-    out += [f"| {display_name(c)} | {e['verdict']} |" for c, e in record["controllers"].items()]
+    out += [f"| {md(display_name(c))} | {md(e['verdict'])} |" for c, e in record["controllers"].items()]
     for c, e in record["controllers"].items():
-        out += ["", f"## {c}", "", head.replace("| controller |", "| case |", 1)]
+        out += ["", f"## {md(c)}", "", head.replace("| controller |", "| case |", 1)]
         out += [line(name, s) for name, s in e["per_case"].items()]
         out += ["", head.replace("| controller |", "| start pose |", 1)]
         out += [line(name, s) for name, s in e["per_pose"].items()]
@@ -364,5 +403,5 @@ def markdown(record: dict[str, Any]) -> str:
             for r in no_gain:
                 if r["pose"] not in seen:
                     seen.add(r["pose"])
-                    out.append(f"- {r['pose']}: {r['reason']}")
+                    out.append(f"- {md(r['pose'])}: {md(r['reason'])}")
     return "\n".join(out) + "\n"

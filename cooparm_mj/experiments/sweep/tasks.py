@@ -8,9 +8,10 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from controllers.errors import ConfigError
 from controllers.laws.registry import canonical
 from cooparm_mj.experiments.mismatch import MismatchCase
-from cooparm_mj.experiments.sweep.config import SweepConfig
+from cooparm_mj.experiments.sweep.config import SweepConfig, digest_of, scenario_digest
 
 __all__ = ["failed_row", "make_tasks", "run_task"]
 
@@ -23,6 +24,7 @@ def make_tasks(config: SweepConfig, gains: dict[str, Any] | str | None) -> list[
     ``[gains]`` table every task runs with, ``"designed"`` (each task designs its own), or None (the
     scenario's)."""
     tasks = []
+    digest = scenario_digest(config.scenario, config.scenario_file, config.plant)
     for i in range(config.samples):
         case, run_seed = config.space.sample(i, config.seed)
         for ctrl in config.controllers:
@@ -36,6 +38,7 @@ def make_tasks(config: SweepConfig, gains: dict[str, Any] | str | None) -> list[
                     "scenario": config.scenario,
                     "scenario_file": config.scenario_file,
                     "plant": config.plant,
+                    "scenario_sha256": digest,
                     "duration": config.duration,
                     "gains": gains,
                 }
@@ -47,6 +50,12 @@ def _scenario(task: dict[str, Any]):
     from cooparm_mj.closedloop.scenario import load_scenario, with_overrides
 
     scenario = load_scenario(task["scenario"], path=task.get("scenario_file"), plant=task.get("plant"))
+    expected = task.get("scenario_sha256")
+    if expected is not None and digest_of(scenario) != expected:
+        where = task.get("scenario_file") or f"scenario {task['scenario']!r}"
+        if task.get("plant") is not None:
+            where = f"{where} or plant {task['plant']}"
+        raise ConfigError(f"{where} changed while the sweep ran: expected the scenario the sweep started with")
     scenario = with_overrides(scenario, duration=task["duration"])
     return with_overrides(scenario, gains=task["gains"]) if isinstance(task["gains"], dict) else scenario
 
