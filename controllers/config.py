@@ -4,14 +4,18 @@ Every file format (parameters, presets, scenarios, mismatch cases, sweeps) is re
 :func:`read_toml` and checked for unknown keys by :func:`check_keys`; every number by
 :func:`check_number` or :func:`check_vector`. Each failure is a one-line
 :class:`~controllers.errors.ConfigError` naming the field, the value and what was expected.
-Booleans are not numbers here, although Python counts them as integers.
+Booleans are not numbers here, although Python counts them as integers. Plug-ins named by
+reference (``"package.module:factory"``, ``"file.py:factory"``) are found by :func:`import_reference`.
 """
 
 from __future__ import annotations
 
+import importlib
+import importlib.util
 import math
 import numbers
 import stat
+import sys
 import tomllib
 from collections.abc import Iterable, Mapping
 from pathlib import Path
@@ -19,7 +23,16 @@ from typing import Any
 
 from controllers.errors import ConfigError
 
-__all__ = ["check_integer", "check_keys", "check_number", "check_vector", "is_number", "MAX_TOML_BYTES", "read_toml"]
+__all__ = [
+    "check_integer",
+    "check_keys",
+    "check_number",
+    "check_vector",
+    "import_reference",
+    "is_number",
+    "MAX_TOML_BYTES",
+    "read_toml",
+]
 
 MAX_TOML_BYTES = 16 * 2**20  # the project's TOML files are a few kB; a larger one is not one of them
 
@@ -108,3 +121,59 @@ def check_vector(name: str, value: Any, n: int, unit: str, *, positive: bool = F
     if positive and min(out) <= 0:
         raise ConfigError(f"{name} = {list(out)!r}: expected {n} positive values in {unit}")
     return out
+
+
+def import_reference(spec: str, *, label: str, kind: str) -> Any:
+    """The callable that ``spec`` names, ``"package.module:attribute"`` (imported on demand) or
+    ``"path/to/file.py:attribute"`` (a Python file, imported once per process under a name of its
+    own; relative paths from the current directory): one loader for every plug-in the project finds
+    by reference (controllers, estimators).
+
+    Args:
+        spec: the reference.
+        label: how errors name it, e.g. ``"controller 'x:y'"``.
+        kind: what it must be, e.g. ``"controller factory"``.
+
+    Returns:
+        The attribute, callable.
+
+    Raises:
+        ConfigError: one line naming ``label`` and what is wrong (no module, no attribute, not
+            callable, a file that is missing or fails to import).
+    """
+    module_name, _, attr = spec.rpartition(":")
+    if not module_name or not attr:
+        raise ConfigError(f"{label}: expected 'package.module:factory' or 'file.py:factory'")
+    if module_name.endswith(".py"):
+        obj: Any = _load_file(label, Path(module_name))
+    else:
+        try:
+            obj = importlib.import_module(module_name)
+        except ImportError as exc:
+            raise ConfigError(f"{label}: cannot import module {module_name!r} ({exc})") from None
+    for part in attr.split("."):
+        if not hasattr(obj, part):
+            raise ConfigError(f"{label}: module {module_name!r} has no attribute {attr!r}")
+        obj = getattr(obj, part)
+    if not callable(obj):
+        raise ConfigError(f"{label}: {attr!r} is not callable; expected a {kind}")
+    return obj
+
+
+def _load_file(label: str, path: Path) -> Any:
+    """The module of the Python file ``path`` (imported once per process, under a name of its own)."""
+    path = path.expanduser().resolve()
+    if not path.is_file():
+        raise ConfigError(f"{label}: file {str(path)!r} does not exist")
+    name = f"cooparm_user_module_{abs(hash(str(path)))}"
+    if name in sys.modules:
+        return sys.modules[name]
+    module_spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(module_spec)
+    sys.modules[name] = module
+    try:
+        module_spec.loader.exec_module(module)
+    except Exception as exc:
+        del sys.modules[name]
+        raise ConfigError(f"{label}: importing {str(path)!r} failed ({type(exc).__name__}: {exc})") from None
+    return module

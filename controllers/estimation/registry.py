@@ -1,13 +1,12 @@
 """Finding an estimator by name: the built-in ones (:data:`ESTIMATORS`, ``"kalman"`` and ``"none"``)
-and ``"package.module:factory"`` references, one path for both (the contract:
+and ``"package.module:factory"`` or ``"file.py:factory"`` references, one path for both (the contract:
 :mod:`controllers.estimation.base`)."""
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable
-from typing import Any
 
+from controllers.config import import_reference
 from controllers.errors import ConfigError
 from controllers.estimation.base import Estimator, EstimatorContext, RawProjection
 from controllers.estimation.kalman import KalmanEstimator
@@ -27,7 +26,8 @@ def resolve_estimator(spec: str) -> Callable[[EstimatorContext], Estimator]:
     """The estimator factory that ``spec`` names, without making anything.
 
     Args:
-        spec: a built-in name (:data:`ESTIMATORS`) or ``"package.module:factory"``.
+        spec: a built-in name (:data:`ESTIMATORS`), ``"package.module:factory"`` or
+            ``"file.py:factory"``.
 
     Returns:
         The factory, a callable taking an :class:`~controllers.estimation.base.EstimatorContext`.
@@ -39,20 +39,9 @@ def resolve_estimator(spec: str) -> Callable[[EstimatorContext], Estimator]:
         raise ConfigError(f"estimator.kind = {spec!r}: {_EXPECTED}")
     if spec in ESTIMATORS:
         return ESTIMATORS[spec]
-    module_name, sep, attr = spec.rpartition(":")
-    if not sep or not module_name or not attr:
+    if ":" not in spec:
         raise ConfigError(f"estimator.kind = {spec!r}: {_EXPECTED}")
-    try:
-        obj: Any = importlib.import_module(module_name)
-    except ImportError as exc:
-        raise ConfigError(f"estimator.kind = {spec!r}: cannot import module {module_name!r} ({exc})") from None
-    for part in attr.split("."):
-        if not hasattr(obj, part):
-            raise ConfigError(f"estimator.kind = {spec!r}: module {module_name!r} has no attribute {attr!r}")
-        obj = getattr(obj, part)
-    if not callable(obj):
-        raise ConfigError(f"estimator.kind = {spec!r}: {attr!r} is not callable; expected an estimator factory")
-    return obj
+    return import_reference(spec, label=f"estimator.kind = {spec!r}", kind="estimator factory")
 
 
 def make_estimator(spec: str, context: EstimatorContext) -> Estimator:

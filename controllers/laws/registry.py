@@ -20,15 +20,13 @@ A *spec* names a controller factory (see :mod:`controllers.laws.contract`):
 
 from __future__ import annotations
 
-import importlib
-import importlib.util
-import sys
 from importlib import metadata
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from controllers.config import import_reference
 from controllers.errors import ConfigError, CooparmError
 from controllers.laws.contract import ControlContext, Controller, ControllerFactory
 from controllers.laws.design import GainDesigner, gain_design
@@ -89,45 +87,8 @@ def available() -> list[str]:
     return sorted({*_REGISTRY, *_entry_points()})
 
 
-def _load_file(spec: str, path: Path) -> Any:
-    """The module of the Python file ``path`` (imported once per process, under a name of its own)."""
-    path = path.expanduser().resolve()
-    if not path.is_file():
-        raise ConfigError(f"controller {spec!r}: file {str(path)!r} does not exist")
-    name = f"cooparm_user_controller_{abs(hash(str(path)))}"
-    if name in sys.modules:
-        return sys.modules[name]
-    module_spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(module_spec)
-    sys.modules[name] = module
-    try:
-        module_spec.loader.exec_module(module)
-    except Exception as exc:
-        del sys.modules[name]
-        raise ConfigError(
-            f"controller {spec!r}: importing {str(path)!r} failed ({type(exc).__name__}: {exc})"
-        ) from None
-    return module
-
-
 def _import_reference(spec: str) -> ControllerFactory:
-    module_name, _, attr = spec.rpartition(":")
-    if not module_name or not attr:
-        raise ConfigError(f"controller {spec!r}: expected 'package.module:factory' or 'file.py:factory'")
-    if module_name.endswith(".py"):
-        obj: Any = _load_file(spec, Path(module_name))
-    else:
-        try:
-            obj = importlib.import_module(module_name)
-        except ImportError as exc:
-            raise ConfigError(f"controller {spec!r}: cannot import module {module_name!r} ({exc})") from None
-    for part in attr.split("."):
-        if not hasattr(obj, part):
-            raise ConfigError(f"controller {spec!r}: module {module_name!r} has no attribute {attr!r}")
-        obj = getattr(obj, part)
-    if not callable(obj):
-        raise ConfigError(f"controller {spec!r}: {attr!r} is not callable; expected a controller factory")
-    return obj
+    return import_reference(spec, label=f"controller {spec!r}", kind="controller factory")
 
 
 def resolve(spec: str | ControllerFactory) -> tuple[str, ControllerFactory]:
