@@ -149,9 +149,14 @@ def gain_design_of(spec: str | ControllerFactory) -> GainDesigner | None:
 
 
 def display_name(spec: str) -> str:
-    """The short name a table shows for ``spec``: a registered name as it is, a reference
-    (``"path/to/my_law.py:make"``, ``"pkg.laws:make"``) by its factory's name (``"make"``)."""
-    return spec.rpartition(":")[2] if isinstance(spec, str) and ":" in spec else str(spec)
+    """The short name a table shows for ``spec``: a registered name as it is, a reference by its
+    module's last part and its factory (``"path/to/my_law.py:make"`` as ``"my_law.py:make"``,
+    ``"pkg.laws:make"`` as ``"laws:make"``), so that two files' ``make`` stay apart."""
+    if not (isinstance(spec, str) and ":" in spec):
+        return str(spec)
+    module, _, attr = spec.rpartition(":")
+    last = Path(module).name if module.endswith(".py") else module.rpartition(".")[2]
+    return f"{last}:{attr}"
 
 
 def canonical(spec: str) -> str:
