@@ -73,6 +73,8 @@ nav:
       - Sweeps: results/sweeps.md
       - The benchmark: results/evaluation.md
       - "Benchmark v1, all tables": results/evaluation_v1.md
+      - "Benchmark v1, load distribution": results/evaluation_v1_load_distribution.md
+      - "Noise and delay, Kalman estimator": results/evaluation_noise_delay_kalman.md
       - The environment: results/environment.md
       - Timings: results/benchmarks.md
   - API reference:
