@@ -49,10 +49,13 @@ class LawBase:
     leaves the internal (squeeze) wrench to the torques: six torques move three rigid-body
     coordinates. ``f2_source`` says how the law handles it:
 
-    * ``"regulated"`` (default): the law's whole torque goes through the contract's wrench helper
+    * ``"regulated"`` (default): the contract's wrench helper
       (:class:`~controllers.laws.loads.LoadDistribution`, made from ``internal_force`` and
-      ``control_dt``), which keeps its motion and sets the squeeze to the setpoint with feedback on
-      the measured internal force;
+      ``control_dt``) chooses the wrench: a model-based law's ``f_2`` is its split of the motion's
+      load at the internal-force setpoint with feedback on the measured squeeze
+      (:meth:`~controllers.laws.loads.LoadDistribution.wrench`); a law that does not go through
+      :meth:`_torque_for` (``distributes_load = False``) gets that feedback added to its torque
+      (:meth:`~controllers.laws.loads.LoadDistribution.regulate`);
     * ``"measured"`` (the paper): ``A_hat`` uses the sensed wrench ``meas.f2``; with it any model error
       in the squeeze directions accumulates tick by tick, which ``f2_blend`` in [0, 1] damps by
       using ``f2_meas + f2_blend (f2_ln - f2_meas)``, ``f2_ln`` the least-norm wrench (0 is the
