@@ -78,24 +78,15 @@ __version__ = _package_version()
 
 
 def _register_gymnasium_ids() -> None:
-    """Gymnasium ids ``cooparm/{task}-{preset}-v0`` of the built-in tasks on every preset, when
-    gymnasium is installed (the extra ``rl``), so that ``gymnasium.make`` finds them after ``import
-    cooparm_mj``; the entry point (:func:`cooparm_mj.suite.gym_adapter.make`) is imported only when
-    one is made."""
+    """The built-in tasks' Gymnasium ids (:mod:`cooparm_mj.gym_ids`), when gymnasium is installed
+    (the extra ``rl``), so that ``gymnasium.make`` finds them after ``import cooparm_mj``."""
     import importlib.util
 
     if importlib.util.find_spec("gymnasium") is None or importlib.util.find_spec("shimmy") is None:
         return
-    import gymnasium
+    from cooparm_mj.gym_ids import register_ids
 
-    for task in ("track", "carry", "hold"):
-        for preset in preset_names():
-            name = f"cooparm/{task}-{preset}-v0"
-            if name not in gymnasium.registry:
-                gymnasium.register(
-                    name, entry_point="cooparm_mj.suite.gym_adapter:make", kwargs={"task": task, "preset": preset},
-                    disable_env_checker=True,
-                )  # fmt: skip
+    register_ids()
 
 
 _register_gymnasium_ids()

@@ -75,6 +75,20 @@ def gymnasium_async(args) -> float:
     return _step_vector(envs, args, lambda a: envs.step(a))
 
 
+def batched(args) -> float:
+    """cooparm's ``BatchedVectorEnv`` through the ids' vector entry point: ``workers`` processes,
+    ``--envs-per-worker`` environments each, stepped per message."""
+    import gymnasium
+
+    import cooparm_mj  # noqa: F401 - registers the ids
+
+    envs = gymnasium.make_vec(
+        f"cooparm/{args.task}-{args.preset}-v0", num_envs=args.workers * args.envs_per_worker,
+        vectorization_mode="vector_entry_point", workers=args.workers, action_space=args.action_space,
+    )  # fmt: skip
+    return _step_vector(envs, args, lambda a: envs.step(a))
+
+
 def sb3_subproc(args) -> float:
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import SubprocVecEnv
@@ -97,7 +111,7 @@ def _step_vector(envs, args, step, gym_reset: bool = True) -> float:
         envs.reset(seed=0)
     else:
         envs.reset()
-    n = args.workers
+    n = envs.num_envs
     for _ in range(100):
         step(args.action_scale * rng.uniform(-1, 1, (n, 6)))
     k = max(1, args.steps // n)
@@ -152,6 +166,9 @@ def main(argv: list[str] | None = None) -> int:
         help="actions uniform in +-this (0.1: chord targets within 2.5 cm of the nominal pose, full episodes)",
     )
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument(
+        "--envs-per-worker", type=int, default=4, help="environments each BatchedVectorEnv worker steps per message"
+    )
     ap.add_argument("--steps", type=int, default=2000, help="environment steps per measurement")
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--target", type=float, default=1.7)
@@ -161,10 +178,11 @@ def main(argv: list[str] | None = None) -> int:
     try:
         import stable_baselines3  # noqa: F401
 
-        setups = {"one env": one_env, "independent": independent, "AsyncVectorEnv": gymnasium_async,
-                  "SubprocVecEnv": sb3_subproc}  # fmt: skip
+        setups = {"one env": one_env, "independent": independent, "BatchedVectorEnv": batched,
+                  "AsyncVectorEnv": gymnasium_async, "SubprocVecEnv": sb3_subproc}  # fmt: skip
     except ImportError:
-        setups = {"one env": one_env, "independent": independent, "AsyncVectorEnv": gymnasium_async}
+        setups = {"one env": one_env, "independent": independent, "BatchedVectorEnv": batched,
+                  "AsyncVectorEnv": gymnasium_async}  # fmt: skip
     rates: dict[str, list[float]] = {k: [] for k in setups}
     cpus: dict[str, list[float]] = {k: [] for k in setups}
     for r in range(args.rounds):

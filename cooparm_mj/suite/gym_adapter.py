@@ -23,6 +23,8 @@ installs it too. Gymnasium ids ``cooparm/{task}-{preset}-v0`` for every built-in
 are registered when ``cooparm_mj`` is imported (with gymnasium installed), and those of tasks added
 with ``register_task`` when this module is: ``gymnasium.make("cooparm/track-fast-v0",
 action_space="chord")``; keyword arguments of :func:`make` pass through ``gymnasium.make``.
+The ids' ``vector_entry_point`` is :func:`cooparm_mj.suite.vector.make_vec` (several environments
+per worker process, :mod:`cooparm_mj.gym_ids`).
 """
 
 from __future__ import annotations
@@ -33,7 +35,8 @@ import gymnasium
 from gymnasium.wrappers import FlattenObservation, OrderEnforcing
 from shimmy import DmControlCompatibilityV0
 
-from cooparm_mj.plant.params import preset_names
+from cooparm_mj.gym_ids import env_id
+from cooparm_mj.gym_ids import register_ids as _register_ids
 from cooparm_mj.suite import cooparm, load
 
 __all__ = ["ActionRepeat", "CoopArmGymEnv", "env_id", "make", "register_ids"]
@@ -104,21 +107,10 @@ def make(
     return FlattenObservation(env) if flatten else env
 
 
-def env_id(task: str, preset: str) -> str:
-    """The registered Gymnasium id of ``task`` on ``preset``."""
-    return f"cooparm/{task}-{preset}-v0"
-
-
 def register_ids(tasks: Any = None) -> None:
     """Register ``cooparm/{task}-{preset}-v0`` with Gymnasium for every task of ``tasks`` (default:
-    every registered one) and every preset, unless registered already."""
-    for task in tuple(cooparm.SUITE) if tasks is None else tasks:
-        for preset in preset_names():
-            if env_id(task, preset) not in gymnasium.registry:
-                gymnasium.register(
-                    env_id(task, preset), entry_point="cooparm_mj.suite.gym_adapter:make",
-                    kwargs={"task": task, "preset": preset}, disable_env_checker=True,
-                )  # fmt: skip
+    every registered one) and every preset, unless registered already (:mod:`cooparm_mj.gym_ids`)."""
+    _register_ids(tuple(cooparm.SUITE) if tasks is None else tasks)
 
 
 register_ids()
