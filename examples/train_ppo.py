@@ -33,7 +33,7 @@ TASK, PRESET = "track", "fast"
 def score(model, episodes: int, seed: int) -> float:
     """Mean return per step of the agent's deterministic policy over ``episodes`` seeded episodes."""
     env = make(TASK, preset=PRESET)
-    n_steps = env.unwrapped._env.task.n_steps
+    n_steps = env.unwrapped.dm_env.task.n_steps
     total = 0.0
     for k in range(episodes):
         obs, _ = env.reset(seed=seed + k)

@@ -54,7 +54,7 @@ def env_kwargs(args) -> dict:
 def score(act, args, seeds) -> list[float]:
     """Return per step of ``act(obs) -> action`` on each seeded episode (full-episode steps)."""
     env = make(args.task, **env_kwargs(args))
-    n_steps = env.unwrapped._env.task.n_steps
+    n_steps = env.unwrapped.dm_env.task.n_steps
     out = []
     for s in seeds:
         obs, _ = env.reset(seed=int(s))

@@ -46,12 +46,14 @@ RENDER_MODES = ("rgb_array", "depth_array")
 
 class CoopArmGymEnv(DmControlCompatibilityV0):
     """Shimmy's compatibility environment with the render modes this environment offers (module
-    docstring) and its control rate as ``render_fps``."""
+    docstring) and its control rate as ``render_fps``; ``dm_env`` is the dm_control environment it
+    wraps (``env.unwrapped.dm_env.task``: the task, e.g. its ``n_steps``)."""
 
     def __init__(self, env: Any, render_mode: str | None = None, render_kwargs: dict[str, Any] | None = None):
         if render_mode is not None and render_mode not in RENDER_MODES:
             raise ValueError(f"render_mode = {render_mode!r}: expected None or one of {list(RENDER_MODES)}")
         super().__init__(env, render_mode=render_mode, render_kwargs=render_kwargs)
+        self.dm_env = env
         self.metadata = {"render_modes": list(RENDER_MODES), "render_fps": 1.0 / env.control_timestep()}
 
 

@@ -86,6 +86,7 @@ def test_make_vec_of_an_id_is_batched_seeded_and_passes_keywords():
         assert isinstance(envs, BatchedVectorEnv) and envs.workers == 2 and envs.num_envs == 4
         obs, _ = envs.reset(seed=7)
         single = CHORD()
+        assert single.unwrapped.dm_env.task.n_steps == 10  # the wrapped task, public: 0.2 s of 20 ms steps
         for i in range(4):
             np.testing.assert_array_equal(obs[i], single.reset(seed=7 + i)[0])
         assert envs.spec.id == env_id("track", "fast") and envs.get_attr("render_mode") == (None,) * 4
