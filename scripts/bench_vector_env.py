@@ -1,7 +1,9 @@
 """Throughput of the cooparm environment run N-wide in parallel, one process per worker, against one
-environment in this process: Gymnasium's ``AsyncVectorEnv`` (``gymnasium.make_vec(...,
-vectorization_mode="async")``) and stable-baselines3's ``SubprocVecEnv`` (``make_vec_env``; where
-stable-baselines3 is installed), and ``workers`` independent processes each stepping its own
+environment in this process: cooparm's ``BatchedVectorEnv`` (``gymnasium.make_vec`` of an id:
+``workers`` processes, ``--envs-per-worker`` environments each, stepped per message), Gymnasium's
+``AsyncVectorEnv`` (``vectorization_mode="async"``, one environment per process), and where
+stable-baselines3 is installed cooparm's ``BatchedSubprocVecEnv`` and stable-baselines3's
+``SubprocVecEnv`` (``make_vec_env``), and ``workers`` independent processes each stepping its own
 environment (no traffic between them: the ceiling of any vector environment on the machine).
 
     .venv/bin/python scripts/bench_vector_env.py                      # track at fast, chord targets, 2 workers
@@ -10,7 +12,7 @@ environment (no traffic between them: the ceiling of any vector environment on t
 Every measurement steps ``--steps`` environment steps in total (``--steps / workers`` vector steps)
 with seeded uniform random actions in ``+-action_scale`` (0.1 by default: small chord targets, so
 that episodes run their full 100 steps as a trained policy's do; resets included, autoreset), after
-a warm-up of one episode per worker; the rounds interleave the three set-ups, and the ratio is of
+a warm-up of 100 vector steps; the rounds interleave the set-ups, and the ratio is of
 the medians. CPU time per step (this process plus its workers, from ``/proc``) is printed beside:
 ``workers x`` its ratio to one environment's bounds what the workers could give on idle cores. The
 machine's load from other processes counts against every set-up alike within a
@@ -87,6 +89,25 @@ def batched(args) -> float:
         vectorization_mode="vector_entry_point", workers=args.workers, action_space=args.action_space,
     )  # fmt: skip
     return _step_vector(envs, args, lambda a: envs.step(a))
+
+
+def sb3_batched(args) -> float:
+    """cooparm's ``BatchedSubprocVecEnv`` (stable-baselines3's API) through ``make_vec_env``."""
+    from stable_baselines3.common.env_util import make_vec_env
+
+    from cooparm_mj.suite.sb3 import BatchedSubprocVecEnv
+
+    venv = make_vec_env(
+        f"cooparm_mj:cooparm/{args.task}-{args.preset}-v0", n_envs=args.workers * args.envs_per_worker, seed=0,
+        vec_env_cls=BatchedSubprocVecEnv, vec_env_kwargs={"workers": args.workers},
+        env_kwargs={"action_space": args.action_space},
+    )  # fmt: skip
+
+    def step(a):
+        venv.step_async(a)
+        return venv.step_wait()
+
+    return _step_vector(venv, args, step, gym_reset=False)
 
 
 def sb3_subproc(args) -> float:
@@ -179,7 +200,8 @@ def main(argv: list[str] | None = None) -> int:
         import stable_baselines3  # noqa: F401
 
         setups = {"one env": one_env, "independent": independent, "BatchedVectorEnv": batched,
-                  "AsyncVectorEnv": gymnasium_async, "SubprocVecEnv": sb3_subproc}  # fmt: skip
+                  "AsyncVectorEnv": gymnasium_async, "BatchedSubprocVecEnv": sb3_batched,
+                  "SubprocVecEnv": sb3_subproc}  # fmt: skip
     except ImportError:
         setups = {"one env": one_env, "independent": independent, "BatchedVectorEnv": batched,
                   "AsyncVectorEnv": gymnasium_async}  # fmt: skip

@@ -184,6 +184,107 @@ def _or_merge(wide: list[dict[str, Any]]) -> dict[str, Any]:
     return out
 
 
+def check_workers(n: int, workers: int | None, context: str | None) -> int:
+    """``workers`` for ``n`` environments (default ``min(n, os.cpu_count())``), checked with
+    ``context``; one-line ``ValueError`` otherwise."""
+    if n < 1:
+        raise ValueError("env_fns = []: expected at least one environment constructor")
+    if workers is None:
+        workers = min(n, os.cpu_count() or 1)
+    if not (isinstance(workers, int) and not isinstance(workers, bool) and 1 <= workers <= n):
+        raise ValueError(f"workers = {workers!r}: expected an integer from 1 to num_envs = {n}")
+    if context is not None and context not in CONTEXTS:
+        raise ValueError(f"context = {context!r}: expected None (the platform's default) or one of {list(CONTEXTS)}")
+    return workers
+
+
+class WorkerPool:
+    """Worker processes each running ``target(conn, CloudpickleWrapper(its env_fns), *args)`` over a
+    block of consecutive environments: a first reply when its environments are built, then one
+    reply per command, ``("ok", value)`` or ``("error", (one line, traceback))``. The plumbing of
+    :class:`BatchedVectorEnv` and of the stable-baselines3 adapter (:mod:`cooparm_mj.suite.sb3`)."""
+
+    def __init__(self, env_fns: list, workers: int, context: str | None, target: Callable, *args: Any) -> None:
+        self.blocks = _split(len(env_fns), workers)
+        self.closed = False
+        self.first = None
+        self._conns: list[Any] = []
+        self._processes: list[multiprocessing.process.BaseProcess] = []
+        ctx = multiprocessing.get_context(context)
+        for block in self.blocks:
+            parent, child = ctx.Pipe()
+            fns = CloudpickleWrapper([env_fns[i] for i in block])
+            proc = ctx.Process(target=target, args=(child, fns, *args), daemon=True)
+            proc.start()
+            child.close()
+            self._conns.append(parent)
+            self._processes.append(proc)
+        self.first = self.gather("start")
+
+    def command(self, what: str, messages: list[tuple[str, Any]]) -> list[Any]:
+        """Send each worker its message, then gather the replies (:meth:`gather`)."""
+        if self.closed:
+            raise RuntimeError(f"{what}: the vector environment is closed")
+        sent = []
+        for conn, message in zip(self._conns, messages, strict=True):
+            try:
+                conn.send(message)
+                sent.append(True)
+            except (BrokenPipeError, OSError):
+                sent.append(False)
+        return self.gather(what, sent)
+
+    def gather(self, what: str, sent: list[bool] | None = None) -> list[Any]:
+        """One reply from each worker (of those ``sent`` a message); a worker's error, or its
+        death, closes the pool and is raised as one ``RuntimeError`` naming the worker and its
+        environments (the traceback in the error's notes)."""
+        if self.closed:
+            raise RuntimeError(f"{what}: the vector environment is closed")
+        replies, failure = [], None
+        for w, conn in enumerate(self._conns):
+            try:
+                if sent is not None and not sent[w]:
+                    raise EOFError
+                status, value = conn.recv()
+            except (EOFError, OSError):
+                self._processes[w].join(timeout=5.0)
+                status, value = "error", (f"the worker process died (exit code {self._processes[w].exitcode})", "")
+            if status == "error" and failure is None:
+                block = self.blocks[w]
+                failure = f"{what}: worker {w} (environments {block.start}-{block.stop - 1}): {value[0]}", value[1]
+            replies.append(value)
+        if failure is not None:
+            self.close()
+            err = RuntimeError(failure[0])
+            if failure[1]:
+                err.add_note(failure[1].rstrip())
+            raise err
+        return replies
+
+    def close(self) -> None:
+        """Close the workers' environments and end the workers (idempotent)."""
+        if self.closed:
+            return
+        self.closed = True
+        for conn in self._conns:
+            try:
+                conn.send(("close", None))
+            except (BrokenPipeError, OSError):
+                pass
+        for conn in self._conns:
+            try:
+                if conn.poll(10.0):
+                    conn.recv()
+            except (EOFError, OSError):
+                pass
+            conn.close()
+        for proc in self._processes:
+            proc.join(timeout=10.0)
+            if proc.is_alive():
+                proc.terminate()
+                proc.join()
+
+
 class BatchedVectorEnv(VectorEnv):
     """``len(env_fns)`` environments stepped by ``workers`` processes, each stepping its share of
     them per message (module docstring).
@@ -206,17 +307,9 @@ class BatchedVectorEnv(VectorEnv):
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
     ) -> None:
         env_fns = list(env_fns)
-        if not env_fns:
-            raise ValueError("env_fns = []: expected at least one environment constructor")
         n = len(env_fns)
-        if workers is None:
-            workers = min(n, os.cpu_count() or 1)
-        if not (isinstance(workers, int) and not isinstance(workers, bool) and 1 <= workers <= n):
-            raise ValueError(f"workers = {workers!r}: expected an integer from 1 to num_envs = {n}")
-        if context is not None and context not in CONTEXTS:
-            raise ValueError(
-                f"context = {context!r}: expected None (the platform's default) or one of {list(CONTEXTS)}"
-            )
+        self.closed = True  # until the workers run
+        workers = check_workers(n, workers, context)
         try:
             mode = autoreset_mode if isinstance(autoreset_mode, AutoresetMode) else AutoresetMode(autoreset_mode)
         except ValueError:
@@ -224,21 +317,10 @@ class BatchedVectorEnv(VectorEnv):
             raise ValueError(f"autoreset_mode = {autoreset_mode!r}: expected one of {modes}") from None
         self.num_envs = n
         self.workers = workers
-        self.blocks = _split(n, workers)
+        self._pool = WorkerPool(env_fns, workers, context, _worker, mode.value)
         self.closed = False
-        self._conns: list[Any] = []
-        self._processes: list[multiprocessing.process.BaseProcess] = []
-        ctx = multiprocessing.get_context(context)
-        for block in self.blocks:
-            parent, child = ctx.Pipe()
-            fns = CloudpickleWrapper([env_fns[i] for i in block])
-            proc = ctx.Process(target=_worker, args=(child, fns, mode.value), daemon=True)
-            proc.start()
-            child.close()
-            self._conns.append(parent)
-            self._processes.append(proc)
-        ready = self._gather("start")
-        obs_space, act_space, metadata, render_mode = ready[0]
+        self.blocks = self._pool.blocks
+        obs_space, act_space, metadata, render_mode = self._pool.first[0]
         self.single_observation_space = obs_space
         self.single_action_space = act_space
         self.observation_space = batch_space(obs_space, n)
@@ -308,66 +390,18 @@ class BatchedVectorEnv(VectorEnv):
 
     def close_extras(self, **kwargs: Any) -> None:
         """Close the workers' environments and end the workers (``close()``; idempotent)."""
-        for conn in self._conns:
-            try:
-                conn.send(("close", None))
-            except (BrokenPipeError, OSError):
-                pass
-        for conn in self._conns:
-            try:
-                if conn.poll(10.0):
-                    conn.recv()
-            except (EOFError, OSError):
-                pass
-            conn.close()
-        for proc in self._processes:
-            proc.join(timeout=10.0)
-            if proc.is_alive():
-                proc.terminate()
-                proc.join()
-        self._conns, self._processes = [], []
-
-    # -- plumbing ------------------------------------------------------------------------------
+        if hasattr(self, "_pool"):
+            self._pool.close()
 
     def _command(self, what: str, messages: list[tuple[str, Any]]) -> list[Any]:
-        """Send each worker its message, then gather the replies (:meth:`_gather`)."""
-        if self.closed or not self._conns:
+        """:meth:`WorkerPool.command`; an error closes this vector environment too."""
+        if self.closed:
             raise RuntimeError(f"{what}: the vector environment is closed")
-        sent = []
-        for conn, message in zip(self._conns, messages, strict=True):
-            try:
-                conn.send(message)
-                sent.append(True)
-            except (BrokenPipeError, OSError):
-                sent.append(False)
-        return self._gather(what, sent)
-
-    def _gather(self, what: str, sent: list[bool] | None = None) -> list[Any]:
-        """One reply from each worker (of those ``sent`` a message); a worker's error, or its
-        death, closes the vector environment and is raised as one ``RuntimeError``."""
-        if self.closed or not self._conns:
-            raise RuntimeError(f"{what}: the vector environment is closed")
-        replies, failure = [], None
-        for w, conn in enumerate(self._conns):
-            try:
-                if sent is not None and not sent[w]:
-                    raise EOFError
-                status, value = conn.recv()
-            except (EOFError, OSError):
-                self._processes[w].join(timeout=5.0)
-                code = self._processes[w].exitcode
-                status, value = "error", (f"the worker process died (exit code {code})", "")
-            if status == "error" and failure is None:
-                block = self.blocks[w]
-                failure = f"{what}: worker {w} (environments {block.start}-{block.stop - 1}): {value[0]}", value[1]
-            replies.append(value)
-        if failure is not None:
+        try:
+            return self._pool.command(what, messages)
+        except RuntimeError:
             self.close()
-            err = RuntimeError(failure[0])
-            if failure[1]:
-                err.add_note(failure[1].rstrip())
-            raise err
-        return replies
+            raise
 
 
 def make_vec(
