@@ -30,7 +30,7 @@ from pathlib import Path
 
 from quickstart import LOCK, ROOT, make_venv, pip_install, test_args
 
-EXTRAS = "dev,ray,rl,video"
+EXTRAS = "dev,ray,rl,video,learn"
 
 
 def lower_bounds(pyproject: Path = ROOT / "pyproject.toml") -> list[str]:

@@ -11,7 +11,8 @@ changed. Each step prints one line (and pip's own progress). ``run`` installs wh
 plus the extras ``--extras`` names (e.g. ``--extras video`` for ``cooparm run --video``), at the
 locked versions; ``test`` adds the extras ``dev`` (pytest, ruff),
 ``ray`` (the tests exercise the Ray backend of ``cooparm sweep``), ``rl`` (the Gymnasium adapter's
-``check_env`` test) and ``video`` (the MP4 test); ``test`` runs pytest on every core
+``check_env`` test), ``video`` (the MP4 test) and ``learn`` (stable-baselines3: the learning
+example's smoke run and the stable-baselines3 vector environment); ``test`` runs pytest on every core
 (``-n auto``, pytest-xdist; ``-n 0`` runs it in one process, as with ``--pdb``)
 and lists the 25 slowest tests at the end (``--durations=25``), unless PYTEST ARGS set those
 themselves (docs/testing.md). ``docs`` installs the extra ``docs`` (MkDocs,
@@ -111,7 +112,7 @@ def main(argv: list[str]) -> int:
         return subprocess.call(mkdocs, cwd=ROOT, env={**os.environ, "NO_MKDOCS_2_WARNING": "1"})
     env = {**os.environ, "MPLBACKEND": "Agg"}
     if argv[0] == "test":
-        bindir = setup("dev,ray,rl,video")
+        bindir = setup("dev,ray,rl,video,learn")
         args = test_args(argv[1:])
         print(f"running the tests: pytest {' '.join(args)}", flush=True)
         return subprocess.call([str(bindir / "python"), "-m", "pytest", *args], cwd=ROOT, env=env)

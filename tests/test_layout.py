@@ -10,7 +10,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 # cooparm_mj's layers, bottom to top: a module may import its own layer and the ones below
-LAYERS = ["provenance|configs|files", "models", "plant", "closedloop", "experiments|suite", "bench", "cli"]
+# (gym_ids: the suite's Gymnasium ids, a top-level module so that registering them imports no dm_control)
+LAYERS = ["provenance|configs|files", "models", "plant", "closedloop", "experiments|suite|gym_ids", "bench", "cli"]
 
 
 def _modules(package: str) -> dict[str, Path]:

@@ -34,8 +34,8 @@ NOT_RUN = {
     "CI runs them itself (.ci/run)",
     "display": "cooparm view and MuJoCo's viewer need a display (tests/closedloop/test_viewer.py runs the "
     "viewer loop with a stub)",
-    "learn-extra": "needs the extra learn (stable-baselines3, torch), which the test set-up does not install "
-    "(tests/test_examples.py runs the example where it is installed)",
+    "training": "trains an agent for minutes to half an hour (tests/test_examples.py runs the example's "
+    "--quick smoke run)",
 }
 NEEDS = ("video",)
 PENDING = read_list("pending_commands.txt")

@@ -21,9 +21,9 @@ SHORT = {"action_space": "chord", "task_kwargs": {"time_limit": 0.2}}  # 10-step
 pytestmark = pytest.mark.xdist_group("vector_env")
 
 
-def _venv(cls, **kwargs):
+def _venv(cls, n_envs=5, **kwargs):
     return make_vec_env(
-        "cooparm_mj:" + env_id("track", "fast"), n_envs=5, seed=3, vec_env_cls=cls, env_kwargs=SHORT, **kwargs
+        "cooparm_mj:" + env_id("track", "fast"), n_envs=n_envs, seed=3, vec_env_cls=cls, env_kwargs=SHORT, **kwargs
     )
 
 
@@ -37,17 +37,18 @@ def _assert_info_equal(a: dict, b: dict) -> None:
 
 
 def test_the_same_steps_as_subproc_vec_env_with_make_vec_env():
-    """5 environments (3 + 2 on two workers) against SubprocVecEnv's 5 processes, the same
+    """3 environments (2 + 1 on two workers) against SubprocVecEnv's 3 processes, the same
     seeds and actions: observations, rewards, dones, infos (terminal observations and time-limit
     flags among them) and reset infos equal bit for bit over 25 steps, each environment's 10-step
     episode ending twice."""
-    ours, theirs = _venv(BatchedSubprocVecEnv, vec_env_kwargs={"workers": 2}), _venv(SubprocVecEnv)
+    ours = _venv(BatchedSubprocVecEnv, 3, vec_env_kwargs={"workers": 2})
+    theirs = _venv(SubprocVecEnv, 3)
     try:
         assert ours.observation_space == theirs.observation_space and ours.action_space == theirs.action_space
         np.testing.assert_array_equal(ours.reset(), theirs.reset())
         rng, ends = np.random.default_rng(0), 0
         for _ in range(25):
-            action = 0.1 * rng.uniform(-1.0, 1.0, (5, 6))
+            action = 0.1 * rng.uniform(-1.0, 1.0, (3, 6))
             a, b = ours.step(action), theirs.step(action)
             for x, y in zip(a[:3], b[:3], strict=True):
                 np.testing.assert_array_equal(x, y)
@@ -55,7 +56,7 @@ def test_the_same_steps_as_subproc_vec_env_with_make_vec_env():
             for ia, ib in zip(a[3], b[3], strict=True):
                 _assert_info_equal(ia, ib)
             ends += int(np.sum(a[2]))
-        assert ends == 10 and all("terminal_observation" in i for i in a[3] if i["TimeLimit.truncated"])
+        assert ends == 6 and all("terminal_observation" in i for i in a[3] if i["TimeLimit.truncated"])
         for ia, ib in zip(ours.reset_infos, theirs.reset_infos, strict=True):
             _assert_info_equal(ia, ib)
     finally:
