@@ -336,13 +336,14 @@ class CoopArmTask(base.Task):
             finite = all(math.isfinite(x) for x in values)
             what = f"action {values} is {'outside the bounds' if finite else 'not finite'}"
             raise ValueError(f"{what}: {self._expected}")
+        ctrl = physics.view.ctrl
         if self._action is None:
-            np.multiply(a, self._limits, out=physics.view.ctrl)
+            np.multiply(a, self._limits, out=ctrl)
         else:
-            physics.view.ctrl[:] = self._action.torque(a, self, physics)
+            ctrl[:] = self._action.torque(a, self, physics)
             if not self._action.saturates_on_action:  # a target space: the motors' saturation counts
-                values = (physics.view.ctrl / self._limits).tolist()
-        self._tau_prev = physics.view.ctrl.copy()  # what the estimator's next update is told was applied
+                values = (ctrl / self._limits).tolist()
+        self._tau_prev = ctrl.copy()  # what the estimator's next update is told was applied
         self._steps += 1
         self._saturated = self._saturated + 1 if (1.0 in values or -1.0 in values) else 0
 
@@ -389,23 +390,26 @@ class CoopArmTask(base.Task):
         """The estimator's output for the current physics state, from the observer's and the torque
         applied over the last step: ticks both once per state."""
         stamp = physics.view.stamp
-        if self._meas is None or self._meas[0] != stamp:
+        meas = self._meas
+        if meas is None or meas[0] != stamp:
             raw = self.observer.measure(physics.beam_snapshot())
-            self._meas = (stamp, self.estimator.update(raw, self._tau_prev))
-        return self._meas[1]
+            meas = self._meas = (stamp, self.estimator.update(raw, self._tau_prev))
+        return meas[1]
 
     def get_observation(self, physics) -> collections.OrderedDict:
         m = self.measure(physics)
         snap = physics.beam_snapshot()
-        obs = collections.OrderedDict(
-            joint_angles=m.phi,
-            joint_velocities=m.dphi,
-            beam_pose=snap.frame.pose.copy(),
-            beam_velocity=snap.frame.velocity.copy(),
-            q_f=m.q_f,
-            dq_f=m.dq_f,
-            wrist_wrenches=snap.wrenches.copy(),
-        )
+        frame = snap.frame
+        # filled key by key: OrderedDict(key=value, ...) goes through the keyword dict and costs
+        # two and a half times as much
+        obs = collections.OrderedDict()
+        obs["joint_angles"] = m.phi
+        obs["joint_velocities"] = m.dphi
+        obs["beam_pose"] = frame.pose.copy()
+        obs["beam_velocity"] = frame.velocity.copy()
+        obs["q_f"] = m.q_f
+        obs["dq_f"] = m.dq_f
+        obs["wrist_wrenches"] = snap.wrenches.copy()
         obs.update(self.targets(physics))
         obs["time_remaining"] = np.array([(self.n_steps - self._steps) * self.control_timestep])
         return obs
@@ -413,11 +417,11 @@ class CoopArmTask(base.Task):
     def tracking_error(self, physics) -> float:
         """Jaw-face error (m) of the beam to ``reference`` at the sensed time (once per state)."""
         stamp = physics.view.stamp
-        if self._err is None or self._err[0] != stamp:
+        err = self._err
+        if err is None or err[0] != stamp:
             pose, target = physics.chord_frame().pose.tolist(), self.current_reference(physics).q.tolist()
-            e = jaw_error(pose, target, self.length)
-            self._err = (stamp, e)
-        return self._err[1]
+            err = self._err = (stamp, jaw_error(pose, target, self.length))
+        return err[1]
 
 
 class Track(CoopArmTask):
