@@ -25,9 +25,12 @@ Each measured series and its reference share a hue (the reference lighter and th
 quantities of a view share a colour. The whole-run time-series views share one linked time axis.
 3D entities are logged every ``decimation`` ticks (default 20:
 50 Hz at 1 kHz control), the time series every ``series_decimation`` ticks (default 5: 200 Hz;
-``timeseries.npz`` keeps every tick). Both are buffered and sent as columns (``send_columns``) every
-``flush_every`` samples and at :meth:`Recorder.close`: one ``rr.log`` per entity and tick costs about
-0.1 ms, a buffered tick a few microseconds. The file is written as the run goes
+``timeseries.npz`` keeps every tick). A recorded tick copies what it reads off the plant, the
+measurement and the reference into one row of a preallocated buffer (a series row, a scene row: one
+or two numpy calls each); every ``flush_every`` samples and at :meth:`Recorder.close` the buffered
+block is turned into the entities' values with whole-block operations (the internal force, the
+errors, the scene's strips in Rerun 3D) and sent as columns (``send_columns``), so that the loop's
+tick pays for copies only. The file is written as the run goes
 (``RecordingStream.save``); a run that stops early leaves its partial recording, flushed by
 ``close`` (which the run calls whatever happens). Reading it back: the README, *Rerun recording*.
 """
@@ -42,6 +45,7 @@ import rerun.blueprint as rrb
 
 from controllers.config import check_integer
 from controllers.model.internal_force import internal_force
+from cooparm_mj.plant.view import chord_coordinates
 
 __all__ = ["blueprint", "JOINTS", "POSE_NAMES", "Recorder", "scene_eyes", "series_paths"]
 
@@ -213,6 +217,28 @@ def blueprint(
     )
 
 
+class _Buffer:
+    """Rows of one preallocated (capacity, width) float array, handed out one at a time to be
+    written in place, and taken back as a block."""
+
+    def __init__(self, capacity: int, width: int) -> None:
+        self.rows = np.empty((capacity, width))
+        self.count = 0
+
+    def next_row(self) -> np.ndarray:
+        row = self.rows[self.count]
+        self.count += 1
+        return row
+
+    def full(self) -> bool:
+        return self.count == len(self.rows)
+
+    def take(self) -> np.ndarray:
+        """The rows written since the last take (a view: read it before writing the next row)."""
+        block, self.count = self.rows[: self.count], 0
+        return block
+
+
 class Recorder:
     """Logs one run to ``path`` (.rrd). Call :meth:`start` with the plant and the controller's model
     once the loop is built (``run_closed_loop(on_start=recorder.start)``), :meth:`tick` after each
@@ -231,7 +257,11 @@ class Recorder:
         steady_from: float = 0.5,
         internal_force_setpoint=(0.0, 0.0, 0.0),
     ) -> None:
-        for name, value in (("decimation", decimation), ("series_decimation", series_decimation)):
+        for name, value in (
+            ("decimation", decimation),
+            ("series_decimation", series_decimation),
+            ("flush_every", flush_every),
+        ):
             check_integer(f"recording {name}", value, minimum=1)
         self.path, self.params = Path(path), params
         self.decimation, self.series_decimation, self.flush_every = decimation, series_decimation, flush_every
@@ -273,58 +303,54 @@ class Recorder:
         self._scale = np.ones(len(self._series))
         self._scale[6:9] = 1e3
         self._t_last = 0.0
-        self._rows: list[np.ndarray] = []
-        self._times: list[float] = []
-        self._scene: dict[str, list[np.ndarray]] = {path: [] for path in self.STYLE}
-        self._scene_times: list[float] = []
+        # the buffers, one row per recorded tick (the columns: _SeriesBlock and _SceneBlock)
+        self._series_buf = _Buffer(self.flush_every, 28 + 2 * n)
+        self._scene_buf = _Buffer(self.flush_every, 7 + model.n_flex + 2 * view.n_drawing_points)
+        self._n_rod = view.layout.nvert
         self.rec.set_time("sim_time", duration=0.0)
         self.rec.log("legend", rr.TextDocument(LEGEND, media_type=rr.MediaType.MARKDOWN), static=True)
         self._log_style()
         self._log_limits(0.0)
 
     def tick(self, t: float, plant, meas, ref, out, q_r_d) -> None:
-        view = plant.view
+        """Buffer this tick's row(s) (a series row every ``series_decimation`` ticks, a scene row
+        every ``decimation``); send the buffers when one is full."""
         k = self._k
         self._k += 1
-        scene = k % self.decimation == 0
-        if k % self.series_decimation and not scene:
+        series, scene = k % self.series_decimation == 0, k % self.decimation == 0
+        if not (series or scene):
             return
+        view = plant.view
         # the loop's own snapshot of this tick when there is one (the same chord pose and wrenches)
         snap = getattr(plant, "tick_snapshot", None)
-        frame = view.chord_frame() if snap is None else snap.frame
+        pose = (view.chord_frame() if snap is None else snap.frame).pose
         self._t_last = t
-        if k % self.series_decimation == 0:
+        if series:
             n = self.n_flex_shown
-            self._times.append(t)
-            self._rows.append(
-                self._scale
-                * np.concatenate(
-                    [
-                        frame.pose,
-                        q_r_d,
-                        q_r_d - frame.pose,
-                        meas.q_f[:n],
-                        meas.dq_f[:n],
-                        out.tau,
-                        out.r,
-                        meas.f2,
-                        self._internal_force(view, frame, snap),
-                        self.setpoint,
-                    ]
-                )
-            )
+            wrenches = view.wrist_wrenches() if snap is None else snap.wrenches
+            row = (t,), pose, q_r_d, meas.q_f[:n], meas.dq_f[:n], out.tau, out.r, meas.f2, wrenches.ravel()
+            np.concatenate(row, out=self._series_buf.next_row())
         if scene:
-            self._log_scene(t, view, frame, meas, q_r_d)
-            if len(self._scene_times) >= self.flush_every:
-                self.flush()
-        if len(self._times) >= self.flush_every:
+            row = self._scene_buf.next_row()
+            np.concatenate(((t,), pose, q_r_d, meas.q_f), out=row[: -2 * view.n_drawing_points])
+            view.drawing_points(out=row[-2 * view.n_drawing_points :])
+        if self._series_buf.full() or self._scene_buf.full():
             self.flush()
 
-    def _internal_force(self, view, frame, snap=None) -> np.ndarray:
-        """``(T, S, M)`` of the plant's two wrist wrenches in its chord frame (what metrics.json
-        reports), from the tick's snapshot ``snap`` when given."""
-        f = view.wrist_wrenches() if snap is None else snap.wrenches
-        return internal_force(f[0], f[1], frame.pose[2], self.params.beam.length)
+    def _series_values(self, block: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The times (s) and the values of every series (one row per entity of ``series_paths``, in
+        its units) of a block of series rows: ``t, pose (3), q_r_d (3), q_f (n), dq_f (n), tau (6),
+        r (6), f2 (3), both wrist wrenches (6)``. The internal force ``(T, S, M)`` of the wrenches in
+        the chord frame is :func:`~controllers.model.internal_force.internal_force` on the block (what
+        metrics.json reports, and the run's ``f_int``)."""
+        n = self.n_flex_shown
+        t, pose, q_r_d = block[:, 0], block[:, 1:4], block[:, 4:7]
+        rest = block[:, 7 : 22 + 2 * n]  # q_f, dq_f, tau, r, f2
+        f = block[:, 22 + 2 * n :]
+        f_int = internal_force(f[:, :3], f[:, 3:], pose[:, 2], self.params.beam.length)
+        setpoint = np.broadcast_to(self.setpoint, f_int.shape)
+        values = self._scale * np.concatenate([pose, q_r_d, q_r_d - pose, rest, f_int, setpoint], axis=1)
+        return t, np.ascontiguousarray(values.T)
 
     # entity: (radius m, colour); logged once as static, so that each tick sends only the strips
     STYLE = {
@@ -386,52 +412,56 @@ class Recorder:
             self.rec.log(f"series/tau/{jn}/upper_limit", rr.Scalars(limit))
             self.rec.log(f"series/tau/{jn}/lower_limit", rr.Scalars(-limit))
 
-    def _log_scene(self, t, view, frame, meas, q_r_d) -> None:
-        """Buffer one scene sample: each entity's line strips, points in Rerun 3D."""
-        buf = self._scene
-        self._scene_times.append(t)
-        arms = view.arm_points()
-        buf["world/arms/arm1"].append(_xz(arms[0]))
-        buf["world/arms/arm2"].append(_xz(arms[1]))
-        buf["world/beam/plant"].append(_xz(view.vertex_positions()))
-        th = frame.pose[2]
-        t_hat, n_hat = np.array([np.cos(th), np.sin(th)]), np.array([-np.sin(th), np.cos(th)])
-        eps = self.basis_draw @ meas.q_f
-        model_pts = frame.pose[:2] + np.outer(self.v_draw, t_hat) + np.outer(eps, n_hat)
-        buf["world/beam/model"].append(_xz(model_pts, _FRONT["world/beam/model"]))
-        thd = q_r_d[2]
-        td = np.array([np.cos(thd), np.sin(thd)])
+    def _scene_strips(self, block: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """The times (s) and each scene entity's strip per sample, (samples, points, 3) in Rerun 3D
+        ((samples, points, 2) for ``magnified``), of a block of scene rows: ``t, pose (3), q_r_d (3),
+        q_f (the model's n), then the plant's drawing points`` (:meth:`PlantView.drawing_points`:
+        8 arm points, the rod's vertices, the free vertices), plane coordinates in m."""
+        m = len(block)
+        t, pose, q_r_d = block[:, 0], block[:, 1:4], block[:, 4:7]
+        q_f = block[:, 7 : 7 + self.model.n_flex]
+        pts = block[:, 7 + self.model.n_flex :].reshape(m, -1, 2)
+        n_rod = 8 + self._n_rod
+        arms, rod, free = pts[:, :8], pts[:, 8:n_rod], pts[:, n_rod:]
+        th = pose[:, 2]
+        t_hat = np.stack([np.cos(th), np.sin(th)], axis=-1)[:, None, :]  # (m, 1, 2)
+        n_hat = np.stack([-np.sin(th), np.cos(th)], axis=-1)[:, None, :]
+        # one matrix-vector product per sample, as a single sample is drawn (the same rounding)
+        eps = np.stack([self.basis_draw @ q for q in q_f])  # (m, 41)
+        model_pts = pose[:, None, :2] + self.v_draw[:, None] * t_hat + eps[:, :, None] * n_hat
+        thd = q_r_d[:, 2]
+        td = np.stack([np.cos(thd), np.sin(thd)], axis=-1)
         half = 0.5 * self.params.beam.length
-        ref = np.array([q_r_d[:2] - half * td, q_r_d[:2] + half * td])
-        buf["world/beam/reference"].append(_xz(ref, _FRONT["world/beam/reference"]))
+        ref = np.stack([q_r_d[:, :2] - half * td, q_r_d[:, :2] + half * td], axis=1)
         # magnified deflection in the chord frame, drawn about the origin (2D: y up in Rerun's 2D is
-        # down on screen, so the deflection is drawn negated to keep "up" up)
-        s, w = view.deflections(frame)
-        buf["magnified/plant"].append(np.stack([s, -self.magnify * w], axis=-1))
-        buf["magnified/model"].append(np.stack([self.v_draw, -self.magnify * eps], axis=-1))
+        # down on screen, so the deflection is drawn negated to keep "up" up); the chord coordinates
+        # s and deflections w of the free vertices as PlantView.deflections computes them
+        s_w = np.array([chord_coordinates(f, p) for f, p in zip(free, pose, strict=True)])  # (m, 2, nfree)
+        strips = {
+            "world/arms/arm1": _xz(arms[:, :4]),
+            "world/arms/arm2": _xz(arms[:, 4:]),
+            "world/beam/plant": _xz(rod),
+            "world/beam/model": _xz(model_pts, _FRONT["world/beam/model"]),
+            "world/beam/reference": _xz(ref, _FRONT["world/beam/reference"]),
+            "magnified/plant": np.stack([s_w[:, 0], -self.magnify * s_w[:, 1]], axis=-1),
+            "magnified/model": np.stack([np.broadcast_to(self.v_draw, eps.shape), -self.magnify * eps], axis=-1),
+        }
+        return t, strips
 
     def flush(self) -> None:
         """Send the buffered samples as columns."""
-        if self._times:
-            times = rr.TimeColumn("sim_time", duration=np.asarray(self._times))
-            values = np.asarray(self._rows)
-            for i, name in enumerate(self._series):
-                self.rec.send_columns(name, indexes=[times], columns=rr.Scalars.columns(scalars=values[:, i]))
-            self._rows.clear()
-            self._times.clear()
-        if self._scene_times:
-            times = rr.TimeColumn("sim_time", duration=np.asarray(self._scene_times))
-            for path, samples in self._scene.items():
-                # one sample is an array of strips (n_strips, n_points, 3) or a single strip (n_points, 3)
-                strips = [x for smp in samples for x in (smp if smp.ndim == 3 else [smp])]
-                lengths = [len(smp) if smp.ndim == 3 else 1 for smp in samples]
+        if self._series_buf.count:
+            t, values = self._series_values(self._series_buf.take())
+            times = rr.TimeColumn("sim_time", duration=t)
+            for name, column in zip(self._series, values, strict=True):
+                self.rec.send_columns(name, indexes=[times], columns=rr.Scalars.columns(scalars=column))
+        if self._scene_buf.count:
+            t, strips = self._scene_strips(self._scene_buf.take())
+            times = rr.TimeColumn("sim_time", duration=t)
+            for path, points in strips.items():  # (samples, points, dim): one strip per sample
                 kind = rr.LineStrips2D if path.startswith("magnified") else rr.LineStrips3D
-                if all(x.shape == strips[0].shape for x in strips):
-                    strips = np.stack(strips)  # one (n_strips, n_points, dim) array: the SDK's numpy path
-                cols = kind.columns(strips=strips).partition(lengths)
+                cols = kind.columns(strips=points).partition(np.ones(len(t), dtype=int))
                 self.rec.send_columns(path, indexes=[times], columns=cols)
-                samples.clear()
-            self._scene_times.clear()
 
     def close(self) -> None:
         if self.rec is None:  # never started: nothing was written

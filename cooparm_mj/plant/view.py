@@ -17,7 +17,16 @@ import numpy as np
 from cooparm_mj.plant.builder import ARMS, FLEX_NAME, build_model, centre_vertices, rod_vertex_coordinates
 from cooparm_mj.plant.params import PlantConfig
 
-__all__ = ["BeamSnapshot", "ChordFrame", "hold_torque", "Layout", "Plant", "PlantView", "rod_arc_length"]
+__all__ = [
+    "BeamSnapshot",
+    "ChordFrame",
+    "chord_coordinates",
+    "hold_torque",
+    "Layout",
+    "Plant",
+    "PlantView",
+    "rod_arc_length",
+]
 
 
 class Layout(NamedTuple):
@@ -221,6 +230,18 @@ class PlantView:
             self._dof_index = np.asarray(dofs)
         self._v_rod = data.flexvert_xpos[lay.vert0 : lay.vert0 + lay.nvert]
         self._v_rod_flat = self._v_rod.reshape(-1)
+        # drawing_points: the flat addresses of the plane coordinates (MuJoCo x, z) it reads
+        self._v_xpos_flat, self._v_sensordata = data.xpos.reshape(-1), sd
+
+        def xz(rows) -> np.ndarray:
+            return (3 * np.asarray(rows).reshape(-1, 1) + (0, 2)).ravel()
+
+        self._draw_sources = (
+            (self._v_xpos_flat, xz(lay.arm_bodies.ravel())),
+            (self._v_rod_flat, xz(np.arange(lay.nvert))),
+            (sd, lay.sens_vpos[:, [0, 2]].ravel()),
+        )
+        self.n_drawing_points = sum(len(idx) for _, idx in self._draw_sources) // 2
         self.ctrl = data.ctrl  # the motor torques (6,), N m: a view to write into
         self._grip = (params.arms.grasp_angle, math.pi - params.arms.grasp_angle)
 
@@ -249,6 +270,21 @@ class PlantView:
         out = np.empty((2, 4, 2))
         for j, ids in enumerate(self.layout.arm_bodies):
             out[j] = self.data.xpos[ids][:, [0, 2]]
+        return out
+
+    def drawing_points(self, out: np.ndarray | None = None) -> np.ndarray:
+        """What a drawing of the plant shows, as plane points (m), shape (n_drawing_points, 2) =
+        (8 + nvert + nfree, 2): the arms' shoulder, elbow, wrist and jaw face (arm 1 then arm 2,
+        :meth:`arm_points`), every rod vertex (:meth:`vertex_positions`), then the free vertices
+        from their position sensors (:meth:`free_vertex_positions`); the same values, read with
+        three calls. ``out``: a C-contiguous float array of ``2 * n_drawing_points`` elements (any
+        shape) to write them into, e.g. a row of a recorder's buffer; returned."""
+        if out is None:
+            out = np.empty((self.n_drawing_points, 2))
+        flat, start = out.reshape(-1), 0  # a view of a contiguous ``out``: written in place
+        for source, idx in self._draw_sources:
+            np.take(source, idx, out=flat[start : start + len(idx)], mode="clip")  # "clip": unbuffered
+            start += len(idx)
         return out
 
     def push_beam_centre(self, force) -> None:
@@ -383,11 +419,7 @@ class PlantView:
         deflections ``w`` normal to it (m), each shape (nfree,). ``frame``: a chord frame already
         computed for the current state (saves recomputing it)."""
         frame = frame or self.chord_frame()
-        th = frame.pose[2]
-        t = np.array([math.cos(th), math.sin(th)])
-        n = np.array([-t[1], t[0]])
-        rel = self.free_vertex_positions() - frame.pose[:2]
-        return rel @ t, rel @ n
+        return chord_coordinates(self.free_vertex_positions(), frame.pose)
 
     def deflection_rates(self, frame: ChordFrame | None = None) -> np.ndarray:
         """Time derivative of the free vertices' deflections ``w`` in the rotating chord frame, m/s,
@@ -496,6 +528,17 @@ def _held_joint_ids(model: mujoco.MjModel) -> np.ndarray:
 def _arm_joint_ids(model: mujoco.MjModel) -> np.ndarray:
     """Joint ids of the six arm hinges, arm 1 then arm 2, shoulder to wrist."""
     return np.array([model.joint(f"{a}/j{k}").id for a in ARMS for k in (1, 2, 3)])
+
+
+def chord_coordinates(points: np.ndarray, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Plane ``points`` (n, 2) in the chord frame at ``pose`` (p_ox, p_oy, theta; m, m, rad): the
+    coordinates ``s = t.(x - p_o)`` along the chord and ``w = n.(x - p_o)`` normal to it (m), each
+    (n,), with ``t = (cos theta, sin theta)`` and ``n = (-sin theta, cos theta)``."""
+    th = pose[2]
+    t = np.array([math.cos(th), math.sin(th)])
+    n = np.array([-t[1], t[0]])
+    rel = points - pose[:2]
+    return rel @ t, rel @ n
 
 
 def rod_arc_length(vertices: np.ndarray) -> np.ndarray:
