@@ -67,3 +67,102 @@ def test_scene_eyes_frame_the_arms_and_separate_plant_model_reference():
     for depth in (0.05, 0.10):
         step = np.array([0.0, -depth, 0.0])  # toward the viewer, Rerun -y
         assert -(step @ up) >= 0.6 * depth  # drawn lower on screen, by at least 60 % of the offset
+
+
+def _recorded(rrd) -> dict[str, tuple[np.ndarray, list]]:
+    """Every temporal entity of a recording: its times (s) and its rows, in time order."""
+    import rerun.chunk as chunk
+
+    parts: dict[str, list] = {}
+    for c in chunk.RrdReader(str(rrd)).store().stream():
+        if c.is_static or c.entity_path.startswith("/__"):
+            continue
+        batch = c.to_record_batch()
+        data = [n for n in batch.schema.names if n.endswith(("Scalars:scalars", ":strips"))]
+        if data:
+            t = batch.column("sim_time").cast("int64").to_numpy() * 1e-9
+            parts.setdefault(c.entity_path, []).append((t, batch.column(data[0]).to_pylist()))
+    out = {}
+    for path, chunks in parts.items():
+        t = np.concatenate([c[0] for c in chunks])
+        rows = [r for c in chunks for r in c[1]]
+        order = np.argsort(t, kind="stable")
+        out[path] = (t[order], [rows[i] for i in order])
+    return out
+
+
+def test_the_recording_holds_the_runs_own_signals(tmp_path):
+    """What the buffered recorder sends is the run's own record, decimated: every time series equals
+    the run's signal at every 5th tick in the unit its path names (copies and the errors exactly;
+    the internal force, computed again from the wrenches, to round-off), and every scene strip at
+    every 20th tick is what the plant, the measurement and the reference of that tick draw, one
+    sample at a time (as float32, the strips' type); blocks flushed in the middle of the run
+    (``flush_every`` 7) change none of it."""
+    from cooparm_mj.closedloop.loop import run_closed_loop
+    from cooparm_mj.closedloop.recording import ARM_NAMES, JOINTS, Recorder
+
+    scenario = load_scenario("paper").replace(duration=0.2)
+    rec = Recorder(tmp_path / "run.rrd", params=scenario.params, flush_every=7)
+    drawn = []  # per scene tick: the plant's points and what the model and the reference draw
+
+    def tick(t, plant, meas, ref, out, q_r_d):
+        if round(t / scenario.control_dt) % 20 == 0:  # the default decimation
+            view, pose = plant.view, plant.tick_snapshot.frame.pose
+            drawn.append((view.arm_points(), view.vertex_positions(), view.deflections(), meas.q_f.copy(), pose, q_r_d))
+        rec.tick(t, plant, meas, ref, out, q_r_d)
+
+    try:
+        sig = run_closed_loop(scenario, progress=False, on_tick=tick, on_start=rec.start).signals
+    finally:
+        rec.close()
+    got = _recorded(tmp_path / "run.rrd")
+    every = slice(None, None, 5)
+    want = {}
+    for i, nm in enumerate(("p_ox", "p_oy")):
+        want[f"/series/position/{nm}"] = sig["q_r"][every, i]
+        want[f"/series/position/{nm}_ref"] = sig["q_r_d"][every, i]
+        want[f"/series/error/position/{nm}"] = 1e3 * (sig["q_r_d"] - sig["q_r"])[every, i]
+    want["/series/angle/theta"], want["/series/angle/theta_ref"] = sig["q_r"][every, 2], sig["q_r_d"][every, 2]
+    want["/series/error/angle/theta"] = 1e3 * (sig["q_r_d"] - sig["q_r"])[every, 2]
+    for k in range(sig["q_f"].shape[1]):
+        want[f"/series/q_f/{k + 1}"], want[f"/series/dq_f/{k + 1}"] = sig["q_f"][every, k], sig["dq_f"][every, k]
+    for a, arm in enumerate(ARM_NAMES):
+        for j, jn in enumerate(JOINTS):
+            want[f"/series/tau/{jn}/{arm}"] = sig["tau"][every, 3 * a + j]
+            want[f"/series/r/{arm}/{jn}"] = sig["r"][every, 3 * a + j]
+    for i, nm in enumerate(("force/fx", "force/fy", "moment/m")):
+        want[f"/series/f2/{nm}"] = sig["f2"][every, i]
+    for i, nm in enumerate(("force/T", "force/S", "moment/M")):
+        want[f"/series/internal/{nm}_setpoint"] = sig["f_int_d"][every, i]
+    for path, values in want.items():
+        t, rows = got[path]
+        np.testing.assert_allclose(t, sig["t"][every], rtol=0, atol=1e-9)  # the timeline counts ns
+        np.testing.assert_array_equal(np.concatenate(rows), values, err_msg=path)
+    for i, nm in enumerate(("force/T", "force/S", "moment/M")):
+        rows = np.concatenate(got[f"/series/internal/{nm}"][1])
+        np.testing.assert_allclose(rows, sig["f_int"][every, i], rtol=1e-12, atol=1e-12)
+
+    # the scene, one sample at a time: (x, z) of the plane drawn at depth y in Rerun 3D
+    def xz(p, y=0.0):
+        return np.stack([p[..., 0], np.full(p.shape[:-1], y), p[..., 1]], axis=-1)
+
+    half, mag = 0.5 * scenario.params.beam.length, rec.magnify
+    want = {path: [] for path in rec.STYLE}
+    for arms, vertices, (s, w), q_f, pose, q_r_d in drawn:
+        th, thd = pose[2], q_r_d[2]
+        eps = rec.basis_draw @ q_f
+        model = pose[:2] + np.outer(rec.v_draw, [np.cos(th), np.sin(th)]) + np.outer(eps, [-np.sin(th), np.cos(th)])
+        td = np.array([np.cos(thd), np.sin(thd)])
+        want["world/arms/arm1"].append(xz(arms[0]))
+        want["world/arms/arm2"].append(xz(arms[1]))
+        want["world/beam/plant"].append(xz(vertices))
+        want["world/beam/model"].append(xz(model, -0.05))
+        want["world/beam/reference"].append(xz(np.array([q_r_d[:2] - half * td, q_r_d[:2] + half * td]), -0.10))
+        want["magnified/plant"].append(np.stack([s, -mag * w], axis=-1))
+        want["magnified/model"].append(np.stack([rec.v_draw, -mag * eps], axis=-1))
+    assert len(drawn) == -(-len(sig["t"]) // 20)
+    for path, samples in want.items():
+        t, strips = got["/" + path]
+        np.testing.assert_allclose(t, sig["t"][::20], rtol=0, atol=1e-9)
+        assert all(len(row) == 1 for row in strips)  # one strip per sample
+        np.testing.assert_array_equal(np.array([row[0] for row in strips]), np.float32(samples), err_msg=path)
