@@ -80,10 +80,13 @@ class Signals:
         self.rows = np.full((n, start), np.nan)
         self.count = 0
 
-    def append(self, row: np.ndarray) -> None:
-        """One tick: ``row`` is the concatenation of the signals, flattened, in the order of ``names``."""
-        self.rows[self.count] = row
+    def append(self, parts) -> np.ndarray:
+        """One tick: the signals ``parts`` (arrays, in the order of ``names``) concatenated, flattened,
+        straight into the next row (no intermediate array); returns that row. A tick whose parts do
+        not fit is not counted."""
+        row = np.concatenate(parts, out=self.rows[self.count])
         self.count += 1
+        return row
 
     def trimmed(self) -> dict[str, np.ndarray]:
         """The ticks recorded so far, one array per signal."""
@@ -404,6 +407,7 @@ def _run(scenario, controller, seed, on_tick, on_start, progress, plant_hook, st
     phi_b = np.asarray(getattr(law, "layer_width", np.zeros(6)), dtype=float)
     lam = context.gains.vector("lam")
     limits = np.tile(plant.params.arms.torque_limits, 2).astype(float)  # the loop's own, never handed out
+    lower = -limits
     bar = _progress_bar(progress, nticks, f"{scenario.name}/{law.name}")
     status, reason, t_div = "ok", "", None
     rod_vertices = view.rod_vertices
@@ -420,10 +424,10 @@ def _run(scenario, controller, seed, on_tick, on_start, progress, plant_hook, st
                 out = checked_output(law.compute(t, read_only_measurement(meas), ref), meas, ref, lam)
             except Exception as exc:
                 raise _LawError(law.name, exc) from exc
-            tau = np.minimum(np.maximum(out.tau, -limits), limits)  # the motors' limits
+            tau = np.minimum(np.maximum(out.tau, lower), limits)  # the motors' limits
             frame = snap.frame
             viol = snap.grasp_violation[0]
-            row = np.concatenate(
+            row = sig.append(
                 (
                     frame.pose,
                     frame.velocity,
@@ -440,7 +444,6 @@ def _run(scenario, controller, seed, on_tick, on_start, progress, plant_hook, st
                     (viol,),
                 )
             )
-            sig.append(row)
             if on_tick is not None:
                 on_tick(t, plant, meas, ref, out._replace(tau=tau), ref_samples[k].q)
             px, py, th = frame.pose.tolist()
