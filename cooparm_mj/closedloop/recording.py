@@ -27,9 +27,10 @@ quantities of a view share a colour. The whole-run time-series views share one l
 50 Hz at 1 kHz control), the time series every ``series_decimation`` ticks (default 5: 200 Hz;
 ``timeseries.npz`` keeps every tick). A recorded tick copies what it reads off the plant, the
 measurement and the reference into one row of a preallocated buffer (a series row, a scene row: one
-or two numpy calls each); every ``flush_every`` samples and at :meth:`Recorder.close` the buffered
-block is turned into the entities' values with whole-block operations (the internal force, the
-errors, the scene's strips in Rerun 3D) and sent as columns (``send_columns``), so that the loop's
+or two numpy calls each); every ``flush_every`` samples (default 2000: 10 s of series at 200 Hz)
+and at :meth:`Recorder.close` the buffered block is turned into the entities' values with
+whole-block operations (the internal force, the errors, the scene's strips in Rerun 3D) and sent as
+columns (``send_columns``, one call per entity and block, whatever its length), so that the loop's
 tick pays for copies only. The file is written as the run goes
 (``RecordingStream.save``); a run that stops early leaves its partial recording, flushed by
 ``close`` (which the run calls whatever happens). Reading it back: the README, *Rerun recording*.
@@ -251,7 +252,7 @@ class Recorder:
         params,
         decimation: int = 20,
         series_decimation: int = 5,
-        flush_every: int = 500,
+        flush_every: int = 2000,
         magnify: float | None = None,
         n_flex_shown: int | None = None,
         steady_from: float = 0.5,
