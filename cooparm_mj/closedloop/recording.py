@@ -304,7 +304,8 @@ class Recorder:
         self._scale = np.ones(len(self._series))
         self._scale[6:9] = 1e3
         self._t_last = 0.0
-        # the buffers, one row per recorded tick (the columns: _SeriesBlock and _SceneBlock)
+        # the buffers, one row per recorded tick; their columns are read by _series_values (t, the
+        # pose, q_r_d, n q_f and n dq_f, tau, r, f2, two wrenches: 28 + 2 n) and _scene_strips
         self._series_buf = _Buffer(self.flush_every, 28 + 2 * n)
         self._scene_buf = _Buffer(self.flush_every, 7 + model.n_flex + 2 * view.n_drawing_points)
         self._n_rod = view.layout.nvert
