@@ -231,7 +231,7 @@ class PlantView:
         self._v_rod = data.flexvert_xpos[lay.vert0 : lay.vert0 + lay.nvert]
         self._v_rod_flat = self._v_rod.reshape(-1)
         # drawing_points: the flat addresses of the plane coordinates (MuJoCo x, z) it reads
-        self._v_xpos_flat, self._v_sensordata = data.xpos.reshape(-1), sd
+        self._v_xpos_flat = data.xpos.reshape(-1)
 
         def xz(rows) -> np.ndarray:
             return (3 * np.asarray(rows).reshape(-1, 1) + (0, 2)).ravel()
@@ -278,10 +278,13 @@ class PlantView:
         :meth:`arm_points`), every rod vertex (:meth:`vertex_positions`), then the free vertices
         from their position sensors (:meth:`free_vertex_positions`); the same values, read with
         three calls. ``out``: a C-contiguous float array of ``2 * n_drawing_points`` elements (any
-        shape) to write them into, e.g. a row of a recorder's buffer; returned."""
+        shape) to write them into, e.g. a row of a recorder's buffer; returned (``ValueError`` for
+        one that is not contiguous, which could not be written through one flat view)."""
         if out is None:
             out = np.empty((self.n_drawing_points, 2))
-        flat, start = out.reshape(-1), 0  # a view of a contiguous ``out``: written in place
+        elif not out.flags.c_contiguous:
+            raise ValueError(f"drawing_points: out must be C-contiguous (got strides {out.strides})")
+        flat, start = out.reshape(-1), 0  # a view of the contiguous out: written in place
         for source, idx in self._draw_sources:
             np.take(source, idx, out=flat[start : start + len(idx)], mode="clip")  # "clip": unbuffered
             start += len(idx)

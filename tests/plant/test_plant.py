@@ -210,7 +210,8 @@ def test_one_pass_snapshot_equals_the_accessors_mujoco_computes(preset, planar):
 def test_drawing_points_are_the_accessors_points_written_in_place(preset):
     """``drawing_points`` (what the recorder buffers per scene tick) holds exactly the values of
     ``arm_points``, ``vertex_positions`` and ``free_vertex_positions`` in a moving, bending state,
-    and writes them into a slice of a larger row without touching the rest of it."""
+    writes them into a slice of a larger row without touching the rest of it, and refuses an
+    ``out`` it could not write in place."""
     view = _kicked(load_preset(preset)).view
     want = np.concatenate([view.arm_points().reshape(-1, 2), view.vertex_positions(), view.free_vertex_positions()])
     assert len(want) == view.n_drawing_points == 8 + view.layout.nvert + len(view.layout.free_vertices)
@@ -219,6 +220,8 @@ def test_drawing_points_are_the_accessors_points_written_in_place(preset):
     assert np.shares_memory(view.drawing_points(out=row[3:-2]), row)
     np.testing.assert_array_equal(row[3:-2], want.ravel())
     assert np.all(row[:3] == -7.0) and np.all(row[-2:] == -7.0)
+    with pytest.raises(ValueError, match="C-contiguous"):  # reshaped, a strided out may be a copy
+        view.drawing_points(out=np.zeros((view.n_drawing_points, 4))[:, ::2])
 
 
 @pytest.mark.parametrize(
