@@ -394,7 +394,20 @@ class Reachability(NamedTuple):
 
 
 def check_reachable(traj: Trajectory, params: SystemParams, t_grid: Sequence[float]) -> Reachability:
-    """Map every sample of ``traj`` on ``t_grid`` to joint space; report the first failure."""
+    """Map every sample of ``traj`` on ``t_grid`` to joint space; report the first failure.
+
+    The grid is mapped at once (:func:`beam_to_joint_table`, the same joint values as sample by
+    sample); where a sample is out of reach, sample by sample up to it, for its message and the
+    smallest ``|sin phi_j2|`` before it."""
+    times = [float(t) for t in t_grid]
+    if times:
+        try:
+            table = beam_to_joint_table([traj(t) for t in times], params, times=times)
+        except WorkspaceError:
+            pass  # the scalar loop below finds it and names it
+        else:
+            worst = np.minimum(np.array([1.0, 1.0]), np.abs(np.sin(table.phi[:, [1, 4]])).min(axis=0))
+            return Reachability(True, "", None, worst)
     worst = np.array([1.0, 1.0])
     for t in t_grid:
         try:
