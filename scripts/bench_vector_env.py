@@ -86,7 +86,8 @@ def batched(args) -> float:
 
     envs = gymnasium.make_vec(
         f"cooparm/{args.task}-{args.preset}-v0", num_envs=args.workers * args.envs_per_worker,
-        vectorization_mode="vector_entry_point", workers=args.workers, action_space=args.action_space,
+        vectorization_mode="vector_entry_point", workers=args.workers, spin_s=args.spin_s,
+        action_space=args.action_space,
     )  # fmt: skip
     return _step_vector(envs, args, lambda a: envs.step(a))
 
@@ -99,7 +100,7 @@ def sb3_batched(args) -> float:
 
     venv = make_vec_env(
         f"cooparm_mj:cooparm/{args.task}-{args.preset}-v0", n_envs=args.workers * args.envs_per_worker, seed=0,
-        vec_env_cls=BatchedSubprocVecEnv, vec_env_kwargs={"workers": args.workers},
+        vec_env_cls=BatchedSubprocVecEnv, vec_env_kwargs={"workers": args.workers, "spin_s": args.spin_s},
         env_kwargs={"action_space": args.action_space},
     )  # fmt: skip
 
@@ -191,6 +192,7 @@ def main(argv: list[str] | None = None) -> int:
         "--envs-per-worker", type=int, default=4, help="environments each BatchedVectorEnv worker steps per message"
     )
     ap.add_argument("--steps", type=int, default=2000, help="environment steps per measurement")
+    ap.add_argument("--spin-s", type=float, default=0.01, help="the batched workers' polling time (spin_s), s")
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--target", type=float, default=1.7)
     ap.add_argument("--check", action="store_true", help="exit 1 when a ratio misses --target")

@@ -22,7 +22,8 @@ marks a time limit, ``reset_infos`` holds the infos of the latest resets, and se
 and options (``set_options``) apply to the next ``reset()`` only. ``get_attr``, ``set_attr``,
 ``env_method`` and ``env_is_wrapped`` reach the environments of ``indices`` only. ``workers``
 defaults to ``min(n_envs, os.cpu_count())``; ``start_method`` is ``SubprocVecEnv``'s keyword (default:
-the platform's, as :class:`cooparm_mj.suite.vector.BatchedVectorEnv`'s).
+the platform's, as :class:`cooparm_mj.suite.vector.BatchedVectorEnv`'s); ``spin_s`` is
+:class:`~cooparm_mj.suite.vector.BatchedVectorEnv`'s.
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ import numpy as np
 from stable_baselines3.common.env_util import is_wrapped
 from stable_baselines3.common.vec_env import VecEnv
 
-from cooparm_mj.suite.vector import WorkerPool, check_workers
+from cooparm_mj.suite.vector import SPIN_S, WorkerPool, check_workers, receive
 
 __all__ = ["BatchedSubprocVecEnv"]
 
@@ -47,7 +48,7 @@ def _stack(parts: list[Any]) -> Any:
     return np.stack(parts)
 
 
-def _sb3_worker(conn, env_fns, _unused: Any = None) -> None:
+def _sb3_worker(conn, env_fns, spin: float) -> None:
     """One worker: its environments as stable-baselines3's ``SubprocVecEnv`` worker runs one."""
     envs: list[gymnasium.Env] = []
     try:
@@ -55,7 +56,7 @@ def _sb3_worker(conn, env_fns, _unused: Any = None) -> None:
         first = envs[0]
         conn.send(("ok", (first.observation_space, first.action_space, first.render_mode)))
         while True:
-            command, payload = conn.recv()
+            command, payload = receive(conn, spin)
             if command == "step":
                 out = []
                 for env, action in zip(envs, payload, strict=True):
@@ -131,12 +132,13 @@ class BatchedSubprocVecEnv(VecEnv):
         start_method: str | None = None,
         *,
         workers: int | None = None,
+        spin_s: float = SPIN_S,
     ) -> None:
         env_fns = list(env_fns)
         self.closed = True  # until the workers run
         self.waiting = False
-        workers = check_workers(len(env_fns), workers, start_method)
-        self._pool = WorkerPool(env_fns, workers, start_method, _sb3_worker)
+        workers = check_workers(len(env_fns), workers, start_method, spin_s)
+        self._pool = WorkerPool(env_fns, workers, start_method, _sb3_worker, float(spin_s))
         self.closed = False
         self.workers = workers
         self.blocks = self._pool.blocks

@@ -35,6 +35,15 @@ The registered ids are its ``vector_entry_point``::
 one environment more). How many environments per worker pay for their round trip is a property
 of the machine: ``scripts/bench_vector_env.py`` measures it (``--envs-per-worker``).
 
+A worker that has replied polls its pipe for up to ``spin_s`` (default 10 ms) before it blocks
+on it. A process that blocks lets its core idle, and on a virtual machine the steps that follow
+an idle spell run slower: four environments stepped in one process took 0.87 ms of CPU per step
+back to back and 1.11 ms with a 2 ms sleep between steps (2-core VM), and the workers of a vector
+environment wait like that at every step (for the slower worker, for this process). Polling keeps
+the core busy for that while; it costs the worker's CPU while it waits, so pass ``spin_s=0``
+where a learner in this process needs the cores between steps (an off-policy update after each
+step, say) and the steps are far apart.
+
 Workers start with ``multiprocessing``'s default start method (``context=None``), as Gymnasium's
 ``AsyncVectorEnv`` starts its own: ``fork`` on Linux up to Python 3.13, so that a script without an
 ``if __name__ == "__main__":`` guard works. A process that renders (an OpenGL context) or runs
@@ -49,6 +58,7 @@ from __future__ import annotations
 import functools
 import multiprocessing
 import os
+import time
 import traceback
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -63,14 +73,14 @@ __all__ = ["BatchedVectorEnv", "make_vec"]
 CONTEXTS = ("spawn", "forkserver", "fork")
 
 
-def _worker(conn, env_fns: CloudpickleWrapper, autoreset_mode: str) -> None:
+def _worker(conn, env_fns: CloudpickleWrapper, autoreset_mode: str, spin: float) -> None:
     """One worker: its environments in a ``SyncVectorEnv``, one reply per command."""
     envs = None
     try:
         envs = SyncVectorEnv(env_fns.fn, copy=False, autoreset_mode=AutoresetMode(autoreset_mode))
         conn.send(("ok", (envs.single_observation_space, envs.single_action_space, envs.metadata, envs.render_mode)))
         while True:
-            command, payload = conn.recv()
+            command, payload = receive(conn, spin)
             if command == "step":
                 conn.send(("ok", envs.step(payload)))
             elif command == "reset":
@@ -103,6 +113,19 @@ def _worker(conn, env_fns: CloudpickleWrapper, autoreset_mode: str) -> None:
         if envs is not None:
             envs.close()
         conn.close()
+
+
+SPIN_S = 0.01  # s a worker polls for its next command before it blocks (module docstring)
+
+
+def receive(conn, spin: float):
+    """The next message on ``conn``, polled for up to ``spin`` s before a blocking read."""
+    if spin > 0 and not conn.poll():
+        deadline = time.perf_counter() + spin
+        while not conn.poll():
+            if time.perf_counter() > deadline:
+                break
+    return conn.recv()
 
 
 def _split(n: int, workers: int) -> list[range]:
@@ -184,9 +207,9 @@ def _or_merge(wide: list[dict[str, Any]]) -> dict[str, Any]:
     return out
 
 
-def check_workers(n: int, workers: int | None, context: str | None) -> int:
+def check_workers(n: int, workers: int | None, context: str | None, spin_s: float) -> int:
     """``workers`` for ``n`` environments (default ``min(n, os.cpu_count())``), checked with
-    ``context``; one-line ``ValueError`` otherwise."""
+    ``context`` and ``spin_s``; one-line ``ValueError`` otherwise."""
     if n < 1:
         raise ValueError("env_fns = []: expected at least one environment constructor")
     if workers is None:
@@ -195,6 +218,8 @@ def check_workers(n: int, workers: int | None, context: str | None) -> int:
         raise ValueError(f"workers = {workers!r}: expected an integer from 1 to num_envs = {n}")
     if context is not None and context not in CONTEXTS:
         raise ValueError(f"context = {context!r}: expected None (the platform's default) or one of {list(CONTEXTS)}")
+    if not (isinstance(spin_s, (int, float)) and not isinstance(spin_s, bool) and 0.0 <= spin_s < 1.0):
+        raise ValueError(f"spin_s = {spin_s!r}: expected seconds in [0, 1)")
     return workers
 
 
@@ -296,6 +321,7 @@ class BatchedVectorEnv(VectorEnv):
         context: the ``multiprocessing`` start method: ``None`` (the platform's default), ``spawn``,
             ``forkserver`` or ``fork``.
         autoreset_mode: each worker's ``SyncVectorEnv`` autoreset (``AutoresetMode`` or its value).
+        spin_s: how long a worker polls for its next command before it blocks (s; 0: block at once).
     """
 
     def __init__(
@@ -305,11 +331,12 @@ class BatchedVectorEnv(VectorEnv):
         workers: int | None = None,
         context: str | None = None,
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
+        spin_s: float = SPIN_S,
     ) -> None:
         env_fns = list(env_fns)
         n = len(env_fns)
         self.closed = True  # until the workers run
-        workers = check_workers(n, workers, context)
+        workers = check_workers(n, workers, context, spin_s)
         try:
             mode = autoreset_mode if isinstance(autoreset_mode, AutoresetMode) else AutoresetMode(autoreset_mode)
         except ValueError:
@@ -317,7 +344,7 @@ class BatchedVectorEnv(VectorEnv):
             raise ValueError(f"autoreset_mode = {autoreset_mode!r}: expected one of {modes}") from None
         self.num_envs = n
         self.workers = workers
-        self._pool = WorkerPool(env_fns, workers, context, _worker, mode.value)
+        self._pool = WorkerPool(env_fns, workers, context, _worker, mode.value, float(spin_s))
         self.closed = False
         self.blocks = self._pool.blocks
         obs_space, act_space, metadata, render_mode = self._pool.first[0]
@@ -412,6 +439,7 @@ def make_vec(
     workers: int | None = None,
     context: str | None = None,
     autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
+    spin_s: float = SPIN_S,
     **kwargs: Any,
 ) -> BatchedVectorEnv:
     """``num_envs`` environments of ``task`` on ``preset`` in a :class:`BatchedVectorEnv` (the
@@ -422,4 +450,6 @@ def make_vec(
     if not (isinstance(num_envs, int) and not isinstance(num_envs, bool) and num_envs >= 1):
         raise ValueError(f"num_envs = {num_envs!r}: expected a positive integer")
     fn = functools.partial(make, task, preset=preset, **kwargs)
-    return BatchedVectorEnv([fn] * num_envs, workers=workers, context=context, autoreset_mode=autoreset_mode)
+    return BatchedVectorEnv(
+        [fn] * num_envs, workers=workers, context=context, autoreset_mode=autoreset_mode, spin_s=spin_s
+    )

@@ -134,6 +134,7 @@ def test_a_worker_that_dies_is_one_runtime_error():
         ({"workers": 0}, r"workers = 0: expected an integer from 1 to num_envs = 2"),
         ({"workers": 3}, r"workers = 3: expected an integer from 1 to num_envs = 2"),
         ({"context": "thread"}, r"context = 'thread': expected None \(the platform's default\) or one of"),
+        ({"spin_s": -1.0}, r"spin_s = -1.0: expected seconds in \[0, 1\)"),
         ({"autoreset_mode": "Later"}, r"autoreset_mode = 'Later': expected one of \['NextStep', 'SameStep',"),
     ],
 )  # fmt: skip
