@@ -238,7 +238,7 @@ def main(argv: list[str] | None = None) -> int:
 
         with open(args.json, "w") as fh:
             json.dump({"rates": rates, "median": med, "cpu_s_per_step": cpus, "cpu_median": cpu_med,
-                       "workers": args.workers, "steps": args.steps,
+                       "workers": args.workers, "steps": args.steps, "envs_per_worker": args.envs_per_worker, "spin_s": args.spin_s,
                        "task": args.task, "preset": args.preset, "action_space": args.action_space,
                        "cpus": os.cpu_count(), "load_average_1min": os.getloadavg()[0],
                        "python": platform.python_version(), "gymnasium": gymnasium.__version__},
