@@ -86,7 +86,7 @@ def batched(args) -> float:
 
     envs = gymnasium.make_vec(
         f"cooparm/{args.task}-{args.preset}-v0", num_envs=args.workers * args.envs_per_worker,
-        vectorization_mode="vector_entry_point", workers=args.workers, spin_s=args.spin_s,
+        vectorization_mode="vector_entry_point", workers=args.workers, spin_s=args.spin_s, in_process=args.in_process,
         action_space=args.action_space,
     )  # fmt: skip
     return _step_vector(envs, args, lambda a: envs.step(a))
@@ -100,7 +100,8 @@ def sb3_batched(args) -> float:
 
     venv = make_vec_env(
         f"cooparm_mj:cooparm/{args.task}-{args.preset}-v0", n_envs=args.workers * args.envs_per_worker, seed=0,
-        vec_env_cls=BatchedSubprocVecEnv, vec_env_kwargs={"workers": args.workers, "spin_s": args.spin_s},
+        vec_env_cls=BatchedSubprocVecEnv, vec_env_kwargs={"workers": args.workers, "spin_s": args.spin_s,
+                        "in_process": args.in_process},
         env_kwargs={"action_space": args.action_space},
     )  # fmt: skip
 
@@ -193,6 +194,10 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--steps", type=int, default=2000, help="environment steps per measurement")
     ap.add_argument("--spin-s", type=float, default=0.01, help="the batched workers' polling time (spin_s), s")
+    ap.add_argument(
+        "--no-in-process", dest="in_process", action="store_false",
+        help="the batched set-ups start --workers processes (default: this process steps the first block)",
+    )  # fmt: skip
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--target", type=float, default=1.7)
     ap.add_argument("--check", action="store_true", help="exit 1 when a ratio misses --target")
@@ -238,7 +243,8 @@ def main(argv: list[str] | None = None) -> int:
 
         with open(args.json, "w") as fh:
             json.dump({"rates": rates, "median": med, "cpu_s_per_step": cpus, "cpu_median": cpu_med,
-                       "workers": args.workers, "steps": args.steps, "envs_per_worker": args.envs_per_worker, "spin_s": args.spin_s,
+                       "workers": args.workers, "steps": args.steps, "envs_per_worker": args.envs_per_worker,
+                       "spin_s": args.spin_s, "in_process": args.in_process,
                        "task": args.task, "preset": args.preset, "action_space": args.action_space,
                        "cpus": os.cpu_count(), "load_average_1min": os.getloadavg()[0],
                        "python": platform.python_version(), "gymnasium": gymnasium.__version__},

@@ -23,7 +23,7 @@ and options (``set_options``) apply to the next ``reset()`` only. ``get_attr``, 
 ``env_method`` and ``env_is_wrapped`` reach the environments of ``indices`` only. ``workers``
 defaults to ``min(n_envs, os.cpu_count())``; ``start_method`` is ``SubprocVecEnv``'s keyword (default:
 the platform's, as :class:`cooparm_mj.suite.vector.BatchedVectorEnv`'s); ``spin_s`` is
-:class:`~cooparm_mj.suite.vector.BatchedVectorEnv`'s.
+:class:`~cooparm_mj.suite.vector.BatchedVectorEnv`'s, and so is ``in_process``.
 """
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ import numpy as np
 from stable_baselines3.common.env_util import is_wrapped
 from stable_baselines3.common.vec_env import VecEnv
 
-from cooparm_mj.suite.vector import SPIN_S, WorkerPool, check_workers, receive
+from cooparm_mj.suite.vector import SPIN_S, WorkerPool, check_workers
 
 __all__ = ["BatchedSubprocVecEnv"]
 
@@ -48,56 +48,41 @@ def _stack(parts: list[Any]) -> Any:
     return np.stack(parts)
 
 
-def _sb3_worker(conn, env_fns, spin: float) -> None:
-    """One worker: its environments as stable-baselines3's ``SubprocVecEnv`` worker runs one."""
-    envs: list[gymnasium.Env] = []
-    try:
-        envs = [fn() for fn in env_fns.fn]
-        first = envs[0]
-        conn.send(("ok", (first.observation_space, first.action_space, first.render_mode)))
-        while True:
-            command, payload = receive(conn, spin)
-            if command == "step":
-                out = []
-                for env, action in zip(envs, payload, strict=True):
-                    obs, reward, terminated, truncated, info = env.step(action)
-                    done = terminated or truncated
-                    info["TimeLimit.truncated"] = truncated and not terminated
-                    reset_info = None
-                    if done:
-                        info["terminal_observation"] = obs
-                        obs, reset_info = env.reset()
-                    out.append((obs, reward, done, info, reset_info))
-                conn.send(("ok", out))
-            elif command == "reset":
-                out = []
-                for env, (seed, options) in zip(envs, payload, strict=True):
-                    out.append(env.reset(seed=seed, **({"options": options} if options else {})))
-                conn.send(("ok", out))
-            elif command == "apply":  # (local indices, what, args) on those environments
-                local, what, args = payload
-                conn.send(("ok", [_apply(envs[i], what, args) for i in local]))
-            elif command == "close":
-                for env in envs:
-                    env.close()
-                envs = []
-                conn.send(("ok", None))
-                return
-            else:
-                raise ValueError(f"unknown command {command!r}")
-    except (KeyboardInterrupt, EOFError):
-        pass
-    except BaseException as exc:  # noqa: BLE001 - reported to the parent, which raises it
-        import traceback
+def sb3_handler(env_fns: list) -> tuple[Any, Any]:
+    """A block's environments as stable-baselines3's ``SubprocVecEnv`` worker runs one: the
+    handler (:class:`cooparm_mj.suite.vector.WorkerPool`) and the first reply (the spaces and the
+    render mode)."""
+    envs = [fn() for fn in env_fns]
 
-        try:
-            conn.send(("error", (f"{type(exc).__name__}: {exc}", traceback.format_exc())))
-        except (BrokenPipeError, OSError):
-            pass
-    finally:
-        for env in envs:
-            env.close()
-        conn.close()
+    def handle(command: str, payload: Any) -> Any:
+        if command == "step":
+            out = []
+            for env, action in zip(envs, payload, strict=True):
+                obs, reward, terminated, truncated, info = env.step(action)
+                done = terminated or truncated
+                info["TimeLimit.truncated"] = truncated and not terminated
+                reset_info = None
+                if done:
+                    info["terminal_observation"] = obs
+                    obs, reset_info = env.reset()
+                out.append((obs, reward, done, info, reset_info))
+            return out
+        if command == "reset":
+            return [
+                env.reset(seed=seed, **({"options": options} if options else {}))
+                for env, (seed, options) in zip(envs, payload, strict=True)
+            ]
+        if command == "apply":  # (local indices, what, args) on those environments
+            local, what, args = payload
+            return [_apply(envs[i], what, args) for i in local]
+        if command == "close":
+            for env in envs:
+                env.close()
+            return None
+        raise ValueError(f"unknown command {command!r}")
+
+    first = envs[0]
+    return handle, (first.observation_space, first.action_space, first.render_mode)
 
 
 def _apply(env: gymnasium.Env, what: str, args: tuple) -> Any:
@@ -133,12 +118,15 @@ class BatchedSubprocVecEnv(VecEnv):
         *,
         workers: int | None = None,
         spin_s: float = SPIN_S,
+        in_process: bool = True,
     ) -> None:
         env_fns = list(env_fns)
         self.closed = True  # until the workers run
         self.waiting = False
         workers = check_workers(len(env_fns), workers, start_method, spin_s)
-        self._pool = WorkerPool(env_fns, workers, start_method, _sb3_worker, float(spin_s))
+        self._pool = WorkerPool(
+            env_fns, workers, start_method, sb3_handler, spin=float(spin_s), in_process=bool(in_process)
+        )
         self.closed = False
         self.workers = workers
         self.blocks = self._pool.blocks

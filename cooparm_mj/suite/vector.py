@@ -29,11 +29,17 @@ The registered ids are its ``vector_entry_point``::
     envs = gymnasium.make_vec("cooparm/track-fast-v0", num_envs=8, vectorization_mode="vector_entry_point",
                               workers=2, action_space="chord")
 
-(keyword arguments other than ``workers``, ``context`` and ``autoreset_mode`` are
-:func:`cooparm_mj.suite.gym_adapter.make`'s, for every environment). ``workers`` defaults to
-``min(num_envs, os.cpu_count())``; ``num_envs`` need not be a multiple of it (the first workers take
-one environment more). How many environments per worker pay for their round trip is a property
-of the machine: ``scripts/bench_vector_env.py`` measures it (``--envs-per-worker``).
+(keyword arguments other than ``workers``, ``context``, ``autoreset_mode``, ``spin_s`` and
+``in_process`` are :func:`cooparm_mj.suite.gym_adapter.make`'s, for every environment).
+
+``workers`` is how many processes step environments, this one included: by default
+(``in_process=True``) this process steps the first block itself, between sending the other
+workers their commands and reading their replies, so ``workers - 1`` processes are started and
+none waits on a core this process needs (with ``in_process=False``, ``workers`` processes are
+started and this one waits). ``workers`` defaults to ``min(num_envs, os.cpu_count())``;
+``num_envs`` need not be a multiple of it (the first workers take one environment more). How many
+environments per worker pay for their round trip is a property of the machine:
+``scripts/bench_vector_env.py`` measures it (``--envs-per-worker``).
 
 A worker that has replied polls its pipe for up to ``spin_s`` (default 10 ms) before it blocks
 on it. A process that blocks lets its core idle, and on a virtual machine the steps that follow
@@ -73,46 +79,105 @@ __all__ = ["BatchedVectorEnv", "make_vec"]
 CONTEXTS = ("spawn", "forkserver", "fork")
 
 
-def _worker(conn, env_fns: CloudpickleWrapper, autoreset_mode: str, spin: float) -> None:
-    """One worker: its environments in a ``SyncVectorEnv``, one reply per command."""
-    envs = None
+def sync_handler(env_fns: list, autoreset_mode: str) -> tuple[Callable[[str, Any], Any], Any]:
+    """A block's environments in a ``SyncVectorEnv``: ``handle(command, payload) -> reply`` and
+    the first reply (the spaces, metadata and render mode)."""
+    envs = SyncVectorEnv(env_fns, copy=False, autoreset_mode=AutoresetMode(autoreset_mode))
+
+    def handle(command: str, payload: Any) -> Any:
+        if command == "step":
+            return envs.step(payload)
+        if command == "reset":
+            seeds, options = payload
+            return envs.reset(seed=seeds, options=options)
+        if command == "call":
+            name, args, kwargs = payload
+            return envs.call(name, *args, **kwargs)
+        if command == "get_attr":
+            return envs.get_attr(payload)
+        if command == "set_attr":
+            name, values = payload
+            return envs.set_attr(name, values)
+        if command == "close":
+            return envs.close()
+        raise ValueError(f"unknown command {command!r}")
+
+    return handle, (envs.single_observation_space, envs.single_action_space, envs.metadata, envs.render_mode)
+
+
+def _error(exc: BaseException) -> tuple[str, tuple[str, str]]:
+    return "error", (f"{type(exc).__name__}: {exc}", traceback.format_exc())
+
+
+def _serve(conn, env_fns: CloudpickleWrapper, factory: Callable, args: tuple, spin: float) -> None:
+    """A worker process: ``factory(env_fns, *args)``'s handler, one reply per command."""
+    handle = None
     try:
-        envs = SyncVectorEnv(env_fns.fn, copy=False, autoreset_mode=AutoresetMode(autoreset_mode))
-        conn.send(("ok", (envs.single_observation_space, envs.single_action_space, envs.metadata, envs.render_mode)))
+        handle, first = factory(env_fns.fn, *args)
+        conn.send(("ok", first))
         while True:
             command, payload = receive(conn, spin)
-            if command == "step":
-                conn.send(("ok", envs.step(payload)))
-            elif command == "reset":
-                seeds, options = payload
-                conn.send(("ok", envs.reset(seed=seeds, options=options)))
-            elif command == "call":
-                name, args, kwargs = payload
-                conn.send(("ok", envs.call(name, *args, **kwargs)))
-            elif command == "get_attr":
-                conn.send(("ok", envs.get_attr(payload)))
-            elif command == "set_attr":
-                name, values = payload
-                envs.set_attr(name, values)
-                conn.send(("ok", None))
-            elif command == "close":
-                envs.close()
-                envs = None
+            value = handle(command, payload)
+            if command == "close":
+                handle = None
                 conn.send(("ok", None))
                 return
-            else:
-                raise ValueError(f"unknown command {command!r}")
+            conn.send(("ok", value))
     except (KeyboardInterrupt, EOFError):
         pass  # the parent is gone or interrupted: nothing to reply to
     except BaseException as exc:  # noqa: BLE001 - reported to the parent, which raises it
         try:
-            conn.send(("error", (f"{type(exc).__name__}: {exc}", traceback.format_exc())))
+            conn.send(_error(exc))
         except (BrokenPipeError, OSError):
             pass
     finally:
-        if envs is not None:
-            envs.close()
+        if handle is not None:
+            try:
+                handle("close", None)
+            except Exception:  # noqa: BLE001 - closing after an error: the error is what matters
+                pass
         conn.close()
+
+
+class _InProcess:
+    """This process as a worker: a pipe's ``send``/``recv``/``poll`` over a handler, so that
+    :class:`WorkerPool` treats it as the others. ``send`` keeps the command, ``recv`` runs it;
+    the pool sends to every worker before it receives, so this block is stepped while the worker
+    processes step theirs."""
+
+    def __init__(self, env_fns: list, factory: Callable, args: tuple) -> None:
+        self._handle, self._next = None, None
+        try:
+            self._handle, first = factory(env_fns, *args)
+            self._reply = ("ok", first)
+        except Exception as exc:  # noqa: BLE001 - raised by the pool, as a worker's would be
+            self._reply = _error(exc)
+
+    def send(self, message: tuple[str, Any]) -> None:
+        self._next = message
+
+    def poll(self, timeout: float | None = None) -> bool:
+        return True
+
+    def recv(self) -> tuple[str, Any]:
+        if self._reply is not None:
+            reply, self._reply = self._reply, None
+            return reply
+        if self._handle is None:
+            raise EOFError
+        (command, payload), self._next = self._next, None
+        try:
+            value = self._handle(command, payload)
+        except Exception as exc:  # noqa: BLE001 - raised by the pool, as a worker's would be
+            return _error(exc)
+        if command == "close":
+            self._handle = None
+        return "ok", value
+
+    def close(self) -> None:
+        if self._handle is not None:
+            handle, self._handle = self._handle, None
+            handle("close", None)
 
 
 SPIN_S = 0.01  # s a worker polls for its next command before it blocks (module docstring)
@@ -224,26 +289,45 @@ def check_workers(n: int, workers: int | None, context: str | None, spin_s: floa
 
 
 class WorkerPool:
-    """Worker processes each running ``target(conn, CloudpickleWrapper(its env_fns), *args)`` over a
-    block of consecutive environments: a first reply when its environments are built, then one
-    reply per command, ``("ok", value)`` or ``("error", (one line, traceback))``. The plumbing of
-    :class:`BatchedVectorEnv` and of the stable-baselines3 adapter (:mod:`cooparm_mj.suite.sb3`)."""
+    """Workers each holding a block of consecutive environments through ``factory(env_fns, *args)``
+    (:func:`sync_handler` or the stable-baselines3 adapter's): a first reply when its environments
+    are built, then one reply per command, ``("ok", value)`` or ``("error", (one line,
+    traceback))``. Each worker is a process that polls for ``spin`` s before it blocks, except,
+    with ``in_process``, the first, which is this process (:class:`_InProcess`). The plumbing of
+    :class:`BatchedVectorEnv` and of :mod:`cooparm_mj.suite.sb3`."""
 
-    def __init__(self, env_fns: list, workers: int, context: str | None, target: Callable, *args: Any) -> None:
+    def __init__(
+        self,
+        env_fns: list,
+        workers: int,
+        context: str | None,
+        factory: Callable,
+        args: tuple = (),
+        *,
+        spin: float = 0.0,
+        in_process: bool = True,
+    ) -> None:
         self.blocks = _split(len(env_fns), workers)
         self.closed = False
         self.first = None
+        self.in_process = in_process
         self._conns: list[Any] = []
-        self._processes: list[multiprocessing.process.BaseProcess] = []
+        self._processes: list[multiprocessing.process.BaseProcess | None] = []
         ctx = multiprocessing.get_context(context)
-        for block in self.blocks:
+        for w, block in enumerate(self.blocks):
+            fns = [env_fns[i] for i in block]
+            if in_process and w == 0:
+                self._conns.append(None)  # built after the processes start, so that they build theirs meanwhile
+                self._processes.append(None)
+                continue
             parent, child = ctx.Pipe()
-            fns = CloudpickleWrapper([env_fns[i] for i in block])
-            proc = ctx.Process(target=target, args=(child, fns, *args), daemon=True)
+            proc = ctx.Process(target=_serve, args=(child, CloudpickleWrapper(fns), factory, args, spin), daemon=True)
             proc.start()
             child.close()
             self._conns.append(parent)
             self._processes.append(proc)
+        if in_process:
+            self._conns[0] = _InProcess([env_fns[i] for i in self.blocks[0]], factory, args)
         self.first = self.gather("start")
 
     def command(self, what: str, messages: list[tuple[str, Any]]) -> list[Any]:
@@ -272,11 +356,18 @@ class WorkerPool:
                     raise EOFError
                 status, value = conn.recv()
             except (EOFError, OSError):
-                self._processes[w].join(timeout=5.0)
-                status, value = "error", (f"the worker process died (exit code {self._processes[w].exitcode})", "")
+                proc = self._processes[w]
+                if proc is not None:
+                    proc.join(timeout=5.0)
+                code = "closed" if proc is None else f"exit code {proc.exitcode}"
+                status, value = "error", (f"the worker process died ({code})", "")
             if status == "error" and failure is None:
                 block = self.blocks[w]
-                failure = f"{what}: worker {w} (environments {block.start}-{block.stop - 1}): {value[0]}", value[1]
+                where = "this process, " if self._processes[w] is None else ""
+                failure = (
+                    f"{what}: worker {w} ({where}environments {block.start}-{block.stop - 1}): {value[0]}",
+                    value[1],
+                )
             replies.append(value)
         if failure is not None:
             self.close()
@@ -304,6 +395,8 @@ class WorkerPool:
                 pass
             conn.close()
         for proc in self._processes:
+            if proc is None:
+                continue
             proc.join(timeout=10.0)
             if proc.is_alive():
                 proc.terminate()
@@ -322,6 +415,9 @@ class BatchedVectorEnv(VectorEnv):
             ``forkserver`` or ``fork``.
         autoreset_mode: each worker's ``SyncVectorEnv`` autoreset (``AutoresetMode`` or its value).
         spin_s: how long a worker polls for its next command before it blocks (s; 0: block at once).
+        in_process: this process is the first worker: it steps the first block between sending
+            the others their commands and reading their replies, and ``workers - 1`` processes
+            are started (default); ``False`` starts ``workers`` processes.
     """
 
     def __init__(
@@ -332,6 +428,7 @@ class BatchedVectorEnv(VectorEnv):
         context: str | None = None,
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
         spin_s: float = SPIN_S,
+        in_process: bool = True,
     ) -> None:
         env_fns = list(env_fns)
         n = len(env_fns)
@@ -344,7 +441,9 @@ class BatchedVectorEnv(VectorEnv):
             raise ValueError(f"autoreset_mode = {autoreset_mode!r}: expected one of {modes}") from None
         self.num_envs = n
         self.workers = workers
-        self._pool = WorkerPool(env_fns, workers, context, _worker, mode.value, float(spin_s))
+        self._pool = WorkerPool(
+            env_fns, workers, context, sync_handler, (mode.value,), spin=float(spin_s), in_process=bool(in_process)
+        )
         self.closed = False
         self.blocks = self._pool.blocks
         obs_space, act_space, metadata, render_mode = self._pool.first[0]
@@ -440,6 +539,7 @@ def make_vec(
     context: str | None = None,
     autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
     spin_s: float = SPIN_S,
+    in_process: bool = True,
     **kwargs: Any,
 ) -> BatchedVectorEnv:
     """``num_envs`` environments of ``task`` on ``preset`` in a :class:`BatchedVectorEnv` (the
@@ -451,5 +551,6 @@ def make_vec(
         raise ValueError(f"num_envs = {num_envs!r}: expected a positive integer")
     fn = functools.partial(make, task, preset=preset, **kwargs)
     return BatchedVectorEnv(
-        [fn] * num_envs, workers=workers, context=context, autoreset_mode=autoreset_mode, spin_s=spin_s
-    )
+        [fn] * num_envs, workers=workers, context=context, autoreset_mode=autoreset_mode, spin_s=spin_s,
+        in_process=in_process,
+    )  # fmt: skip

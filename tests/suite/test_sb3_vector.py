@@ -72,7 +72,7 @@ def test_attributes_and_methods_reach_the_environments_of_indices_only():
         assert venv.has_attr("marker") is False  # not on environments 0, 2, 3
         assert venv.get_attr("marker", indices=[4, 1]) == ["set", "set"]
         assert venv.env_method("get_wrapper_attr", "marker", indices=4) == ["set"]
-        with pytest.raises(RuntimeError, match=r"get_attr: worker 0 \(environments 0-2\): AttributeError"):
+        with pytest.raises(RuntimeError, match=r"get_attr: worker 0 \(this process, environments 0-2\): AttributeError"):
             venv.get_attr("marker", indices=[0])
         assert venv.closed  # an error in a worker closes the vector environment
     finally:

@@ -59,12 +59,17 @@ def _lockstep(batched, sync, steps: int, seed: int) -> int:
     return ends
 
 
-@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
-def test_the_same_episodes_as_a_sync_vector_env_across_autoresets(mode):
-    """5 environments on 2 workers (3 + 2): observations, rewards, terminated, truncated and infos
-    (SAME_STEP's final_obs and final_info among them) equal to a SyncVectorEnv's, bit for bit, over
-    25 steps in which every environment's 10-step episode ends at least twice."""
-    batched = BatchedVectorEnv([CHORD] * 5, workers=2, autoreset_mode=mode, context="spawn")
+@pytest.mark.parametrize(
+    "mode, in_process", [(AutoresetMode.NEXT_STEP, True), (AutoresetMode.SAME_STEP, False)]
+)  # fmt: skip
+def test_the_same_episodes_as_a_sync_vector_env_across_autoresets(mode, in_process):
+    """5 environments on 2 workers (3 + 2; this process the first or not): observations, rewards,
+    terminated, truncated and infos (SAME_STEP's final_obs and final_info among them) equal to a
+    SyncVectorEnv's, bit for bit, over 25 steps in which every environment's 10-step episode ends
+    at least twice."""
+    before = len(multiprocessing.active_children())
+    batched = BatchedVectorEnv([CHORD] * 5, workers=2, autoreset_mode=mode, context="spawn", in_process=in_process)
+    assert len(multiprocessing.active_children()) - before == (1 if in_process else 2)
     sync = SyncVectorEnv([CHORD] * 5, autoreset_mode=mode)
     try:
         assert batched.metadata["autoreset_mode"] == mode
@@ -104,15 +109,16 @@ def test_a_workers_error_is_one_runtime_error_naming_the_worker_and_closes():
     """A non-finite action makes the environment raise in its worker: raised here naming the
     worker, its environments and the environment's own one-line message; the vector environment
     is then closed."""
-    envs = make_vec(4, task="track", preset="fast", workers=2, action_space="chord", task_kwargs=SHORT)
-    envs.reset(seed=0)
-    action = np.zeros((4, 6))
-    action[3, 0] = np.nan
-    with pytest.raises(RuntimeError, match=r"step: worker 1 \(environments 2-3\): ValueError: action .* is not finite"):
-        envs.step(action)
-    assert envs.closed
-    with pytest.raises(RuntimeError, match="the vector environment is closed"):
-        envs.step(np.zeros((4, 6)))
+    for row, where in ((3, r"worker 1 \(environments 2-3\)"), (0, r"worker 0 \(this process, environments 0-1\)")):
+        envs = make_vec(4, task="track", preset="fast", workers=2, action_space="chord", task_kwargs=SHORT)
+        envs.reset(seed=0)
+        action = np.zeros((4, 6))
+        action[row, 0] = np.nan
+        with pytest.raises(RuntimeError, match=rf"step: {where}: ValueError: action .* is not finite"):
+            envs.step(action)
+        assert envs.closed
+        with pytest.raises(RuntimeError, match="the vector environment is closed"):
+            envs.step(np.zeros((4, 6)))
 
 
 def test_a_worker_that_dies_is_one_runtime_error():
