@@ -312,20 +312,20 @@ class WorkerPool:
         self.first = None
         self.in_process = in_process
         self._conns: list[Any] = []
-        self._processes: list[multiprocessing.process.BaseProcess | None] = []
+        self._procs: list[multiprocessing.process.BaseProcess | None] = []
         ctx = multiprocessing.get_context(context)
         for w, block in enumerate(self.blocks):
             fns = [env_fns[i] for i in block]
             if in_process and w == 0:
                 self._conns.append(None)  # built after the processes start, so that they build theirs meanwhile
-                self._processes.append(None)
+                self._procs.append(None)
                 continue
             parent, child = ctx.Pipe()
             proc = ctx.Process(target=_serve, args=(child, CloudpickleWrapper(fns), factory, args, spin), daemon=True)
             proc.start()
             child.close()
             self._conns.append(parent)
-            self._processes.append(proc)
+            self._procs.append(proc)
         if in_process:
             self._conns[0] = _InProcess([env_fns[i] for i in self.blocks[0]], factory, args)
         self.first = self.gather("start")
@@ -356,14 +356,14 @@ class WorkerPool:
                     raise EOFError
                 status, value = conn.recv()
             except (EOFError, OSError):
-                proc = self._processes[w]
+                proc = self._procs[w]
                 if proc is not None:
                     proc.join(timeout=5.0)
                 code = "closed" if proc is None else f"exit code {proc.exitcode}"
                 status, value = "error", (f"the worker process died ({code})", "")
             if status == "error" and failure is None:
                 block = self.blocks[w]
-                where = "this process, " if self._processes[w] is None else ""
+                where = "this process, " if self._procs[w] is None else ""
                 failure = (
                     f"{what}: worker {w} ({where}environments {block.start}-{block.stop - 1}): {value[0]}",
                     value[1],
@@ -394,7 +394,7 @@ class WorkerPool:
             except (EOFError, OSError):
                 pass
             conn.close()
-        for proc in self._processes:
+        for proc in self._procs:
             if proc is None:
                 continue
             proc.join(timeout=10.0)
