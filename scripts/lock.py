@@ -30,7 +30,9 @@ from pathlib import Path
 
 from quickstart import LOCK, ROOT, make_venv, pip_install, test_args
 
-EXTRAS = "dev,ray,rl,video,learn"
+# not "learn": its torch, resolved by pip without the lock (the lower-bounds leg), is the CUDA build
+# with gigabytes of NVIDIA libraries; the lock pins the CPU build, which the test command installs
+EXTRAS = "dev,ray,rl,video"
 
 
 def lower_bounds(pyproject: Path = ROOT / "pyproject.toml") -> list[str]:
