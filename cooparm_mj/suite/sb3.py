@@ -28,6 +28,7 @@ the platform's, as :class:`cooparm_mj.suite.vector.BatchedVectorEnv`'s); ``spin_
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -134,13 +135,31 @@ class BatchedSubprocVecEnv(VecEnv):
         super().__init__(len(env_fns), observation_space, action_space)
         self.render_mode = render_mode
         self._actions: np.ndarray | None = None
+        # what the next reset() passes each environment (seed(), set_options()); kept here rather
+        # than in the base class's private fields
+        self._next_seeds: list[int | None] = [None] * self.num_envs
+        self._next_options: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
+
+    def seed(self, seed: int | None = None) -> list[int]:
+        """Seeds ``seed + i`` for the next :meth:`reset` (a random ``seed`` when ``None``), as
+        stable-baselines3's vector environments draw them."""
+        if seed is None:
+            seed = int(np.random.randint(0, np.iinfo(np.uint32).max, dtype=np.uint32))
+        self._next_seeds = [seed + i for i in range(self.num_envs)]
+        return list(self._next_seeds)
+
+    def set_options(self, options: list[dict] | dict | None = None) -> None:
+        """Options for the next :meth:`reset`: one dict for all, or one per environment."""
+        options = {} if options is None else options
+        per = [options] * self.num_envs if isinstance(options, dict) else list(options)
+        self._next_options = copy.deepcopy(per)
 
     def reset(self):
-        payload = [("reset", [(self._seeds[i], self._options[i]) for i in block]) for block in self.blocks]
+        payload = [("reset", [(self._next_seeds[i], self._next_options[i]) for i in block]) for block in self.blocks]
         pairs = [pair for reply in self._command("reset", payload) for pair in reply]
         self.reset_infos = [info for _, info in pairs]
-        self._reset_seeds()
-        self._reset_options()
+        self._next_seeds = [None] * self.num_envs  # seeds and options are used once
+        self._next_options = [{} for _ in range(self.num_envs)]
         return _stack([obs for obs, _ in pairs])
 
     def step_async(self, actions: np.ndarray) -> None:
@@ -196,7 +215,11 @@ class BatchedSubprocVecEnv(VecEnv):
 
     def _apply(self, what: str, args: tuple, indices) -> list[Any]:
         """``what`` on the environments of ``indices`` (stable-baselines3's forms), in their order."""
-        wanted = [int(i) for i in self._get_indices(indices)]
+        if indices is None:
+            indices = range(self.num_envs)
+        elif isinstance(indices, (int, np.integer)):
+            indices = [indices]
+        wanted = [int(i) for i in indices]
         for i in wanted:
             if not 0 <= i < self.num_envs:
                 raise IndexError(f"indices holds {i}: expected environment indices from 0 to {self.num_envs - 1}")
