@@ -94,31 +94,25 @@ def batched(args) -> float:
 
 def sb3_batched(args) -> float:
     """cooparm's ``BatchedSubprocVecEnv`` (stable-baselines3's API) through ``make_vec_env``."""
-    from stable_baselines3.common.env_util import make_vec_env
-
     from cooparm_mj.suite.sb3 import BatchedSubprocVecEnv
 
-    venv = make_vec_env(
-        f"cooparm_mj:cooparm/{args.task}-{args.preset}-v0", n_envs=args.workers * args.envs_per_worker, seed=0,
-        vec_env_cls=BatchedSubprocVecEnv, vec_env_kwargs={"workers": args.workers, "spin_s": args.spin_s,
-                        "in_process": args.in_process},
-        env_kwargs={"action_space": args.action_space},
-    )  # fmt: skip
-
-    def step(a):
-        venv.step_async(a)
-        return venv.step_wait()
-
-    return _step_vector(venv, args, step, gym_reset=False)
+    kwargs = {"workers": args.workers, "spin_s": args.spin_s, "in_process": args.in_process}
+    return _sb3(args, BatchedSubprocVecEnv, args.workers * args.envs_per_worker, kwargs)
 
 
 def sb3_subproc(args) -> float:
-    from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
+    return _sb3(args, SubprocVecEnv, args.workers, {})
+
+
+def _sb3(args, vec_env_cls, n_envs: int, vec_env_kwargs: dict) -> float:
+    """``vec_env_cls`` of ``n_envs`` environments through stable-baselines3's ``make_vec_env``, stepped."""
+    from stable_baselines3.common.env_util import make_vec_env
+
     venv = make_vec_env(
-        f"cooparm_mj:cooparm/{args.task}-{args.preset}-v0", n_envs=args.workers, seed=0, vec_env_cls=SubprocVecEnv,
-        env_kwargs={"action_space": args.action_space},
+        f"cooparm_mj:cooparm/{args.task}-{args.preset}-v0", n_envs=n_envs, seed=0, vec_env_cls=vec_env_cls,
+        vec_env_kwargs=vec_env_kwargs, env_kwargs={"action_space": args.action_space},
     )  # fmt: skip
 
     def step(a):
