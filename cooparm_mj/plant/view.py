@@ -575,7 +575,6 @@ class Plant:
         self.view = PlantView(self.model, self.data, params)
         # persistent views of mjData (it never reallocates; each attribute access builds a new array)
         self._warning_number, self._qpos, self._qvel = self.data.warning.number, self.data.qpos, self.data.qvel
-        self._ctrl = self.data.ctrl
         # the beam snapshot the closed loop read at the current control tick, for its hooks (the
         # recorder); None between ticks (cooparm_mj.closedloop.loop sets and clears it)
         self.tick_snapshot: BeamSnapshot | None = None
@@ -587,7 +586,7 @@ class Plant:
 
     def step(self, tau, nstep: int = 1) -> None:
         """Apply joint torques ``tau`` (6,) for ``nstep`` physics steps (zero-order hold)."""
-        self._ctrl[:] = tau
+        self.view.ctrl[:] = tau  # the view's persistent ctrl array
         mujoco.mj_step(self.model, self.data, nstep)
 
     @property

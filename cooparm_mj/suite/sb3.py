@@ -109,8 +109,8 @@ def _apply(env: gymnasium.Env, what: str, args: tuple) -> Any:
 
 
 class BatchedSubprocVecEnv(VecEnv):
-    """``len(env_fns)`` environments on ``workers`` processes, stepped a block per message, with
-    stable-baselines3's ``VecEnv`` API (module docstring)."""
+    """``len(env_fns)`` environments on ``workers`` workers (this process among them by default),
+    stepped a block per message, with stable-baselines3's ``VecEnv`` API (module docstring)."""
 
     def __init__(
         self,

@@ -5,7 +5,7 @@ process: every vector step costs each environment one round trip through a pipe.
 round trip (send, wake the worker, wake this process) takes about 0.5 ms against a 1.9 ms step of
 ``track`` at ``fast``, and two workers gave 1.02-1.40x the steps per second of one environment
 (``docs/results/environment.md``). :class:`BatchedVectorEnv` splits ``num_envs`` environments over
-``workers`` processes; each worker holds its share in a ``gymnasium.vector.SyncVectorEnv`` and steps
+``workers`` workers; each holds its share in a ``gymnasium.vector.SyncVectorEnv`` and steps
 all of them for one message, so the round trip is paid once per worker per vector step, not once
 per environment.
 
@@ -309,13 +309,11 @@ class WorkerPool:
     ) -> None:
         self.blocks = _split(len(env_fns), workers)
         self.closed = False
-        self.first = None
-        self.in_process = in_process
         self._conns: list[Any] = []
         self._procs: list[multiprocessing.process.BaseProcess | None] = []
         ctx = multiprocessing.get_context(context)
-        for w, block in enumerate(self.blocks):
-            fns = [env_fns[i] for i in block]
+        blocks_fns = [[env_fns[i] for i in block] for block in self.blocks]
+        for w, fns in enumerate(blocks_fns):
             if in_process and w == 0:
                 self._conns.append(None)  # built after the processes start, so that they build theirs meanwhile
                 self._procs.append(None)
@@ -327,8 +325,8 @@ class WorkerPool:
             self._conns.append(parent)
             self._procs.append(proc)
         if in_process:
-            self._conns[0] = _InProcess([env_fns[i] for i in self.blocks[0]], factory, args)
-        self.first = self.gather("start")
+            self._conns[0] = _InProcess(blocks_fns[0], factory, args)
+        self.first = self.gather("start")  # each worker's first reply
 
     def command(self, what: str, messages: list[tuple[str, Any]]) -> list[Any]:
         """Send each worker its message, then gather the replies (:meth:`gather`)."""
@@ -404,13 +402,14 @@ class WorkerPool:
 
 
 class BatchedVectorEnv(VectorEnv):
-    """``len(env_fns)`` environments stepped by ``workers`` processes, each stepping its share of
-    them per message (module docstring).
+    """``len(env_fns)`` environments stepped by ``workers`` workers (this process among them by
+    default), each stepping its share of them per message (module docstring).
 
     Args:
         env_fns: one constructor per environment (each returns a ``gymnasium.Env``; they are sent
-            to the workers with cloudpickle).
-        workers: worker processes, at most ``len(env_fns)``; default ``min(len(env_fns), os.cpu_count())``.
+            to the worker processes with cloudpickle).
+        workers: how many processes step environments (this one included with ``in_process``), at
+            most ``len(env_fns)``; default ``min(len(env_fns), os.cpu_count())``.
         context: the ``multiprocessing`` start method: ``None`` (the platform's default), ``spawn``,
             ``forkserver`` or ``fork``.
         autoreset_mode: each worker's ``SyncVectorEnv`` autoreset (``AutoresetMode`` or its value).
