@@ -30,8 +30,9 @@ measurement and the reference into one row of a preallocated buffer (a series ro
 or two numpy calls each); every ``flush_every`` samples (default 2000: 10 s of series at 200 Hz)
 and at :meth:`Recorder.close` the buffered block is turned into the entities' values with
 whole-block operations (the internal force, the errors, the scene's strips in Rerun 3D) and sent as
-columns (``send_columns``, one call per entity and block, whatever its length), so that the loop's
-tick pays for copies only. The file is written as the run goes
+two Arrow record batches (``RecordingStream.send_record_batch``: the series, the scene), which
+Rerun splits into the same chunks as one ``send_columns`` per entity, so that the loop's tick pays
+for copies only and a block costs two calls, not one per entity. The file is written as the run goes
 (``RecordingStream.save``); a run that stops early leaves its partial recording, flushed by
 ``close`` (which the run calls whatever happens). Reading it back: the README, *Rerun recording*.
 """
@@ -41,6 +42,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pyarrow as pa
 import rerun as rr
 import rerun.blueprint as rrb
 
@@ -218,6 +220,43 @@ def blueprint(
     )
 
 
+def _field_of(entity: str, descriptor, array: pa.Array) -> tuple[pa.Field, pa.Array]:
+    """One component column of a record batch: the Arrow field that names its entity and its
+    component (the ``rerun:*`` metadata :meth:`rerun.RecordingStream.send_record_batch` reads), and
+    its array (one row per sample)."""
+    meta = {
+        "rerun:kind": "data",
+        "rerun:entity_path": entity,
+        "rerun:archetype": descriptor.archetype,
+        "rerun:component": descriptor.component,
+        "rerun:component_type": descriptor.component_type,
+    }
+    return pa.field(f"{entity}:{descriptor.component}", array.type, metadata=meta), array
+
+
+def _component_column(entities: list[str], descriptor, values: np.ndarray) -> list[tuple[pa.Field, pa.Array]]:
+    """One column per entity of one-value rows (``values`` (entities, samples)): what
+    ``rr.Scalars.columns(scalars=values[i])`` gives each entity, built with one offsets array."""
+    offsets = pa.array(np.arange(values.shape[1] + 1, dtype=np.int32))
+    return [
+        _field_of(entity, descriptor, pa.ListArray.from_arrays(offsets, pa.array(row)))
+        for entity, row in zip(entities, values, strict=True)
+    ]
+
+
+def _send_block(rec: rr.RecordingStream, t: np.ndarray, columns: list[tuple[pa.Field, pa.Array]]) -> None:
+    """Send a block of samples at times ``t`` (s) on ``sim_time`` as one record batch, which Rerun
+    splits into one chunk per entity: the same chunks as one ``send_columns`` per entity, in one call
+    instead of one per entity (each call costs about 0.15 ms of Python, more than the data)."""
+    times = rr.TimeColumn("sim_time", duration=t)
+    index = pa.field(
+        times.timeline_name(), pa.duration("ns"), metadata={"rerun:kind": "index", "rerun:index_name": "sim_time"}
+    )
+    fields, arrays = zip(*columns, strict=True)
+    batch = pa.RecordBatch.from_arrays([times.as_arrow_array(), *arrays], schema=pa.schema([index, *fields]))
+    rec.send_record_batch(batch)
+
+
 class _Buffer:
     """Rows of one preallocated (capacity, width) float array, handed out one at a time to be
     written in place, and taken back as a block."""
@@ -300,6 +339,7 @@ class Recorder:
         self.rec.save(str(self.path), default_blueprint=bp)
         self._k = 0
         self._series = series_paths(n)
+        self._series_paths = ["/" + path for path in self._series]
         # per-row scale to the units in the paths: errors in mm and mrad
         self._scale = np.ones(len(self._series))
         self._scale[6:9] = 1e3
@@ -451,19 +491,20 @@ class Recorder:
         return t, strips
 
     def flush(self) -> None:
-        """Send the buffered samples as columns."""
+        """Send the buffered samples: the series block as one record batch, the scene block as
+        another (:func:`_send_block`)."""
         if self._series_buf.count:
             t, values = self._series_values(self._series_buf.take())
-            times = rr.TimeColumn("sim_time", duration=t)
-            for name, column in zip(self._series, values, strict=True):
-                self.rec.send_columns(name, indexes=[times], columns=rr.Scalars.columns(scalars=column))
+            column = _component_column(self._series_paths, rr.Scalars.descriptor_scalars(), values)
+            _send_block(self.rec, t, column)
         if self._scene_buf.count:
             t, strips = self._scene_strips(self._scene_buf.take())
-            times = rr.TimeColumn("sim_time", duration=t)
+            columns = []
             for path, points in strips.items():  # (samples, points, dim): one strip per sample
                 kind = rr.LineStrips2D if path.startswith("magnified") else rr.LineStrips3D
-                cols = kind.columns(strips=points).partition(np.ones(len(t), dtype=int))
-                self.rec.send_columns(path, indexes=[times], columns=cols)
+                (col,) = kind.columns(strips=points).partition(np.ones(len(t), dtype=int))
+                columns.append(_field_of("/" + path, col.component_descriptor(), col.as_arrow_array()))
+            _send_block(self.rec, t, columns)
 
     def close(self) -> None:
         if self.rec is None:  # never started: nothing was written

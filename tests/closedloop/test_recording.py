@@ -166,3 +166,63 @@ def test_the_recording_holds_the_runs_own_signals(tmp_path):
         np.testing.assert_allclose(t, sig["t"][::20], rtol=0, atol=1e-9)
         assert all(len(row) == 1 for row in strips)  # one strip per sample
         np.testing.assert_array_equal(np.array([row[0] for row in strips]), np.float32(samples), err_msg=path)
+
+
+def _chunks(rrd) -> dict[str, tuple]:
+    """Every temporal entity of a recording: its fields (name, type, ``rerun:*`` metadata but the
+    sort flag) and its columns' values, the row ids and the log time left out (they differ per send)."""
+    import rerun.chunk as chunk
+
+    out = {}
+    for c in chunk.RrdReader(str(rrd)).store().stream():
+        if c.is_static or c.entity_path.startswith("/__"):
+            continue
+        batch = c.to_record_batch()
+        kept = [f for f in batch.schema if f.name not in ("rerun.controls.RowId", "log_time")]
+        fields = [(f.name, f.type, {k: v for k, v in f.metadata.items() if k != b"rerun:is_sorted"}) for f in kept]
+        values = [batch.column(f.name).cast("int64") if f.name == "sim_time" else batch.column(f.name) for f in kept]
+        out[c.entity_path] = (fields, [v.to_pylist() for v in values])
+    return out
+
+
+def test_a_block_sent_as_one_record_batch_equals_one_send_columns_per_entity(tmp_path):
+    """The recorder sends each block as one record batch; Rerun splits it into one chunk per entity,
+    and each chunk has the fields (component, archetype, component type, index) and the values that
+    ``send_columns`` gives that entity: scalars and 2D and 3D line strips, one strip per sample."""
+    import rerun as rr
+
+    from cooparm_mj.closedloop.recording import _component_column, _field_of, _send_block
+
+    rng = np.random.default_rng(3)
+    t = np.arange(11) * 5e-3
+    scalars = {f"/series/s/{i}": rng.standard_normal(len(t)) for i in range(3)}
+    strips = {
+        "/world/a": (rr.LineStrips3D, rng.standard_normal((len(t), 4, 3))),
+        "/flat/b": (rr.LineStrips2D, rng.standard_normal((len(t), 5, 2))),
+    }
+    one_row_each = np.ones(len(t), dtype=int)
+
+    per_entity = rr.RecordingStream("cooparm-test")
+    per_entity.save(str(tmp_path / "per_entity.rrd"))
+    times = rr.TimeColumn("sim_time", duration=t)
+    for path, values in scalars.items():
+        per_entity.send_columns(path, indexes=[times], columns=rr.Scalars.columns(scalars=values))
+    for path, (kind, points) in strips.items():
+        per_entity.send_columns(path, indexes=[times], columns=kind.columns(strips=points).partition(one_row_each))
+    per_entity.disconnect()
+
+    batched = rr.RecordingStream("cooparm-test")
+    batched.save(str(tmp_path / "batched.rrd"))
+    _send_block(
+        batched, t, _component_column(list(scalars), rr.Scalars.descriptor_scalars(), np.array(list(scalars.values())))
+    )
+    columns = []
+    for path, (kind, points) in strips.items():
+        (col,) = kind.columns(strips=points).partition(one_row_each)
+        columns.append(_field_of(path, col.component_descriptor(), col.as_arrow_array()))
+    _send_block(batched, t, columns)
+    batched.disconnect()
+
+    want, got = _chunks(tmp_path / "per_entity.rrd"), _chunks(tmp_path / "batched.rrd")
+    assert sorted(got) == sorted([*scalars, *strips])
+    assert got == want
