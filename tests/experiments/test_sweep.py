@@ -12,7 +12,8 @@ from pathlib import Path
 import pytest
 
 from controllers.params import ConfigError
-from cooparm_mj.experiments.sweep import load_sweep_config, run_sweep, run_task
+from cooparm_mj.experiments.sweep import load_sweep_config, run_local, run_sweep, run_task
+from cooparm_mj.experiments.sweep import local as sweep_local
 from cooparm_mj.experiments.sweep import table as sweep_table
 
 TINY = dict(samples=3, duration=0.05, controllers=("smc-sat", "ct"))
@@ -68,6 +69,35 @@ def faulty_task(task):
     return run_task(task)
 
 
+class SlowToStart:
+    """A task function whose worker takes ``delay`` s to start (unpickling it sleeps, as slow imports
+    would); each task then returns its own row at once."""
+
+    def __init__(self, delay):
+        self.delay = delay
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        time.sleep(self.delay)
+
+    def __call__(self, task):
+        return {**task, "status": "ok"}
+
+
+def test_a_local_task_s_timeout_counts_from_its_start_not_its_worker_s(monkeypatch):
+    """A worker's start-up is not its task's time (1 s to start, a timeout of 0.5 s: the row is there);
+    a worker that never starts its task costs that row after START_TIMEOUT_S."""
+    rows = []
+    run_local([{"index": 0}], workers=1, timeout=0.5, emit=rows.append, task_fn=SlowToStart(1.0))
+    assert rows == [{"index": 0, "status": "ok"}]
+    monkeypatch.setattr(sweep_local, "START_TIMEOUT_S", 1.0)
+    task = {"index": 1, "controller": "ct", "seed": 0, "params": {}}
+    rows = []
+    run_local([task], workers=1, timeout=0.5, emit=rows.append, task_fn=SlowToStart(60.0))
+    reason = "timeout: the worker did not start the task within 1 s"
+    assert [(r["status"], r["reason"]) for r in rows] == [("failed", reason)]
+
+
 def test_the_summary_says_where_in_the_space_runs_miss_their_bound():
     """Rows that miss exactly when the model's link masses are below 0.6 (and whatever the payload):
     the miss shows up in the first slices of link_mass only, with its extent, and spreads evenly
@@ -107,10 +137,11 @@ def test_crashing_and_hanging_tasks_cost_one_row_each(backend, tmp_path, monkeyp
         # the cluster's workers import faulty_task from this module (a spawn pool inherits sys.path)
         path = [str(Path(__file__).resolve().parent), os.environ.get("PYTHONPATH", "")]
         monkeypatch.setenv("PYTHONPATH", os.pathsep.join(filter(None, path)))
-    # the timeout counts from the task's hand-over, its spawned worker's start (imports) included: 8 s
-    # was too short for a 0.05 s run on a 2-core machine under load (every task timed out); 30 s still
-    # ends the 120 s hang long before it would
-    cfg = load_sweep_config(**TINY, timeout_s=30.0)
+    # the timeout counts from the task's start in its worker (not the worker's start-up): an honest
+    # TINY task took at most 2.6 s from its start on this 2-core machine, two sweeps of two workers at
+    # once beside two busy processes (load average 2.5); 10 s is about 4 times that, and ends the 120 s
+    # hang long before it would
+    cfg = load_sweep_config(**TINY, timeout_s=10.0)
     summary = run_sweep(cfg, tmp_path, backend=backend, workers=2, task_fn=faulty_task, plots=False)
     rows = {sweep_table.key(r): r for r in _rows(tmp_path)}
     assert len(rows) == 6

@@ -11,9 +11,12 @@ from typing import Any
 
 from cooparm_mj.experiments.sweep.tasks import RUN_PREFIX, _exc_line, failed_row, run_task
 
-__all__ = ["run_local"]
+__all__ = ["run_local", "START_TIMEOUT_S"]
 
 Emit = Callable[[dict[str, Any]], None]
+# s a worker may take to start a task handed to it (at least; ``timeout`` if longer): a new process's
+# start-up, its imports, took 3-5 s on a 2-core machine at load average 2.5-3.4, and is not the task's time
+START_TIMEOUT_S = 120.0
 
 
 def _remove_own_runs(work_dir: str | None) -> None:
@@ -40,8 +43,9 @@ def _remove_own_runs(work_dir: str | None) -> None:
 
 
 def _serve(conn, task_fn: Callable[[dict[str, Any]], dict[str, Any]], parent: int) -> None:
-    """A worker process: run the tasks that arrive on ``conn`` one at a time and send back
-    ``("row", row)`` or ``("error", reason)``, until ``None`` arrives or the sweep's process is gone
+    """A worker process: run the tasks that arrive on ``conn`` one at a time, sending ``("started",
+    None)`` on receipt of each (its timeout counts from there) and then ``("row", row)`` or
+    ``("error", reason)``, until ``None`` arrives or the sweep's process is gone
     (then it removes its run's folder and exits at once, even in the middle of a task, so that
     nothing of it outlives its sweep). Ctrl-C is the sweep's to handle: a worker ignores SIGINT (the
     terminal sends it to the whole process group) and is stopped by the sweep."""
@@ -69,6 +73,10 @@ def _serve(conn, task_fn: Callable[[dict[str, Any]], dict[str, Any]], parent: in
             return
         current["work_dir"] = task.get("work_dir")
         try:
+            conn.send(("started", None))
+        except OSError:  # the sweep is gone (killed): nothing of this task was made yet
+            return
+        try:
             reply = ("row", task_fn(task))
         except Exception as exc:  # the row says why; the worker goes on
             reply = ("error", _exc_line(exc))
@@ -91,11 +99,23 @@ class _Worker:
         self.proc.start()
         child.close()
         self.task: dict[str, Any] | None = None
-        self.started = 0.0
+        self.handed = 0.0  # when the task was handed over (monotonic s)
+        self.started: float | None = None  # when the worker said it started it, or None before
 
     def submit(self, task: dict[str, Any]) -> None:
-        self.task, self.started = task, time.monotonic()
+        self.task, self.handed, self.started = task, time.monotonic(), None
         self.conn.send(task)
+
+    def overdue(self, now: float, timeout: float) -> str | None:
+        """Why the task has run out of time, or None: ``timeout`` s since the worker started it, or,
+        for a worker that never starts it (e.g. stuck in its own start-up), ``START_TIMEOUT_S`` (or
+        ``timeout`` if longer) since its hand-over."""
+        if self.started is not None:
+            return f"timeout: no result after {timeout:g} s" if now - self.started > timeout else None
+        start_timeout = max(timeout, START_TIMEOUT_S)
+        if now - self.handed > start_timeout:
+            return f"timeout: the worker did not start the task within {start_timeout:g} s"
+        return None
 
     def stop(self, *, kill: bool) -> None:
         if kill:
@@ -111,9 +131,12 @@ class _Worker:
 
 def run_local(tasks, *, workers: int, timeout: float, emit: Emit, task_fn=run_task) -> None:
     """Tasks on ``workers`` spawned processes, one task per process at a time, so that each task's
-    timeout counts from its start. A task that raises costs one failed row; a task whose process
-    dies, or that runs past ``timeout``, costs one failed row and that process (a new one takes its
-    place). Uses only ``multiprocessing``'s public API."""
+    timeout counts from its start: the worker says when it receives the task, so a new process's
+    start-up (its imports, seconds on a loaded machine) is not the task's time. A task that raises
+    costs one failed row; a task whose process dies, or that runs past ``timeout``, costs one failed
+    row and that process (a new one takes its place), as does one whose worker has not started it
+    :data:`START_TIMEOUT_S` (or ``timeout`` if longer) after its hand-over. Uses only
+    ``multiprocessing``'s public API."""
     ctx = mp.get_context("spawn")
     pending = deque(tasks)
     idle: list[_Worker] = []
@@ -136,6 +159,9 @@ def run_local(tasks, *, workers: int, timeout: float, emit: Emit, task_fn=run_ta
                     w.stop(kill=True)
                     emit(failed_row(task, "worker process died (killed or crashed)"))
                     continue
+                if kind == "started":  # the task runs from now; a death is seen at the next recv
+                    w.started = time.monotonic()
+                    continue
                 busy.pop(w.conn)
                 if w.proc.is_alive():
                     idle.append(w)
@@ -144,10 +170,11 @@ def run_local(tasks, *, workers: int, timeout: float, emit: Emit, task_fn=run_ta
                 emit(value if kind == "row" else failed_row(task, value))
             now = time.monotonic()
             for conn, w in list(busy.items()):
-                if now - w.started > timeout:
+                reason = w.overdue(now, timeout)
+                if reason is not None:
                     busy.pop(conn)
                     w.stop(kill=True)
-                    emit(failed_row(w.task, f"timeout: no result after {timeout:g} s"))
+                    emit(failed_row(w.task, reason))
     finally:
         for w in busy.values():
             w.stop(kill=True)
