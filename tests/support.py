@@ -13,11 +13,18 @@ ROOT = Path(__file__).resolve().parents[1]  # the repository
 
 
 def solve_full_constrained(model, q_r, dq_r, q_f, dq_f, phi, dphi, tau):
+    """``(phidd, f_1, f_2)`` of :func:`solve_full_constrained_all`."""
+    phidd, _, f1, f2 = solve_full_constrained_all(model, q_r, dq_r, q_f, dq_f, phi, dphi, tau)
+    return phidd, f1, f2
+
+
+def solve_full_constrained_all(model, q_r, dq_r, q_f, dq_f, phi, dphi, tau):
     """Unknowns z = (phidd_1, phidd_2, qdd_r, qdd_f, f_1, f_2), 15 + n of them, from
     arm j:  M_j phidd_j + J_j^T f_j = tau_j - N_j phid_j - G_j                  (eq. 2)
     beam:   M_b (qdd_r, qdd_f) - (R01^T f_1 + R02^T f_2, 0) = -h - c - (0, K q_f)  (eq. 1)
     grasp:  J_j phidd_j - R0j qdd_r = Rd0j qd_r - Jd_j phid_j                  (d/dt of x_j = g_j(q_r))
-    built from the readable per-subsystem matrices, not from the reduction under test."""
+    built from the readable per-subsystem matrices, not from the reduction under test; returns
+    ``(phidd, (qdd_r, qdd_f), f_1, f_2)``."""
     n = model.n_flex
     N = 15 + n
     K = np.zeros((N, N))
@@ -43,7 +50,7 @@ def solve_full_constrained(model, q_r, dq_r, q_f, dq_f, phi, dphi, tau):
     K[i_b : i_b + 3 + n, i_b : i_b + 3 + n] = beam.mass_matrix(x)
     r[i_b : i_b + 3 + n] = -beam.quadratic_velocity(x, dx) - beam.gravity_force(x) - beam.elastic_force(x)
     z = np.linalg.solve(K, r)
-    return z[:6], z[i_f : i_f + 3], z[i_f + 3 : i_f + 6]
+    return z[:6], z[i_b:i_f], z[i_f : i_f + 3], z[i_f + 3 : i_f + 6]
 
 
 def one_line(capsys, argv) -> str:

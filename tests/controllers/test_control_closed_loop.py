@@ -2,7 +2,7 @@
 
 Plant: the full constrained system of paper eqs. (1)-(3) (both arm equations, the beam equations and
 both clamped grasps, solved for the accelerations and the grasp wrenches by
-``test_model_closed_chain._solve_full_constrained``), built from a *true* ModelScaling; the
+``support.solve_full_constrained_all``), built from a *true* ModelScaling; the
 controller's model is the nominal one. State ``(q_r, q_f, qd_r, qd_f)`` of the true model, the arms
 follow by inverse kinematics, so the grasps hold exactly. Fixed-step RK4 at 0.25 ms (4 sub-steps per
 1 kHz control tick, zero-order hold). The beam basis uses 4 knot spans (3 flexible coordinates,
@@ -16,11 +16,11 @@ from typing import NamedTuple
 
 import numpy as np
 import pytest
-from support import solve_full_constrained
+from support import solve_full_constrained_all
 
 from controllers.laws import Gains, Measurement, make_controller, sliding_condition_held
 from controllers.laws.design import design_gamma
-from controllers.model.closed_chain import ClosedChainModel, ModelScaling, grasp_jacobian, min_norm_wrench
+from controllers.model.closed_chain import ClosedChainModel, ModelScaling, min_norm_wrench
 from controllers.trajectory import Quintic, beam_to_joint
 from cooparm_mj.plant.params import load_preset
 
@@ -44,16 +44,14 @@ class Log(NamedTuple):
 
 
 def _plant(truth: ClosedChainModel, y: np.ndarray, tau: np.ndarray):
-    """``yd`` of the constrained system, plus ``phi, phid, phidd`` and the wrench ``f_2``."""
+    """``yd`` of the constrained system, plus ``phi, phid, phidd`` and the wrench ``f_2``; the beam's
+    accelerations are those of the one constrained solve (its beam rows are eq. (1) under the
+    solved grasp wrenches)."""
     n = truth.n_flex
     q_r, q_f, dq_r, dq_f = y[:3], y[3 : 3 + n], y[3 + n : 6 + n], y[6 + n :]
     phi, dphi = truth.joint_state(q_r, dq_r)
-    phidd, f1, f2 = solve_full_constrained(truth, q_r, dq_r, q_f, dq_f, phi, dphi, tau)
-    x, dx, b = np.concatenate([q_r, q_f]), np.concatenate([dq_r, dq_f]), truth.beam
-    Q = np.zeros(3 + n)
-    Q[:3] = grasp_jacobian(1, q_r, truth.length).T @ f1 + grasp_jacobian(2, q_r, truth.length).T @ f2
-    rhs = Q - b.quadratic_velocity(x, dx) - b.gravity_force(x) - b.elastic_force(x)
-    return np.concatenate([dx, np.linalg.solve(b.mass_matrix(x), rhs)]), phi, dphi, phidd, f2
+    phidd, xdd, _, f2 = solve_full_constrained_all(truth, q_r, dq_r, q_f, dq_f, phi, dphi, tau)
+    return np.concatenate([y[3 + n :], xdd]), phi, dphi, phidd, f2
 
 
 def simulate(name, gains, truth, *, q0_offset=(0.0, 0.0, 0.0), f2_source="measured", **options) -> Log:
@@ -70,12 +68,12 @@ def simulate(name, gains, truth, *, q0_offset=(0.0, 0.0, 0.0), f2_source="measur
         meas = Measurement(t, phi, dphi, y[3 : 3 + n], y[6 + n :], f2)
         ref = beam_to_joint(TRAJ(t), PARAMS, t=t)
         out = ctrl.compute(t, meas, ref)
-        _, _, _, phidd, f2_now = _plant(truth, y, out.tau)
+        k1, _, _, phidd, f2_now = _plant(truth, y, out.tau)  # k1 of the tick's first sub-step
         r_dot = ctrl.lam * (ref.dphi - dphi) + ref.ddphi - phidd  # rd = Lambda ed + edd at the tick
         held = sliding_condition_held(out.r, r_dot, gains.layer_width)
         rows.append((t, out.e, out.r, r_dot, out.saturated, f2_now, held))
-        for _ in range(SUBSTEPS):
-            k1 = _plant(truth, y, out.tau)[0]
+        for i in range(SUBSTEPS):
+            k1 = k1 if i == 0 else _plant(truth, y, out.tau)[0]
             k2 = _plant(truth, y + 0.5 * h * k1, out.tau)[0]
             k3 = _plant(truth, y + 0.5 * h * k2, out.tau)[0]
             k4 = _plant(truth, y + h * k3, out.tau)[0]
