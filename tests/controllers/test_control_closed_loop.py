@@ -4,9 +4,13 @@ Plant: the full constrained system of paper eqs. (1)-(3) (both arm equations, th
 both clamped grasps, solved for the accelerations and the grasp wrenches by
 ``support.solve_full_constrained_all``), built from a *true* ModelScaling; the
 controller's model is the nominal one. State ``(q_r, q_f, qd_r, qd_f)`` of the true model, the arms
-follow by inverse kinematics, so the grasps hold exactly. Fixed-step RK4 at 0.25 ms (4 sub-steps per
-1 kHz control tick, zero-order hold). The beam basis uses 4 knot spans (3 flexible coordinates,
-highest mode 587 Hz, omega h = 0.92 inside RK4's stability region); the reduction is exact for any basis.
+follow by inverse kinematics, so the grasps hold exactly. Fixed-step RK4 at 0.5 ms (2 sub-steps per
+1 kHz control tick, zero-order hold). The beam basis uses 4 knot spans (3 flexible coordinates); the
+reduction is exact for any basis. The plant linearised at the start oscillates at 106, 295 and 587 Hz
+(nominal; the true model: 38, 232, 352 Hz): omega h = 1.84 for the highest, inside RK4's stability
+limit of 2.83 on the imaginary axis. The integrator damps that mode (|R(i omega h)| = 0.83 per step;
+0.996 at 0.25 ms), which carries nothing the assertions see: every asserted margin, and the largest
+|f_2|, is that of 8 sub-steps (0.125 ms) to within 2e-4 relative, as is that of 4.
 The wrist sensor reads f_2 under the torque held during the previous tick.
 """
 
@@ -24,7 +28,7 @@ from controllers.model.closed_chain import ClosedChainModel, ModelScaling, min_n
 from controllers.trajectory import Quintic, beam_to_joint
 from cooparm_mj.plant.params import load_preset
 
-DT, SUBSTEPS, T_END, LAM = 1e-3, 4, 1.2, 20.0
+DT, SUBSTEPS, T_END, LAM = 1e-3, 2, 1.2, 20.0
 PARAMS = load_preset("paper")
 BASIS = ModelScaling(n_knot_intervals=4)
 # a paper-preset carry: 0.2 m right, 0.1 m up and 0.2 rad in 1 s, then hold
