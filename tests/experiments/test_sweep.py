@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 import time
@@ -45,9 +46,11 @@ def test_a_sweep_writes_one_row_per_run_and_a_summary(uninterrupted):
 
 @pytest.mark.slow
 def test_resume_after_interruption_gives_the_same_table(uninterrupted, tmp_path):
-    """Interrupted after two rows and in the middle of writing the third (torn line), then resumed."""
+    """Interrupted after two rows and in the middle of writing the third (torn line), then resumed.
+    The sweep's folder starts as a copy of the uninterrupted one (the same sweep, already run: a
+    fresh run's rows equal it, test_killing_the_sweep_and_resuming_gives_the_same_table)."""
     cfg = load_sweep_config(**TINY)
-    run_sweep(cfg, tmp_path, workers=2, plots=False)
+    shutil.copytree(uninterrupted, tmp_path, dirs_exist_ok=True)
     table = tmp_path / sweep_table.TABLE
     lines = table.read_text().splitlines(keepends=True)
     table.write_text("".join(lines[:2]) + lines[2][:40])
