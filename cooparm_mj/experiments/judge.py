@@ -171,7 +171,9 @@ def run_case(
 
     A law with no guarantee of its own (``gain_design = None``: ``ct``, ``pd``) is judged against the
     torque-space law's bound for the same task (``YARDSTICK``), the sliding-mode bound that exists for
-    every task; ``bound_from`` names the law whose bound it is.
+    every task, whenever the gains are designed (``design``, or the scenario's ``gamma = "design"``);
+    with a ``[gains]`` table of plain numbers, against those gains' ``Phi / Lambda``. ``bound_from``
+    names the law whose bound it is.
 
     Args:
         scenario: The scenario the case changes.
@@ -220,6 +222,9 @@ def run_case(
     elif gain_design_of(controller) is not None:  # the law's own bound with the gains it runs with
         designed = design_case(apply_task(scenario, case), controller)
         joint_bound, transient = designed["bound_joint_rad"], designed["bound_transient_s"]
+    elif not _plain_gains(scenario.gains):  # no bound of its own, and the scenario's gains are designed:
+        yard = design_case(apply_task(scenario, case), YARDSTICK)  # the yardstick's, as with design
+        joint_bound, transient, bound_from = yard["bound_joint_rad"], yard["bound_transient_s"], YARDSTICK
     mismatched = apply(scenario, case)
     hook = plant_hook(case)
     metrics = run_scenario(
@@ -241,6 +246,13 @@ def run_case(
     if design_info is not None:
         out["design"] = design_info
     return out
+
+
+def _plain_gains(gains: dict) -> bool:
+    """Whether a ``[gains]`` table is :class:`Gains` in numbers (no ``gamma = "design"``, no layer
+    bandwidths left to resolve), so that its ``Phi / Lambda`` is a bound as it stands."""
+    fields = {f.name for f in dataclasses.fields(Gains)}
+    return set(gains) <= fields and not any(isinstance(v, str) for v in gains.values())
 
 
 def inside_box(case: MismatchCase, box: ScalingBox | None = None) -> bool:
