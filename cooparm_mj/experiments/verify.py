@@ -442,7 +442,7 @@ def _hold_and_carry(params: PlantConfig, *, carry: bool, duration: float = 1.0) 
     own bias forces (a privileged tracker used only for verification). Returns the largest grasp
     violation (m), clamp angle error (rad), |rod arc length - l| (m), and the largest axial force in
     the beam (N, mean of the two wrist wrenches' components along the chord) seen."""
-    from controllers.trajectory import Quintic, beam_to_joint
+    from controllers.trajectory import Quintic, beam_to_joint_table
     from cooparm_mj.plant.view import Plant, hold_torque
 
     plant = Plant(params)
@@ -453,9 +453,11 @@ def _hold_and_carry(params: PlantConfig, *, carry: bool, duration: float = 1.0) 
     dt = params.plant.timestep
     worst = np.zeros(4)
     nstep = int(round(duration / dt))
+    times = [k * dt for k in range(nstep)]
+    # the path's joint references at every step, tabulated at once (equal to beam_to_joint per step)
+    joint = beam_to_joint_table([path(t) for t in times], params, times)
     for k in range(nstep):
-        js = beam_to_joint(path(k * dt), params)
-        tau = hold_torque(plant.model, plant.data, js.phi, js.dphi)
+        tau = hold_torque(plant.model, plant.data, joint.phi[k], joint.dphi[k])
         plant.step(tau)
         dist, ang = view.grasp_violation()
         th = view.chord_frame().pose[2]
