@@ -50,16 +50,12 @@ def make_venv(env: Path) -> Path:
 def pip_install(python: Path, *requirements: str, lock: Path | None = LOCK, quiet: bool = False) -> None:
     """``pip install`` into the environment of ``python``, constrained to ``lock`` (None: the newest
     versions that pyproject.toml allows). The constraint reaches build environments too. Without
-    ``quiet`` pip shows what it installs (one line per package, a bar per download).
-
-    ``--no-compile``: pip would byte-compile every module of every package it installs (torch, ray
-    and rerun-sdk hold thousands), which took half of a fresh install's time on a 2-core machine;
-    Python compiles the modules a program imports when it first imports them, and keeps them."""
+    ``quiet`` pip shows what it installs (one line per package, a bar per download)."""
     env = {**os.environ}
     if lock is not None:
         env["PIP_CONSTRAINT"] = str(lock)
     flags = ["--quiet"] if quiet else ["--progress-bar", "on" if sys.stdout.isatty() else "off"]
-    cmd = [str(python), "-m", "pip", "install", *flags, "--disable-pip-version-check", "--no-compile", *requirements]
+    cmd = [str(python), "-m", "pip", "install", *flags, "--disable-pip-version-check", *requirements]
     subprocess.run(cmd, check=True, env=env)
 
 
