@@ -235,7 +235,7 @@ def _field_of(entity: str, descriptor, array: pa.Array) -> tuple[pa.Field, pa.Ar
 
 
 def _component_column(entities: list[str], descriptor, values: np.ndarray) -> list[tuple[pa.Field, pa.Array]]:
-    """One column per entity of one-value rows (``values`` (entities, samples)): what
+    """A column per entity of one-value rows (``values`` (entities, samples)): what
     ``rr.Scalars.columns(scalars=values[i])`` gives each entity, built with one offsets array."""
     offsets = pa.array(np.arange(values.shape[1] + 1, dtype=np.int32))
     return [
@@ -247,11 +247,10 @@ def _component_column(entities: list[str], descriptor, values: np.ndarray) -> li
 def _send_block(rec: rr.RecordingStream, t: np.ndarray, columns: list[tuple[pa.Field, pa.Array]]) -> None:
     """Send a block of samples at times ``t`` (s) on ``sim_time`` as one record batch, which Rerun
     splits into one chunk per entity: the same chunks as one ``send_columns`` per entity, in one call
-    instead of one per entity (each call costs about 0.15 ms of Python, more than the data)."""
+    instead of one per entity (each of those cost 0.15 to 0.26 ms of Python, more than the data)."""
     times = rr.TimeColumn("sim_time", duration=t)
-    index = pa.field(
-        times.timeline_name(), pa.duration("ns"), metadata={"rerun:kind": "index", "rerun:index_name": "sim_time"}
-    )
+    name = times.timeline_name()
+    index = pa.field(name, pa.duration("ns"), metadata={"rerun:kind": "index", "rerun:index_name": name})
     fields, arrays = zip(*columns, strict=True)
     batch = pa.RecordBatch.from_arrays([times.as_arrow_array(), *arrays], schema=pa.schema([index, *fields]))
     rec.send_record_batch(batch)
@@ -495,11 +494,11 @@ class Recorder:
         another (:func:`_send_block`)."""
         if self._series_buf.count:
             t, values = self._series_values(self._series_buf.take())
-            column = _component_column(self._series_paths, rr.Scalars.descriptor_scalars(), values)
-            _send_block(self.rec, t, column)
+            columns = _component_column(self._series_paths, rr.Scalars.descriptor_scalars(), values)
+            _send_block(self.rec, t, columns)
         if self._scene_buf.count:
             t, strips = self._scene_strips(self._scene_buf.take())
-            columns = []
+            columns = []  # one per entity
             for path, points in strips.items():  # (samples, points, dim): one strip per sample
                 kind = rr.LineStrips2D if path.startswith("magnified") else rr.LineStrips3D
                 (col,) = kind.columns(strips=points).partition(np.ones(len(t), dtype=int))
