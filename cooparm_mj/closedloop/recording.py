@@ -337,10 +337,9 @@ class Recorder:
         )
         self.rec.save(str(self.path), default_blueprint=bp)
         self._k = 0
-        self._series = series_paths(n)
-        self._series_paths = ["/" + path for path in self._series]
+        self._series_paths = ["/" + path for path in series_paths(n)]  # the entities, as Rerun names them
         # per-row scale to the units in the paths: errors in mm and mrad
-        self._scale = np.ones(len(self._series))
+        self._scale = np.ones(len(self._series_paths))
         self._scale[6:9] = 1e3
         self._t_last = 0.0
         # the buffers, one row per recorded tick; their columns are read by _series_values (t, the
